@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.20)
+project(ductile VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DUCTILE_NATIVE "Optimise Release builds for this CPU (-march=native)" ON)
+option(DUCTILE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DUCTILE_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(DUCTILE_NATIVE)
+  string(APPEND CMAKE_CXX_FLAGS_RELEASE " -march=native")
+endif()
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -Wno-maybe-uninitialized)
+if(DUCTILE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(box2d REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 QUIET)
+find_package(Threads REQUIRED)
+
+# [SECTION] core: the wire, the task, files. No GL.
+add_library(ductile_core STATIC
+  core/config.cpp
+  core/wire.cpp
+  core/box2d_chain.cpp
+  core/curvature.cpp
+  core/env.cpp
+  core/goal.cpp
+  core/verify.cpp
+  core/io.cpp)
+target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ductile_core PUBLIC Eigen3::Eigen box2d::box2d nlohmann_json::nlohmann_json
+  tomlplusplus::tomlplusplus)
+
+# [SECTION] the command line
+add_executable(ductile
+  app/main.cpp
+  app/cli_common.cpp
+  app/cmd_sim.cpp
+  app/cmd_bench.cpp)
+target_link_libraries(ductile PRIVATE ductile_core Threads::Threads)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(ductile PRIVATE CLI11::CLI11)
+endif()
+
+# [SECTION] tests
+if(DUCTILE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(core_tests
+    tests/core/config_test.cpp
+    tests/core/curvature_test.cpp
+    tests/core/material_test.cpp
+    tests/core/wire_test.cpp
+    tests/core/box2d_chain_test.cpp
+    tests/core/env_test.cpp
+    tests/core/goal_test.cpp
+    tests/core/verify_test.cpp)
+  target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+  add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
+    ${CMAKE_CURRENT_SOURCE_DIR})
+endif()

@@ -1,0 +1,45 @@
+#include "app/cli_common.hpp"
+
+#include <cstdio>
+#include <exception>
+
+#include "core/io.hpp"
+
+namespace ductile::cli {
+
+void ConfigOptions::add_to(CLI::App* app) {
+  app->add_option("--config", file, "TOML configuration file (see `ductile config`)");
+  app->add_option("--set", overrides, "override one key: section.key=value (repeatable)")
+      ->expected(1)
+      ->type_size(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+int& exit_code() {
+  static int code = 0;
+  return code;
+}
+
+int guarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "ductile: configuration error: %s\n", e.what());
+    return 2;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "ductile: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "ductile: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ductile: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& help) {
+  return app.add_subcommand(name, help);
+}
+
+} // namespace ductile::cli

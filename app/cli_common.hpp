@@ -1,0 +1,36 @@
+// ductile — shared pieces of the command line.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+
+namespace ductile::cli {
+
+/// --config FILE and --set key=value options shared by the subcommands that build a wire.
+struct ConfigOptions {
+  std::string file;
+  std::vector<std::string> overrides;
+  void add_to(CLI::App* app);
+  Config resolve() const { return resolve_config(file, overrides); }
+};
+
+/// Runs a subcommand body, mapping errors to exit codes: ConfigError, InputError and
+/// std::invalid_argument to 2 (one line on stderr), anything else to 1.
+int guarded(const std::function<int()>& body);
+
+/// Registers a subcommand whose callback's exit code is stored in `exit_code`.
+CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& help);
+
+/// Exit code of the subcommand that ran.
+int& exit_code();
+
+} // namespace ductile::cli
+
+namespace ductile {
+void register_sim_commands(CLI::App& app);
+void register_bench_commands(CLI::App& app);
+} // namespace ductile

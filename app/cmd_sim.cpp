@@ -1,0 +1,235 @@
+// ductile — subcommands on the wire: curvature, goal, rollout, config, verify.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "app/cli_common.hpp"
+#include "core/curvature.hpp"
+#include "core/env.hpp"
+#include "core/goal.hpp"
+#include "core/io.hpp"
+#include "core/verify.hpp"
+
+namespace ductile {
+namespace {
+
+using cli::ConfigOptions;
+using cli::guarded;
+
+// [SECTION] curvature
+void register_curvature(CLI::App& app) {
+  struct Opts {
+    std::string file;
+    bool is_signed = false;
+    double l = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("curvature", "discrete curvature (eqs. 1-3) of points in a CSV file");
+  cmd->add_option("POINTS", o->file, "CSV with rows x,y or x,y,z (header optional)")->required();
+  cmd->add_flag("--signed", o->is_signed, "signed planar curvature (sign of the z of T_ij x T_jk)");
+  cmd->add_option("--segment-length", o->l, "l of eq. (1) in the points' unit (default: mean of the two tangents)")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      const Eigen::MatrixXd p = read_numeric_csv(o->file, 2, 3);
+      if (p.rows() < 3)
+        throw InputError(o->file + ": needs at least 3 points, got " + std::to_string(p.rows()));
+      CurvatureOptions opt;
+      opt.is_signed = o->is_signed;
+      opt.l = o->l;
+      std::vector<double> k;
+      try {
+        k = discrete_curvature(p, opt);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(o->file + ": " + e.what());
+      }
+      std::string out;
+      for (double v : k) out += num(v) + "\n";
+      std::fputs(out.c_str(), stdout);
+      return 0;
+    });
+  });
+}
+
+// [SECTION] goal
+void register_goal(CLI::App& app) {
+  struct Opts {
+    ConfigOptions cfg;
+    std::string sine, out;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("goal", "make a goal shape by driving the grip along a sinusoid");
+  cmd->add_option("--sine", o->sine, "AMPLITUDE,PERIOD,DURATION in m, s, s (e.g. 0.02,8,3)")->required();
+  o->cfg.add_to(cmd);
+  cmd->add_option("--out", o->out, "goal file to write (JSON)")->required();
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      const Config cfg = o->cfg.resolve();
+      const SineSpec s = parse_sine(o->sine);
+      const auto parent = std::filesystem::path(o->out).parent_path();
+      if (!parent.empty()) ensure_output_dir(parent.string());
+      const Goal g = make_sine_goal(cfg, s);
+      save_goal(g, o->out);
+      std::vector<double> straight(g.curvature.size(), 0.0);
+      std::printf("wrote %s: %zu curvature values, L(straight, goal) = %.4f, %zu control steps\n",
+                  o->out.c_str(), g.curvature.size(), curvature_distance(straight, g.curvature),
+                  g.actions.size());
+      return 0;
+    });
+  });
+}
+
+// [SECTION] rollout
+void register_rollout(CLI::App& app) {
+  struct Opts {
+    ConfigOptions cfg;
+    std::string sine, actions, goal, out;
+    int steps = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("rollout", "run one episode with scripted actions and record it");
+  auto* sine = cmd->add_option("--sine", o->sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
+  auto* acts = cmd->add_option("--actions", o->actions, "CSV with one action in [-1, 1] per control step");
+  sine->excludes(acts);
+  cmd->add_option("--goal", o->goal, "goal file (default: the straight wire)");
+  cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
+      ->check(CLI::PositiveNumber);
+  o->cfg.add_to(cmd);
+  cmd->add_option("--out", o->out, "output directory")->required();
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      if (o->sine.empty() == o->actions.empty())
+        throw InputError("rollout needs exactly one of --sine or --actions");
+      const Config cfg = o->cfg.resolve();
+      SineSpec sine;
+      Eigen::MatrixXd actions;
+      if (!o->sine.empty()) sine = parse_sine(o->sine);
+      if (!o->actions.empty()) {
+        actions = read_numeric_csv(o->actions, 1, 1);
+        for (Eigen::Index i = 0; i < actions.rows(); ++i)
+          if (std::abs(actions(i, 0)) > 1.0)
+            throw InputError(o->actions + ": action " + num(actions(i, 0)) + " in data row " +
+                             std::to_string(i + 1) + " is outside [-1, 1]");
+      }
+      std::vector<double> goal;
+      if (!o->goal.empty()) goal = load_goal(o->goal, cfg).curvature;
+      ensure_output_dir(o->out);
+      WireEnv env(cfg, goal);
+      env.reset(0);
+      const int steps = o->steps > 0 ? o->steps
+                        : o->sine.empty() ? static_cast<int>(actions.rows())
+                                          : cfg.task.episode_steps;
+      std::ostringstream traj;
+      traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
+      for (int i = 0; i < env.observation_size() - 6; ++i) traj << ",kappa_" << i;
+      traj << "\n";
+      const double tc = cfg.sim.dt * cfg.sim.action_repeat;
+      Eigen::VectorXd a(1);
+      StepResult r;
+      bool truncated = false, blowup = false;
+      int done = 0;
+      for (int k = 0; k < steps; ++k) {
+        a[0] = o->sine.empty() ? (k < actions.rows() ? actions(k, 0) : 0.0)
+                               : sine_action(cfg, sine, k, env.state().x[2 * env.model().n]);
+        r = env.step(a);
+        ++done;
+        traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);
+        for (int i = env.observation_size() - 6; i < env.observation_size(); ++i)
+          traj << "," << num(i == env.observation_size() - 1 ? r.observation[i] * cfg.task.torque_scale
+                                                             : r.observation[i]);
+        traj << "," << num(r.info.distance) << "," << num(r.reward);
+        for (int i = 0; i < env.observation_size() - 6; ++i) traj << "," << num(r.observation[i]);
+        traj << "\n";
+        blowup = r.info.blowup;
+        if (r.truncated) {
+          truncated = true;
+          break;
+        }
+      }
+      write_file_atomic(o->out + "/trajectory.csv", traj.str());
+      const Eigen::MatrixXd pts = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
+      std::ostringstream fp;
+      fp << "x,y\n";
+      for (Eigen::Index i = 0; i < pts.rows(); ++i) fp << num(pts(i, 0)) << "," << num(pts(i, 1)) << "\n";
+      write_file_atomic(o->out + "/final_points.csv", fp.str());
+      nlohmann::json sum = {{"return", env.episode_return()},
+                            {"final_L", env.distance()},
+                            {"max_plastic_rotation", WireSolver::max_plastic_rotation(env.state())},
+                            {"steps", done},
+                            {"truncated", truncated},
+                            {"blowup", blowup}};
+      write_file_atomic(o->out + "/summary.json", sum.dump(2) + "\n");
+      std::printf("%d steps, return %.3f, final L %.4f, max plastic rotation %.4f rad%s -> %s/\n", done,
+                  env.episode_return(), env.distance(), WireSolver::max_plastic_rotation(env.state()),
+                  blowup ? " (BLOW-UP)" : "", o->out.c_str());
+      return blowup ? 1 : 0;
+    });
+  });
+}
+
+// [SECTION] config
+void register_config(CLI::App& app) {
+  auto o = std::make_shared<ConfigOptions>();
+  auto* cmd = app.add_subcommand("config", "print the resolved configuration as TOML");
+  o->add_to(cmd);
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      std::fputs(to_toml(o->resolve()).c_str(), stdout);
+      return 0;
+    });
+  });
+}
+
+// [SECTION] verify
+void register_verify(CLI::App& app) {
+  struct Opts {
+    ConfigOptions cfg;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("verify", "check the wire as configured against beam theory");
+  o->cfg.add_to(cmd);
+  cmd->add_flag("--json", o->json, "print the checks as JSON");
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      const auto checks = run_checks(o->cfg.resolve());
+      bool all = true;
+      for (const auto& c : checks) all = all && c.pass;
+      if (o->json) {
+        nlohmann::json j;
+        j["checks"] = nlohmann::json::array();
+        for (const auto& c : checks)
+          j["checks"].push_back({{"name", c.name},
+                                 {"model", std::isfinite(c.model) ? nlohmann::json(c.model) : nlohmann::json()},
+                                 {"theory", c.theory},
+                                 {"relative_error", std::isfinite(c.relative_error) ? nlohmann::json(c.relative_error) : nlohmann::json()},
+                                 {"tolerance", c.tolerance},
+                                 {"pass", c.pass},
+                                 {"unit", c.unit}});
+        std::printf("%s\n", j.dump(2).c_str());
+      } else {
+        std::printf("%-36s %14s %14s %9s %9s  %s\n", "check", "model", "theory", "error", "tol", "");
+        for (const auto& c : checks)
+          std::printf("%-36s %14.6g %14.6g %8.3f%% %8.1f%%  %s  [%s] %s\n", c.name.c_str(), c.model, c.theory,
+                      100 * c.relative_error, 100 * c.tolerance, c.pass ? "PASS" : "FAIL", c.unit.c_str(),
+                      c.detail.c_str());
+      }
+      return all ? 0 : 1;
+    });
+  });
+}
+
+} // namespace
+
+void register_sim_commands(CLI::App& app) {
+  register_curvature(app);
+  register_goal(app);
+  register_rollout(app);
+  register_config(app);
+  register_verify(app);
+}
+
+} // namespace ductile

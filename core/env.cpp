@@ -1,0 +1,140 @@
+#include "core/env.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/curvature.hpp"
+
+namespace ductile {
+
+double shape_reward(double distance, double action, const TaskDef& task) {
+  // eq. (5) of the seed paper, then the clip of section III-C
+  const double r = distance >= task.threshold ? -distance : task.reward_max - std::abs(action);
+  return std::clamp(r, -task.reward_clip, task.reward_clip);
+}
+
+double curvature_distance(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) throw std::invalid_argument("curvature vectors differ in length");
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+  return std::sqrt(s);
+}
+
+Eigen::MatrixXd tracked_points(const WireModel& m, const WireState& s, int count) {
+  Eigen::MatrixXd p(count, 2);
+  for (int k = 0; k < count; ++k) {
+    // arc-length position in segments, interpolated inside the segment
+    const double u = static_cast<double>(k) * m.n / (count - 1);
+    const int i = std::min(static_cast<int>(std::floor(u)), m.n - 1);
+    const double f = u - i;
+    p(k, 0) = (1 - f) * s.x[2 * i] + f * s.x[2 * i + 2];
+    p(k, 1) = (1 - f) * s.x[2 * i + 1] + f * s.x[2 * i + 3];
+  }
+  return p;
+}
+
+std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
+  const TaskDef& t = m.cfg.task;
+  CurvatureOptions opt;
+  opt.is_signed = t.signed_curvature;
+  opt.l = m.cfg.wire.length / (t.tracked_points - 1); // l of eq. (1): the tracker's spacing
+  std::vector<double> k = discrete_curvature(tracked_points(m, s, t.tracked_points), opt);
+  for (double& v : k) v *= t.curvature_scale;
+  return k;
+}
+
+WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
+    : solver_(WireModel::build(cfg)), n_kappa_(cfg.task.tracked_points - 2) {
+  if (cfg.task.tracked_points > solver_.model().n + 1)
+    throw ConfigError("task.tracked_points: " + std::to_string(cfg.task.tracked_points) +
+                      " exceeds the wire's " + std::to_string(solver_.model().n + 1) + " nodes");
+  set_goal(std::move(goal));
+  initial_ = solver_.initial_state();
+  chain_ = std::make_unique<Box2DChain>(solver_.model());
+  reset(0);
+}
+
+void WireEnv::set_goal(std::vector<double> goal) {
+  if (goal.empty()) goal.assign(n_kappa_, 0.0);
+  if (static_cast<int>(goal.size()) != n_kappa_)
+    throw std::invalid_argument("goal has " + std::to_string(goal.size()) +
+                                " curvature values, the task observes " + std::to_string(n_kappa_));
+  goal_ = std::move(goal);
+}
+
+Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
+  const auto kappa = observed_curvature(model(), state_);
+  const GripLoad load = solver_.grip_load(state_);
+  Eigen::VectorXd o(observation_size());
+  for (int i = 0; i < n_kappa_; ++i) o[i] = kappa[i];
+  o.tail<6>() << load.force.x(), load.force.y(), 0.0, 0.0, 0.0,
+      load.torque / config().task.torque_scale;
+  if (kappa_out) *kappa_out = kappa;
+  return o;
+}
+
+Eigen::VectorXd WireEnv::reset(uint64_t) {
+  state_ = initial_;
+  steps_ = 0;
+  return_ = 0;
+  chain_->sync(state_, 0.0);
+  std::vector<double> kappa;
+  obs_ = observe(&kappa);
+  distance_ = curvature_distance(kappa, goal_);
+  return obs_;
+}
+
+void WireEnv::restore(const Snapshot& s) {
+  state_ = s.wire;
+  steps_ = s.steps;
+  return_ = s.episode_return;
+  obs_ = s.observation;
+  distance_ = s.distance;
+  chain_->sync(state_, 0.0);
+}
+
+StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  if (action.size() != 1) throw std::invalid_argument("the wire takes one action value");
+  if (!std::isfinite(action[0])) throw std::invalid_argument("action is not finite");
+  const double a = std::clamp(action[0], -1.0, 1.0);
+  const Config& c = config();
+  StepResult r;
+  const WireState before = state_;
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  for (int k = 0; k < c.sim.action_repeat && !state_.blown_up; ++k) {
+    const SolveStats st = solver_.step(state_, a * c.gripper.max_speed);
+    r.info.solver_iterations = st.iterations;
+  }
+  const auto t1 = clock::now();
+  timing_.solver_s += std::chrono::duration<double>(t1 - t0).count();
+  ++steps_;
+  if (state_.blown_up) {
+    // keep the last valid state; the episode ends as truncated with the flag set
+    state_ = before;
+    state_.blown_up = true;
+    r.info.blowup = true;
+    r.truncated = true;
+    r.reward = -c.task.reward_clip;
+  } else {
+    std::vector<double> kappa;
+    obs_ = observe(&kappa);
+    distance_ = curvature_distance(kappa, goal_);
+    r.reward = shape_reward(distance_, a, c.task);
+    r.truncated = steps_ >= c.task.episode_steps;
+    const auto t2 = clock::now();
+    chain_->sync(state_, a * c.gripper.max_speed);
+    timing_.box2d_s += std::chrono::duration<double>(clock::now() - t2).count();
+  }
+  return_ += r.reward;
+  r.observation = obs_;
+  r.info.distance = distance_;
+  r.info.gripper_position = state_.x[2 * model().n];
+  r.info.max_plastic_rotation = WireSolver::max_plastic_rotation(state_);
+  r.info.motor_force = state_.motor_force;
+  return r;
+}
+
+} // namespace ductile

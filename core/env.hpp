@@ -1,0 +1,123 @@
+// ductile — the shape-control task (section III-C of the seed paper) in the usual RL shape.
+//
+//   observation  s = [kappa * curvature_scale, F (N), tau / torque_scale]   (n_kappa + 3 + 3)
+//   action       a in [-1, 1], the grip's target speed a * gripper.max_speed
+//   reward       eq. (5): -L if L >= threshold, else r_max - |a|, clipped to +/- reward_clip
+//   L            || kappa - kappa_goal ||, in the observed (scaled) units
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/box2d_chain.hpp"
+#include "core/config.hpp"
+#include "core/wire.hpp"
+
+namespace ductile {
+
+/// Per-step diagnostics.
+struct StepInfo {
+  double distance = 0;             ///< L, distance to the goal curvature
+  double gripper_position = 0;     ///< m, distance between the grips along the axis
+  double max_plastic_rotation = 0; ///< rad, largest |rest angle|
+  double motor_force = 0;          ///< N, force of the motor on the grip
+  bool blowup = false;             ///< the simulation diverged (the episode is truncated)
+  int solver_iterations = 0;       ///< Newton iterations of the last substep
+};
+
+/// Result of one control step.
+struct StepResult {
+  Eigen::VectorXd observation;
+  double reward = 0;
+  bool terminated = false; ///< the MDP ended (never, for the wire: infinite horizon)
+  bool truncated = false;  ///< the time limit was reached or the simulation blew up
+  StepInfo info;
+};
+
+/// Common interface of every environment (the wire, pendulum, test tasks).
+class Env {
+public:
+  virtual ~Env() = default;
+  virtual int observation_size() const = 0;
+  virtual int action_size() const = 0;
+  virtual Eigen::VectorXd reset(uint64_t seed) = 0;
+  virtual StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) = 0;
+  /// True if reset() ignores the seed and step() is deterministic.
+  virtual bool deterministic() const = 0;
+  virtual std::string name() const = 0;
+};
+
+/// Reward of eq. (5) of the seed paper.
+double shape_reward(double distance, double action, const TaskDef& task);
+
+/// L2 distance between two curvature vectors of the same length.
+double curvature_distance(const std::vector<double>& a, const std::vector<double>& b);
+
+/// Positions of the tracked points: `count` points equally spaced in arc length (count x 2).
+Eigen::MatrixXd tracked_points(const WireModel& m, const WireState& s, int count);
+/// Observed curvature (scaled, signed or not) of the tracked points.
+std::vector<double> observed_curvature(const WireModel& m, const WireState& s);
+
+/// The elastoplastic wire shape-control environment.
+class WireEnv final : public Env {
+public:
+  /// Throws ConfigError for a bad configuration or std::invalid_argument for a goal whose size
+  /// does not match task.tracked_points.
+  WireEnv(const Config& cfg, std::vector<double> goal_curvature);
+
+  int observation_size() const override { return n_kappa_ + 6; }
+  int action_size() const override { return 1; }
+  Eigen::VectorXd reset(uint64_t seed) override;
+  StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) override;
+  bool deterministic() const override { return true; }
+  std::string name() const override { return "wire"; }
+
+  /// Exact copy of everything that changes during an episode.
+  struct Snapshot {
+    WireState wire;
+    int steps = 0;
+    double episode_return = 0;
+    Eigen::VectorXd observation;
+    double distance = 0;
+  };
+  Snapshot snapshot() const { return {state_, steps_, return_, obs_, distance_}; }
+  void restore(const Snapshot& s);
+
+  const WireModel& model() const { return solver_.model(); }
+  const WireState& state() const { return state_; }
+  const WireSolver& solver() const { return solver_; }
+  const Config& config() const { return solver_.model().cfg; }
+  const std::vector<double>& goal() const { return goal_; }
+  void set_goal(std::vector<double> goal);
+  const Eigen::VectorXd& observation() const { return obs_; }
+  int steps() const { return steps_; }
+  double episode_return() const { return return_; }
+  double distance() const { return distance_; }
+  /// The Box2D revolute-joint chain, synchronised after every control step.
+  Box2DChain& chain() { return *chain_; }
+
+  /// Wall time spent in the wire solver and in Box2D since construction (for benchmarks).
+  struct Timing {
+    double solver_s = 0, box2d_s = 0;
+  };
+  const Timing& timing() const { return timing_; }
+
+private:
+  Eigen::VectorXd observe(std::vector<double>* kappa_out) const;
+
+  WireSolver solver_;
+  WireState initial_, state_;
+  std::vector<double> goal_;
+  int n_kappa_ = 0;
+  int steps_ = 0;
+  double return_ = 0;
+  double distance_ = 0;
+  Eigen::VectorXd obs_;
+  std::unique_ptr<Box2DChain> chain_;
+  Timing timing_;
+};
+
+} // namespace ductile

@@ -1,0 +1,49 @@
+// ductile — goal shapes: drive the grip along a sinusoid so that the wire yields, keep the shape.
+//
+// The grip's target position is x(t) = L - A sin(2 pi t / P) for 0 <= t <= D (inwards first);
+// each control step commands the speed that reaches the next target, clipped to [-1, 1]. The goal
+// is the curvature of the wire after the last step. Goal files are JSON (docs/formats.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/config.hpp"
+
+namespace ductile {
+
+/// Parameters of the sinusoidal grip trajectory.
+struct SineSpec {
+  double amplitude = 0.02; ///< m, A
+  double period = 8.0;     ///< s, P
+  double duration = 3.0;   ///< s, D (rounded to whole control steps)
+};
+
+/// A goal shape and how it was made.
+struct Goal {
+  std::vector<double> curvature; ///< observed curvature of the tracked points (task units)
+  Eigen::MatrixXd points;        ///< m, tracked points of the goal shape (tracked_points x 2)
+  Eigen::MatrixXd wire;          ///< m, all nodes of the goal shape ((n + 1) x 2)
+  SineSpec sine;
+  std::vector<double> actions; ///< the control actions that produced it
+  Config config;               ///< the configuration it was made with
+};
+
+/// Parses "A,P,D". Throws InputError.
+SineSpec parse_sine(const std::string& text);
+/// Control steps of a sine trajectory.
+int sine_steps(const Config& cfg, const SineSpec& s);
+/// Action at control step `k` given the grip's current position (m); 0 after the duration.
+double sine_action(const Config& cfg, const SineSpec& s, int k, double gripper_position);
+/// Simulates the trajectory from the straight wire and returns the resulting goal.
+/// Throws std::runtime_error if the simulation blows up.
+Goal make_sine_goal(const Config& cfg, const SineSpec& s);
+
+/// Writes a goal file atomically.
+void save_goal(const Goal& g, const std::string& path);
+/// Reads a goal file; refuses (InputError) a malformed file or one made with a configuration that
+/// differs from `current` in anything that changes the shape, naming the differing keys.
+Goal load_goal(const std::string& path, const Config& current);
+
+} // namespace ductile

@@ -1,0 +1,114 @@
+#include "core/io.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+namespace ductile {
+
+std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename temporary file (" + why + ")");
+  }
+}
+
+void ensure_output_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (dir.empty()) throw InputError("output directory is empty");
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(dir + ": exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create output directory (" + ec.message() + ")");
+  if (::access(dir.c_str(), W_OK) != 0) throw InputError(dir + ": output directory is not writable");
+}
+
+Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols) {
+  const std::string text = read_text_file(path);
+  std::istringstream in(text);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int lineno = 0, cols = -1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    std::vector<double> row;
+    std::stringstream ls(line);
+    std::string cell;
+    bool numeric = true;
+    while (std::getline(ls, cell, ',')) {
+      const auto b = cell.find_first_not_of(" \t");
+      const auto e = cell.find_last_not_of(" \t");
+      cell = b == std::string::npos ? "" : cell.substr(b, e - b + 1);
+      char* end = nullptr;
+      errno = 0;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end != cell.c_str() + cell.size()) {
+        numeric = false;
+        break;
+      }
+      if (!std::isfinite(v))
+        throw InputError(path + ":" + std::to_string(lineno) + ": non-finite value '" + cell + "'");
+      row.push_back(v);
+    }
+    if (!numeric) {
+      if (rows.empty() && cols < 0) { // a header line
+        cols = 0;
+        continue;
+      }
+      throw InputError(path + ":" + std::to_string(lineno) + ": not a number: '" + cell + "'");
+    }
+    if (static_cast<int>(row.size()) < min_cols || static_cast<int>(row.size()) > max_cols)
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected " +
+                       (min_cols == max_cols ? std::to_string(min_cols)
+                                             : std::to_string(min_cols) + " to " + std::to_string(max_cols)) +
+                       " columns, got " + std::to_string(row.size()));
+    if (!rows.empty() && row.size() != rows.front().size())
+      throw InputError(path + ":" + std::to_string(lineno) + ": row has " +
+                       std::to_string(row.size()) + " columns, earlier rows have " +
+                       std::to_string(rows.front().size()));
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(path + ": no data rows");
+  Eigen::MatrixXd m(rows.size(), rows.front().size());
+  for (size_t r = 0; r < rows.size(); ++r)
+    for (size_t c = 0; c < rows[r].size(); ++c) m(r, c) = rows[r][c];
+  return m;
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+} // namespace ductile

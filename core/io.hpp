@@ -1,0 +1,31 @@
+// ductile — small file helpers: atomic writes and numeric CSV.
+#pragma once
+
+#include <Eigen/Core>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ductile {
+
+/// Bad input file or argument: the message names the file, line and what is wrong (exit code 2).
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads a whole file. Throws InputError if it cannot be read.
+std::string read_text_file(const std::string& path);
+/// Writes `content` to `path` through a temporary file and a rename, so that readers never see a
+/// partial file. Throws std::runtime_error on failure (nothing is left behind).
+void write_file_atomic(const std::string& path, const std::string& content);
+/// Creates a directory (and parents) if needed and checks it is writable. Throws InputError.
+void ensure_output_dir(const std::string& dir);
+
+/// Parses a numeric CSV: an optional header line, then rows of `min_cols` .. `max_cols` finite
+/// numbers. Throws InputError naming the file and line.
+Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols);
+
+/// Formats a double with enough digits to round-trip.
+std::string num(double v);
+
+} // namespace ductile

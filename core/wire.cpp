@@ -1,0 +1,460 @@
+#include "core/wire.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ductile {
+namespace {
+
+using Eigen::Matrix2d;
+using Eigen::Vector2d;
+
+constexpr int kBand = 5;             // node i couples with i +/- 2: 2 * 2 + 1 scalar offsets
+constexpr double kMotorSmoothing = 1e-7; // m, width of the Huber kink of the motor potential
+constexpr double kMaxStretch = 0.05; // relative segment stretch treated as a blow-up
+constexpr double kStepTolerance = 1e-12; // m, Newton step at which a substep has converged
+
+// angle phi(v) = atan2(v_y, v_x): gradient and Hessian with respect to v
+inline void phi_derivatives(const Vector2d& v, Vector2d& g, Matrix2d& H) {
+  const double q = v.squaredNorm();
+  const double q2 = q * q;
+  g = Vector2d(-v.y(), v.x()) / q;
+  const double hxy = 2.0 * v.x() * v.y() / q2;
+  const double hd = (v.y() * v.y() - v.x() * v.x()) / q2;
+  H << hxy, hd, hd, -hxy;
+}
+
+inline double signed_angle(const Vector2d& a, const Vector2d& b) {
+  return std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+}
+
+inline Vector2d node(const Eigen::VectorXd& x, int i) { return Vector2d(x[2 * i], x[2 * i + 1]); }
+
+// adds t g g^T + m Htheta for a term whose angle depends on `k` consecutive nodes
+template <int K>
+void add_angle_term(BandMatrix& H, int start_dof, double t, double m,
+                    const Eigen::Matrix<double, 2 * K, 1>& g,
+                    const Eigen::Matrix<double, 2 * K, 2 * K>& Ht) {
+  Eigen::Matrix<double, 2 * K, 2 * K, Eigen::RowMajor> blk = t * g * g.transpose() + m * Ht;
+  H.add_block(start_dof, 2 * K, blk.data());
+}
+
+// Huber function of the motor: F_max |s| smoothed over |s| < eps
+inline double huber(double s, double eps) {
+  const double a = std::abs(s);
+  return a > eps ? a - 0.5 * eps : 0.5 * s * s / eps;
+}
+inline double huber_d1(double s, double eps) { return std::clamp(s / eps, -1.0, 1.0); }
+inline double huber_d2(double s, double eps) { return std::abs(s) > eps ? 0.0 : 1.0 / eps; }
+
+} // namespace
+
+WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
+  validate(cfg);
+  WireModel m;
+  m.cfg = cfg;
+  m.scene = scene;
+  m.n = static_cast<int>(std::lround(cfg.wire.length * cfg.wire.segments_per_metre));
+  m.l = cfg.wire.length / m.n;
+  const Section sec = round_section(cfg.wire.radius);
+  m.k_axial = cfg.material.youngs_modulus * sec.area / m.l;
+  const double seg_mass = cfg.material.density * sec.area * m.l;
+  m.mass.assign(m.n + 1, seg_mass);
+  m.mass.front() = m.mass.back() = 0.5 * seg_mass;
+  m.inner = wire_joint(cfg, m.l);
+  const double ka = scene.grip_a_stiffness < 0 ? cfg.grip.stiffness : scene.grip_a_stiffness;
+  const double kb = scene.grip_b_stiffness < 0 ? cfg.grip.stiffness : scene.grip_b_stiffness;
+  m.grip_a = grip_joint(cfg, m.l, ka);
+  m.grip_b = grip_joint(cfg, m.l, kb);
+  m.has_joint_a = ka > 0;
+  m.has_joint_b = scene.end_mode != EndMode::Free && kb > 0;
+  return m;
+}
+
+WireSolver::WireSolver(const WireModel& model) : m_(model) {
+  const int N = m_.num_dofs();
+  pred_.setZero(N);
+  theta0_.setZero(m_.n + 1);
+  g_.setZero(N);
+  dx_.setZero(N);
+  trial_.setZero(N);
+  H_.resize(N, kBand);
+  Hbase_.resize(N, kBand);
+  fixed_.assign(N, 0);
+}
+
+WireState WireSolver::initial_state() const {
+  WireState s;
+  const int N = m_.num_dofs();
+  s.x.setZero(N);
+  s.v.setZero(N);
+  for (int i = 0; i <= m_.n; ++i) s.x[2 * i] = i * m_.l;
+  s.plastic.assign(m_.n + 1, JointPlastic{});
+  // settle under gravity: the wire's inertia is negligible, so a few long substeps reach rest
+  WireSolver settle(*this);
+  for (int k = 0; k < 3; ++k)
+    settle.substep(s, m_.cfg.sim.dt, m_.scene.end_mode == EndMode::Kinematic ? m_.cfg.wire.length : 0.0);
+  s.v.setZero();
+  s.time = 0;
+  s.substeps = 0;
+  return s;
+}
+
+double WireSolver::joint_angle(const WireState& s, int j) const {
+  const int n = m_.n;
+  if (j == 0) return std::atan2(s.x[3] - s.x[1], s.x[2] - s.x[0]);
+  if (j == n) return -std::atan2(s.x[2 * n + 1] - s.x[2 * n - 1], s.x[2 * n] - s.x[2 * n - 2]);
+  return signed_angle(node(s.x, j) - node(s.x, j - 1), node(s.x, j + 1) - node(s.x, j));
+}
+
+double WireSolver::joint_moment(const WireState& s, int j) const {
+  if ((j == 0 && !m_.has_joint_a) || (j == m_.n && !m_.has_joint_b)) return 0.0;
+  return m_.law(j).k * (joint_angle(s, j) - s.plastic[j].rest);
+}
+
+double WireSolver::max_plastic_rotation(const WireState& s) {
+  double r = 0;
+  for (const auto& p : s.plastic) r = std::max(r, std::abs(p.rest));
+  return r;
+}
+
+// energy of the incremental potential at x; with `hessian`, also fills g_ and H_ (fixed dofs
+// pinned) and the sensor values
+double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
+  const int n = m_.n;
+  const int N = m_.num_dofs();
+  const double h = h_, h2 = h * h;
+  const Config& c = m_.cfg;
+  const bool gripped = m_.scene.end_mode != EndMode::Free;
+  const double grav = m_.scene.gravity ? c.sim.gravity : 0.0;
+  double E = 0;
+  if (hessian) {
+    g_.setZero();
+    H_.set_zero();
+  }
+
+  // inertia and weight
+  for (int i = 0; i <= n; ++i) {
+    double mi = m_.mass[i] * c.sim.inertia_scale;
+    for (int a = 0; a < 2; ++a) {
+      const int d = 2 * i + a;
+      double md = mi;
+      if (d == 2 * n && gripped) md += c.gripper.mass;
+      const double r = x[d] - pred_[d];
+      E += 0.5 * md / h2 * r * r;
+      if (hessian) {
+        g_[d] += md / h2 * r;
+        H_.at(d, d) += md / h2;
+      }
+    }
+    E += m_.mass[i] * grav * x[2 * i + 1];
+    if (hessian) g_[2 * i + 1] += m_.mass[i] * grav;
+  }
+
+  // segment length (axial stiffness of the wire)
+  for (int sidx = 0; sidx < n; ++sidx) {
+    const Vector2d e = node(x, sidx + 1) - node(x, sidx);
+    const double L = e.norm();
+    const double dl = L - m_.l;
+    E += 0.5 * m_.k_axial * dl * dl;
+    if (hessian) {
+      const Vector2d u = e / L;
+      const Vector2d f = m_.k_axial * dl * u;
+      g_.segment<2>(2 * sidx) -= f;
+      g_.segment<2>(2 * sidx + 2) += f;
+      const Matrix2d K = m_.k_axial * (u * u.transpose() +
+                                       (1.0 - m_.l / L) * (Matrix2d::Identity() - u * u.transpose()));
+      Eigen::Matrix<double, 4, 4, Eigen::RowMajor> blk;
+      blk << K, -K, -K, K;
+      H_.add_block(2 * sidx, 4, blk.data());
+    }
+  }
+
+  // elastoplastic joints with Kelvin-Voigt damping
+  auto joint_energy = [&](int j, double theta, double& moment, double& tangent) {
+    const JointLaw& law = m_.law(j);
+    const JointResponse r = evaluate_joint(law, s0_->plastic[j], theta);
+    const double dth = theta - theta0_[j];
+    moment = r.moment + law.c / h * dth;
+    tangent = r.tangent + law.c / h;
+    return r.energy + 0.5 * law.c / h * dth * dth;
+  };
+  Vector2d ga, gb;
+  Matrix2d Ha, Hb;
+  for (int j = 1; j < n; ++j) {
+    const Vector2d a = node(x, j) - node(x, j - 1);
+    const Vector2d b = node(x, j + 1) - node(x, j);
+    const double theta = signed_angle(a, b);
+    double mom, tan;
+    E += joint_energy(j, theta, mom, tan);
+    if (!hessian) continue;
+    phi_derivatives(a, ga, Ha);
+    phi_derivatives(b, gb, Hb);
+    Eigen::Matrix<double, 6, 1> g;
+    g << ga, -ga - gb, gb;
+    Eigen::Matrix<double, 6, 6> Ht = Eigen::Matrix<double, 6, 6>::Zero();
+    Ht.block<2, 2>(0, 0) = -Ha;
+    Ht.block<2, 2>(0, 2) = Ha;
+    Ht.block<2, 2>(2, 0) = Ha;
+    Ht.block<2, 2>(2, 2) = -Ha + Hb;
+    Ht.block<2, 2>(2, 4) = -Hb;
+    Ht.block<2, 2>(4, 2) = -Hb;
+    Ht.block<2, 2>(4, 4) = Hb;
+    g_.segment<6>(2 * (j - 1)) += mom * g;
+    add_angle_term<3>(H_, 2 * (j - 1), tan, mom, g, Ht);
+  }
+  // grip joints: angle between the grip's axis (+x) and the end segment
+  auto grip_term = [&](int j, int first_node, double sign) {
+    const Vector2d e = node(x, first_node + 1) - node(x, first_node);
+    const double theta = sign * std::atan2(e.y(), e.x());
+    double mom, tan;
+    E += joint_energy(j, theta, mom, tan);
+    if (!hessian) return;
+    phi_derivatives(e, ga, Ha);
+    Eigen::Matrix<double, 4, 1> g;
+    g << -sign * ga, sign * ga;
+    Eigen::Matrix<double, 4, 4> Ht;
+    Ht << sign * Ha, -sign * Ha, -sign * Ha, sign * Ha;
+    g_.segment<4>(2 * first_node) += mom * g;
+    add_angle_term<2>(H_, 2 * first_node, tan, mom, g, Ht);
+  };
+  if (m_.has_joint_a) grip_term(0, 0, 1.0);
+  if (m_.has_joint_b) grip_term(n, n - 1, -1.0);
+
+  // motor: dissipation potential of a velocity servo with saturated force
+  if (m_.scene.end_mode == EndMode::Motor) {
+    const int d = 2 * n;
+    const double s = x[d] - motor_x0_ - h * command_;
+    const double F = c.gripper.max_force;
+    E += F * huber(s, kMotorSmoothing);
+    if (hessian) {
+      g_[d] += F * huber_d1(s, kMotorSmoothing);
+      H_.at(d, d) += F * huber_d2(s, kMotorSmoothing);
+    }
+  }
+  // point load on a free end
+  if (m_.scene.end_mode == EndMode::Free) {
+    E -= m_.scene.tip_load.dot(node(x, n));
+    if (hessian) g_.segment<2>(2 * n) -= m_.scene.tip_load;
+  }
+
+  if (hessian)
+    for (int d = 0; d < N; ++d)
+      if (fixed_[d]) {
+        g_[d] = 0.0;
+        H_.pin(d);
+      }
+  return E;
+}
+
+SolveStats WireSolver::substep(WireState& s, double h, double command) {
+  return solve_adaptive(s, h, command, 0);
+}
+
+// a substep that does not converge is retried as two half substeps (e.g. through a buckling
+// bifurcation); only a failure at the finest level is a blow-up
+SolveStats WireSolver::solve_adaptive(WireState& s, double h, double command, int depth) {
+  constexpr int kMaxDepth = 8;
+  const WireState start = s;
+  SolveStats st = solve_once(s, h, command, depth == kMaxDepth);
+  if (st.converged || s.blown_up || depth == kMaxDepth) return st;
+  s = start;
+  const bool kin = m_.scene.end_mode == EndMode::Kinematic;
+  const double mid = kin ? 0.5 * (s.x[2 * m_.n] + command) : command;
+  SolveStats a = solve_adaptive(s, 0.5 * h, mid, depth + 1);
+  if (s.blown_up) return a;
+  SolveStats b = solve_adaptive(s, 0.5 * h, command, depth + 1);
+  b.iterations += a.iterations + st.iterations;
+  return b;
+}
+
+SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool last_try) {
+  SolveStats st;
+  if (s.blown_up) return st;
+  const int n = m_.n;
+  const int N = m_.num_dofs();
+  const Config& c = m_.cfg;
+  const EndMode mode = m_.scene.end_mode;
+  const int gx = 2 * n; // dof of the moving grip along its axis
+  h_ = h;
+  command_ = command;
+  s0_ = &s;
+  motor_x0_ = s.x[gx];
+  for (int j = 0; j <= n; ++j) theta0_[j] = joint_angle(s, j);
+  pred_ = s.x + h * s.v;
+
+  // fixed degrees of freedom and the starting guess
+  std::fill(fixed_.begin(), fixed_.end(), 0);
+  Eigen::VectorXd x = pred_;
+  fixed_[0] = fixed_[1] = 1;
+  x[0] = s.x[0];
+  x[1] = s.x[1];
+  int limit = s.at_limit;
+  if (mode != EndMode::Free) {
+    fixed_[gx + 1] = 1;
+    x[gx + 1] = s.x[gx + 1];
+    if (mode == EndMode::Kinematic) {
+      fixed_[gx] = 1;
+      x[gx] = command;
+    } else {
+      x[gx] = pred_[gx]; // the inertial predictor; the motor potential pulls it to the target
+    }
+  }
+  auto apply_limit = [&]() {
+    if (mode != EndMode::Motor) return;
+    if (limit == 0 && x[gx] < c.gripper.travel_min) limit = -1;
+    if (limit == 0 && x[gx] > c.gripper.travel_max) limit = +1;
+    if (limit != 0) {
+      x[gx] = limit < 0 ? c.gripper.travel_min : c.gripper.travel_max;
+      fixed_[gx] = 1;
+    }
+  };
+  apply_limit();
+
+  // Newton's method with a backtracking line search
+  for (st.iterations = 0; st.iterations < c.sim.max_iterations; ++st.iterations) {
+    const bool limit_active = limit != 0;
+    fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
+    if (mode == EndMode::Free) fixed_[gx] = 0;
+    const double E = evaluate(x, true);
+    st.residual = g_.lpNorm<Eigen::Infinity>();
+    if (!std::isfinite(E) || !std::isfinite(st.residual)) break;
+    if (st.residual < c.sim.tolerance) {
+      if (limit_active) {
+        // release the travel limit if the grip would move back into range
+        fixed_[gx] = 0;
+        evaluate(x, true);
+        const double g_axis = g_[gx];
+        if ((limit < 0 && g_axis > 0) || (limit > 0 && g_axis < 0)) {
+          limit = 0;
+          continue;
+        }
+        fixed_[gx] = 1;
+      }
+      st.converged = true;
+      break;
+    }
+    // factor, regularising with a diagonal shift when the Hessian is indefinite
+    double shift = 0;
+    Hbase_ = H_;
+    const BandMatrix& Hbase = Hbase_;
+    while (!H_.factorize()) {
+      double dmax = 0;
+      for (int d = 0; d < N; ++d) dmax = std::max(dmax, Hbase.at(d, d));
+      shift = shift == 0 ? 1e-8 * dmax : shift * 10;
+      H_ = Hbase;
+      for (int d = 0; d < N; ++d)
+        if (!fixed_[d]) H_.at(d, d) += shift;
+      if (shift > 1e3 * dmax) break;
+    }
+    dx_ = -g_;
+    H_.solve(dx_.data());
+    for (int d = 0; d < N; ++d)
+      if (fixed_[d]) dx_[d] = 0;
+    const double slope = g_.dot(dx_);
+    double alpha = 1.0;
+    bool accepted = false;
+    if (-slope < 1e-12 * std::max(std::abs(E), 1e-12)) {
+      // the predicted decrease is below the energy's rounding: take the full Newton step
+      trial_ = x + dx_;
+      accepted = trial_.allFinite();
+    }
+    for (int ls = 0; ls < 30 && !accepted; ++ls) {
+      trial_ = x + alpha * dx_;
+      const double Et = evaluate(trial_, false);
+      if (std::isfinite(Et) && Et <= E + 1e-4 * alpha * slope + 1e-14 * std::abs(E)) {
+        accepted = true;
+        // along a direction of negative curvature (shifted Hessian), extend the step while the
+        // energy keeps falling: this is how the straight wire leaves its buckling saddle quickly
+        double Ebest = Et;
+        for (int ex = 0; shift > 0 && alpha == 1.0 && ex < 12; ++ex) {
+          dx_ *= 2.0;
+          trial_ = x + dx_;
+          const double Ee = evaluate(trial_, false);
+          if (!(Ee < Ebest)) {
+            dx_ *= 0.5;
+            trial_ = x + dx_;
+            break;
+          }
+          Ebest = Ee;
+        }
+        break;
+      }
+      alpha *= 0.5;
+    }
+    if (!accepted) break; // no further decrease possible at this precision
+    x = trial_;
+    apply_limit();
+    // a full Newton step below a picometre: converged to the precision of the coordinates
+    if (alpha == 1.0 && dx_.lpNorm<Eigen::Infinity>() < kStepTolerance && st.residual < 1e-4) {
+      st.converged = true;
+      ++st.iterations;
+      break;
+    }
+  }
+  // a stalled line search at a tiny residual is convergence at machine precision
+  if (!st.converged && std::isfinite(st.residual) && st.residual < 1e3 * c.sim.tolerance)
+    st.converged = true;
+
+  bool ok = x.allFinite() && std::isfinite(st.residual) && st.residual < 1e-3;
+  for (int sidx = 0; ok && sidx < n; ++sidx) {
+    const double L = (node(x, sidx + 1) - node(x, sidx)).norm();
+    ok = std::abs(L / m_.l - 1.0) < kMaxStretch;
+  }
+  if (!ok || !st.converged) {
+    st.converged = false;
+    if (last_try) s.blown_up = true; // otherwise the caller retries with smaller substeps
+    return st;
+  }
+  s.v = (x - s.x) / h;
+  s.x.swap(x);
+  // commit plastic flow at the converged angles
+  for (int j = 0; j <= n; ++j) {
+    if ((j == 0 && !m_.has_joint_a) || (j == n && !m_.has_joint_b)) continue;
+    commit_joint(m_.law(j), s.plastic[j], joint_angle(s, j));
+  }
+  if (mode == EndMode::Motor) {
+    const double slip = s.x[gx] - motor_x0_ - h * command;
+    s.motor_force = -c.gripper.max_force * huber_d1(slip, kMotorSmoothing);
+  }
+  s.at_limit = limit;
+  s.time += h;
+  ++s.substeps;
+  return st;
+}
+
+SolveStats WireSolver::step(WireState& s, double command) {
+  SolveStats st;
+  const int k = m_.cfg.sim.substeps;
+  const double h = m_.cfg.sim.dt / k;
+  for (int i = 0; i < k && !s.blown_up; ++i) st = substep(s, h, command);
+  return st;
+}
+
+GripLoad WireSolver::grip_load(const WireState& s) const {
+  GripLoad out;
+  const int n = m_.n;
+  // segment n-1 pulls on node n
+  const Vector2d e = node(s.x, n) - node(s.x, n - 1);
+  const double L = e.norm();
+  Vector2d f_node = -m_.k_axial * (L - m_.l) * e / L; // force of the wire on node n
+  // bending moments of joints n-1 and n act on node n through the angle gradients
+  Vector2d ga, gb;
+  Matrix2d Ha, Hb;
+  if (n >= 2) {
+    phi_derivatives(e, gb, Hb);
+    f_node -= joint_moment(s, n - 1) * gb; // d theta_{n-1} / d p_n = g_phi(b)
+  }
+  if (m_.has_joint_b) {
+    phi_derivatives(e, ga, Ha);
+    f_node -= joint_moment(s, n) * (-ga); // theta_n = -phi(e)
+    out.torque = -joint_moment(s, n);
+  }
+  out.force = f_node;
+  out.motor_force = m_.scene.end_mode == EndMode::Motor ? s.motor_force : -f_node.x();
+  return out;
+}
+
+} // namespace ductile

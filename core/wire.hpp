@@ -1,0 +1,130 @@
+// ductile — the elastoplastic wire: model (immutable), state (mutable) and the implicit solver.
+//
+// The wire is a chain of n rigid segments between nodes p_0 .. p_n in the vertical x-y plane
+// (gravity along -y). Node p_0 is held by the fixed grip at the origin, node p_n by the moving
+// grip, which slides on the x axis. Each substep minimises the backward-Euler incremental
+// potential over all node positions (see docs/physics.md):
+//
+//   Pi(x) = sum_i m_i / (2 h^2) |p_i - p_i^pred|^2 + sum_i m_i g y_i           inertia, weight
+//         + sum_s k_a / 2 (|e_s| - l)^2                                        segment length
+//         + sum_j psi_j(theta_j) + c_j / (2 h) (theta_j - theta_j^0)^2          material, eq. above
+//         + F_max rho(x_n - x_n^0 - h v_target) + m_g / (2 h^2) (x_n - x_n^pred)^2   motor
+//
+// by Newton's method on a banded Hessian with a line search; the motor's dissipation potential
+// rho is a Huber function, which reproduces a velocity servo whose force saturates at F_max.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "core/banded.hpp"
+#include "core/config.hpp"
+#include "core/material.hpp"
+
+namespace ductile {
+
+/// How the moving end of the wire is held.
+enum class EndMode {
+  Motor,     ///< gripped; the grip slides on the x axis, driven by the velocity motor
+  Kinematic, ///< gripped; the grip's x position is prescribed (verification, goal replay)
+  Free,      ///< not held; an optional point load acts on the end (cantilever checks)
+};
+
+/// Boundary conditions of a scene built on a configuration.
+struct WireScene {
+  EndMode end_mode = EndMode::Motor;
+  double grip_a_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  double grip_b_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  bool gravity = true;                   ///< apply sim.gravity
+  Eigen::Vector2d tip_load{0.0, 0.0};    ///< N, point load on the free end
+};
+
+/// Immutable description of one wire built from a Config and a scene.
+struct WireModel {
+  Config cfg;
+  WireScene scene;
+  int n = 0;                  ///< number of segments
+  double l = 0;               ///< m, segment length
+  double k_axial = 0;         ///< N/m, E A / l of one segment
+  std::vector<double> mass;   ///< kg, lumped mass per node (n + 1)
+  JointLaw inner;             ///< law of inner joints 1 .. n-1
+  JointLaw grip_a, grip_b;    ///< laws of the grip joints 0 and n
+  bool has_joint_a = true, has_joint_b = true;
+
+  /// Builds the model. Throws ConfigError for an invalid configuration.
+  static WireModel build(const Config& cfg, const WireScene& scene = {});
+  int num_nodes() const { return n + 1; }
+  int num_dofs() const { return 2 * (n + 1); }
+  const JointLaw& law(int j) const { return j == 0 ? grip_a : (j == n ? grip_b : inner); }
+};
+
+/// Everything that changes during a simulation. Copying it is an exact snapshot.
+struct WireState {
+  Eigen::VectorXd x;                 ///< m, node positions (x0, y0, x1, y1, ...), 2 (n + 1)
+  Eigen::VectorXd v;                 ///< m/s, node velocities, same layout
+  std::vector<JointPlastic> plastic; ///< plastic state per joint (0 .. n; 0 and n are the grips)
+  double time = 0;                   ///< s
+  int64_t substeps = 0;              ///< substeps taken
+  int at_limit = 0;                  ///< -1 / +1 if the grip rests on its lower / upper travel limit
+  double motor_force = 0;            ///< N, force of the motor on the grip in the last substep
+  bool blown_up = false;             ///< a substep diverged; the state is no longer valid
+};
+
+/// Diagnostics of the last substep.
+struct SolveStats {
+  int iterations = 0;
+  double residual = 0; ///< N, max norm of the free force residual at exit
+  bool converged = false;
+};
+
+/// Forces the wire exerts on the moving grip.
+struct GripLoad {
+  Eigen::Vector2d force{0, 0}; ///< N, in the plane
+  double torque = 0;           ///< N m, about the z axis
+  double motor_force = 0;      ///< N, force the motor (or the prescription) applies along x
+};
+
+/// The solver. Holds scratch memory only; all state is in WireState.
+class WireSolver {
+public:
+  explicit WireSolver(const WireModel& model);
+  const WireModel& model() const { return m_; }
+
+  /// The straight wire at rest between the grips.
+  WireState initial_state() const;
+
+  /// Advances one substep of h seconds. `command` is the motor's target speed (m/s) in Motor
+  /// mode or the grip's target x position (m) in Kinematic mode; ignored when Free.
+  SolveStats substep(WireState& s, double h, double command);
+
+  /// Advances one simulation step (sim.dt) in sim.substeps substeps.
+  SolveStats step(WireState& s, double command);
+
+  /// Joint angle theta_j (rad), j = 0 .. n (0 and n are the grips).
+  double joint_angle(const WireState& s, int j) const;
+  /// Bending moment carried by joint j (N m), elastic part only.
+  double joint_moment(const WireState& s, int j) const;
+  /// Load of the wire on the moving grip at the state's current positions.
+  GripLoad grip_load(const WireState& s) const;
+  /// Maximum |rest angle| over all joints (rad).
+  static double max_plastic_rotation(const WireState& s);
+
+private:
+  double evaluate(const Eigen::VectorXd& x, bool hessian);
+  SolveStats solve_adaptive(WireState& s, double h, double command, int depth);
+  SolveStats solve_once(WireState& s, double h, double command, bool last_try);
+  bool dof_fixed(int d) const { return fixed_[d] != 0; }
+
+  WireModel m_;
+  // per-substep context
+  double h_ = 0, command_ = 0, motor_x0_ = 0;
+  const WireState* s0_ = nullptr;
+  Eigen::VectorXd pred_, theta0_;
+  std::vector<char> fixed_;
+  // scratch
+  Eigen::VectorXd g_, dx_, trial_;
+  BandMatrix H_, Hbase_;
+};
+
+} // namespace ductile
