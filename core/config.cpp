@@ -1,5 +1,6 @@
 #include "core/config.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -58,11 +59,11 @@ const char* type_name(const double&) { return "float"; }
 const char* type_name(const int&) { return "integer"; }
 const char* type_name(const bool&) { return "boolean"; }
 
+// shortest text that reads back to the same double
 std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 std::string range_text(double lo, double hi) { return "[" + fmt(lo) + ", " + fmt(hi) + "]"; }

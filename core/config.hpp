@@ -23,7 +23,7 @@ struct MaterialDef {
   double yield_stress = 35e6;     ///< Pa, annealed 1100-O aluminium
   double hardening_modulus = 0.0; ///< Pa, linear plastic hardening H (0: perfect plasticity)
   double density = 2700.0;        ///< kg/m^3
-  double damping = 1e-3;          ///< s, Kelvin-Voigt retardation time of the bending joints
+  double damping = 1e-5;          ///< s, Kelvin-Voigt retardation time of the bending joints
 };
 
 /// Rotational compliance of the two hinge grips.

@@ -249,6 +249,32 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
   return E;
 }
 
+void WireSolver::begin_substep(const WireState& s, double h, double command) {
+  h_ = h;
+  command_ = command;
+  s0_ = &s;
+  motor_x0_ = s.x[2 * m_.n];
+  for (int j = 0; j <= m_.n; ++j) theta0_[j] = joint_angle(s, j);
+  pred_ = s.x + h * s.v;
+}
+
+double WireSolver::incremental_potential(const WireState& s, double h, double command,
+                                         const Eigen::VectorXd& x, Eigen::VectorXd* grad,
+                                         Eigen::MatrixXd* hess) {
+  begin_substep(s, h, command);
+  std::fill(fixed_.begin(), fixed_.end(), 0);
+  const double E = evaluate(x, grad || hess);
+  if (grad) *grad = g_;
+  if (hess) {
+    const int N = m_.num_dofs();
+    hess->setZero(N, N);
+    for (int i = 0; i < N; ++i)
+      for (int j = i; j <= std::min(N - 1, i + H_.bandwidth()); ++j) (*hess)(i, j) = (*hess)(j, i) = H_.at(i, j);
+  }
+  s0_ = nullptr;
+  return E;
+}
+
 SolveStats WireSolver::substep(WireState& s, double h, double command) {
   return solve_adaptive(s, h, command, 0);
 }
@@ -278,12 +304,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   const Config& c = m_.cfg;
   const EndMode mode = m_.scene.end_mode;
   const int gx = 2 * n; // dof of the moving grip along its axis
-  h_ = h;
-  command_ = command;
-  s0_ = &s;
-  motor_x0_ = s.x[gx];
-  for (int j = 0; j <= n; ++j) theta0_[j] = joint_angle(s, j);
-  pred_ = s.x + h * s.v;
+  begin_substep(s, h, command);
 
   // fixed degrees of freedom and the starting guess
   std::fill(fixed_.begin(), fixed_.end(), 0);
@@ -314,6 +335,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   apply_limit();
 
   // Newton's method with a backtracking line search
+  bool small_step = false;
   for (st.iterations = 0; st.iterations < c.sim.max_iterations; ++st.iterations) {
     const bool limit_active = limit != 0;
     fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
@@ -321,14 +343,15 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     const double E = evaluate(x, true);
     st.residual = g_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(E) || !std::isfinite(st.residual)) break;
-    if (st.residual < c.sim.tolerance) {
+    if (st.residual < c.sim.tolerance || small_step) {
       if (limit_active) {
         // release the travel limit if the grip would move back into range
         fixed_[gx] = 0;
         evaluate(x, true);
         const double g_axis = g_[gx];
-        if ((limit < 0 && g_axis > 0) || (limit > 0 && g_axis < 0)) {
+        if ((limit < 0 && g_axis < 0) || (limit > 0 && g_axis > 0)) {
           limit = 0;
+          small_step = false;
           continue;
         }
         fixed_[gx] = 1;
@@ -388,14 +411,10 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     x = trial_;
     apply_limit();
     // a full Newton step below a picometre: converged to the precision of the coordinates
-    if (alpha == 1.0 && dx_.lpNorm<Eigen::Infinity>() < kStepTolerance && st.residual < 1e-4) {
-      st.converged = true;
-      ++st.iterations;
-      break;
-    }
+    small_step = alpha == 1.0 && dx_.lpNorm<Eigen::Infinity>() < kStepTolerance && st.residual < 1e-4;
   }
   // a stalled line search at a tiny residual is convergence at machine precision
-  if (!st.converged && std::isfinite(st.residual) && st.residual < 1e3 * c.sim.tolerance)
+  if (!st.converged && std::isfinite(st.residual) && (small_step || st.residual < 1e3 * c.sim.tolerance))
     st.converged = true;
 
   bool ok = x.allFinite() && std::isfinite(st.residual) && st.residual < 1e-3;

@@ -101,6 +101,11 @@ public:
   /// Advances one simulation step (sim.dt) in sim.substeps substeps.
   SolveStats step(WireState& s, double command);
 
+  /// The incremental potential Pi(x) of a substep from state s (no degrees of freedom fixed),
+  /// with its gradient and Hessian ((2n + 2) x (2n + 2)) if asked. For derivative tests.
+  double incremental_potential(const WireState& s, double h, double command, const Eigen::VectorXd& x,
+                               Eigen::VectorXd* grad = nullptr, Eigen::MatrixXd* hess = nullptr);
+
   /// Joint angle theta_j (rad), j = 0 .. n (0 and n are the grips).
   double joint_angle(const WireState& s, int j) const;
   /// Bending moment carried by joint j (N m), elastic part only.
@@ -111,6 +116,7 @@ public:
   static double max_plastic_rotation(const WireState& s);
 
 private:
+  void begin_substep(const WireState& s, double h, double command);
   double evaluate(const Eigen::VectorXd& x, bool hessian);
   SolveStats solve_adaptive(WireState& s, double h, double command, int depth);
   SolveStats solve_once(WireState& s, double h, double command, bool last_try);

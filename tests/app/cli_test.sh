@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# Command-line tests: every error path gives exit code 2 and one line naming the problem;
+# the main jobs produce their files. Usage: cli_test.sh path/to/ductile source_dir
+set -u
+bin=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+
+# expect CODE PATTERN -- command...: exit code and a stderr line matching PATTERN
+expect() {
+  local code=$1 pattern=$2
+  shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local got=$?
+  if [ "$got" != "$code" ]; then
+    echo "FAIL: '$*' exited $got, expected $code"; cat "$tmp/err"; fails=$((fails + 1)); return
+  fi
+  if [ -n "$pattern" ] && ! grep -qE -- "$pattern" "$tmp/err" "$tmp/out"; then
+    echo "FAIL: '$*' output lacks /$pattern/"; cat "$tmp/err"; fails=$((fails + 1)); return
+  fi
+  if [ "$code" = 2 ] && [ "$(wc -l <"$tmp/err")" != 1 ]; then
+    echo "FAIL: '$*' printed $(wc -l <"$tmp/err") lines on stderr, expected 1"; cat "$tmp/err"; fails=$((fails + 1))
+  fi
+}
+
+# help and usage
+expect 0 "curvature" "$bin" --help
+for sub in curvature goal rollout config verify "bench sim" "bench formulations"; do
+  expect 0 "Usage|Options" "$bin" $sub --help
+done
+expect 2 "" "$bin"
+expect 2 "subcommand|frobnicate" "$bin" frobnicate
+expect 2 "--nope" "$bin" config --nope
+
+# curvature
+printf 'x,y\n0,0\n1,0\n1,1\n' >"$tmp/p.csv"
+expect 0 "" "$bin" curvature "$tmp/p.csv"
+grep -q "^2$" "$tmp/out" || { echo "FAIL: right angle with unit segments should give 2"; fails=$((fails + 1)); }
+printf '0,0,0\n1,0,0\n1,1,0\n' >"$tmp/p3.csv"
+expect 0 "" "$bin" curvature "$tmp/p3.csv"
+printf '0,0\n1,0\n1,-1\n' >"$tmp/cw.csv"
+expect 0 "" "$bin" curvature --signed "$tmp/cw.csv"
+grep -q "^-2$" "$tmp/out" || { echo "FAIL: signed clockwise turn should be -2"; fails=$((fails + 1)); }
+expect 2 "cannot open" "$bin" curvature "$tmp/missing.csv"
+printf '0,0\n1,zz\n2,0\n' >"$tmp/bad.csv"
+expect 2 "bad.csv:2" "$bin" curvature "$tmp/bad.csv"
+printf '0,0\n1,nan\n2,0\n' >"$tmp/nan.csv"
+expect 2 "non-finite" "$bin" curvature "$tmp/nan.csv"
+printf '0,0\n1,0\n' >"$tmp/two.csv"
+expect 2 "at least 3" "$bin" curvature "$tmp/two.csv"
+printf '0,0\n1,0,0\n2,0\n' >"$tmp/ragged.csv"
+expect 2 "columns" "$bin" curvature "$tmp/ragged.csv"
+printf '0,0\n0,0\n2,0\n' >"$tmp/dup.csv"
+expect 2 "coincide" "$bin" curvature "$tmp/dup.csv"
+expect 2 "directory" "$bin" curvature "$tmp"
+
+# configuration
+expect 0 "yield_stress" "$bin" config
+expect 0 "" "$bin" config --set material.yield_stress=50e6
+grep -q "yield_stress = 5e+07" "$tmp/out" || { echo "FAIL: --set not applied"; fails=$((fails + 1)); }
+"$bin" config >"$tmp/c.toml"
+expect 0 "" "$bin" config --config "$tmp/c.toml"
+expect 2 "unknown configuration key 'wire.colour'" "$bin" config --set wire.colour=1
+expect 2 "wire.radius.*out of range" "$bin" config --set wire.radius=-1
+expect 2 "finite" "$bin" config --set material.density=nan
+expect 2 "integer" "$bin" config --set sim.substeps=2.5
+expect 2 "key=value" "$bin" config --set novalue
+printf '[wire]\nlength = "long"\n' >"$tmp/bad.toml"
+expect 2 "wire.length" "$bin" config --config "$tmp/bad.toml"
+printf '[wire\n' >"$tmp/broken.toml"
+expect 2 "broken.toml" "$bin" config --config "$tmp/broken.toml"
+expect 2 "cannot read" "$bin" config --config "$tmp/none.toml"
+
+# goals
+expect 0 "wrote" "$bin" goal --sine 0.02,8,3 --out "$tmp/g.json"
+expect 2 "sine" "$bin" goal --sine 0.02,8 --out "$tmp/g2.json"
+expect 2 "amplitude" "$bin" goal --sine -1,8,3 --out "$tmp/g2.json"
+expect 2 "required" "$bin" goal --sine 0.02,8,3
+[ ! -e "$tmp/g2.json" ] || { echo "FAIL: refused goal left a file"; fails=$((fails + 1)); }
+
+# rollout
+expect 0 "steps" "$bin" rollout --sine 0.02,8,3 --goal "$tmp/g.json" --steps 100 --out "$tmp/r"
+for f in trajectory.csv final_points.csv summary.json; do
+  [ -s "$tmp/r/$f" ] || { echo "FAIL: rollout did not write $f"; fails=$((fails + 1)); }
+done
+[ "$(wc -l <"$tmp/r/trajectory.csv")" = 101 ] || { echo "FAIL: trajectory rows"; fails=$((fails + 1)); }
+head -1 "$tmp/r/trajectory.csv" | grep -q "^step,time,action,gripper_position,F_x" || { echo "FAIL: header"; fails=$((fails + 1)); }
+printf 'action\n-1\n-1\n0.5\n0\n' >"$tmp/a.csv"
+expect 0 "4 steps" "$bin" rollout --actions "$tmp/a.csv" --out "$tmp/ra"
+printf -- '-1\n2\n' >"$tmp/a_range.csv"
+expect 2 "outside \[-1, 1\]" "$bin" rollout --actions "$tmp/a_range.csv" --out "$tmp/rb"
+printf -- '-1\nnan\n' >"$tmp/a_nan.csv"
+expect 2 "non-finite" "$bin" rollout --actions "$tmp/a_nan.csv" --out "$tmp/rb"
+expect 2 "exactly one|excludes" "$bin" rollout --out "$tmp/rb"
+expect 2 "excludes" "$bin" rollout --sine 0.02,8,3 --actions "$tmp/a.csv" --out "$tmp/rb"
+expect 2 "different configuration.*wire.radius" "$bin" rollout --sine 0.02,8,3 --goal "$tmp/g.json" --set wire.radius=5e-4 --out "$tmp/rb"
+expect 2 "cannot open" "$bin" rollout --sine 0.02,8,3 --goal "$tmp/none.json" --out "$tmp/rb"
+printf '{"format": "ductile-goal"' >"$tmp/trunc.json"
+expect 2 "not valid JSON" "$bin" rollout --sine 0.02,8,3 --goal "$tmp/trunc.json" --out "$tmp/rb"
+touch "$tmp/afile"
+expect 2 "not a directory" "$bin" rollout --sine 0.02,8,3 --out "$tmp/afile"
+if [ "$(id -u)" != 0 ]; then
+  mkdir "$tmp/ro" && chmod 500 "$tmp/ro"
+  expect 2 "not writable" "$bin" rollout --sine 0.02,8,3 --out "$tmp/ro"
+fi
+[ ! -e "$tmp/rb" ] || [ -z "$(ls -A "$tmp/rb")" ] || { echo "FAIL: a refused rollout left files"; fails=$((fails + 1)); }
+
+# verify
+expect 0 "PASS" "$bin" verify
+expect 0 '"checks"' "$bin" verify --json
+python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass'] for c in d['checks']) and len(d['checks'])==4" ||
+  { echo "FAIL: verify --json"; fails=$((fails + 1)); }
+expect 0 "PASS" "$bin" verify --set wire.radius=1e-3
+expect 2 "out of range" "$bin" verify --set wire.radius=0
+
+# shipped goals load with the default configuration
+for g in "$src"/assets/goals/*.json; do
+  expect 0 "" "$bin" rollout --actions "$tmp/a.csv" --goal "$g" --out "$tmp/rg"
+done
+
+if [ "$fails" = 0 ]; then echo "cli_test: all passed"; else echo "cli_test: $fails failures"; fi
+[ "$fails" = 0 ]

@@ -1,0 +1,73 @@
+#include "core/config.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace ductile;
+
+namespace {
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+} // namespace
+
+TEST(Config, DefaultsAreValidAndRoundTripThroughToml) {
+  Config c;
+  EXPECT_NO_THROW(validate(c));
+  Config d;
+  d.wire.radius = 1.0; // overwritten by the TOML below
+  apply_toml(d, to_toml(c), "printed");
+  EXPECT_TRUE(differing_keys(c, d, {}).empty());
+}
+
+TEST(Config, OverridesSetTypedValues) {
+  Config c;
+  apply_override(c, "material.yield_stress=50e6");
+  apply_override(c, "sim.substeps=3");
+  apply_override(c, "task.signed_curvature=true");
+  apply_override(c, "wire.length=1"); // an integer literal is fine for a float key
+  EXPECT_DOUBLE_EQ(c.material.yield_stress, 50e6);
+  EXPECT_EQ(c.sim.substeps, 3);
+  EXPECT_TRUE(c.task.signed_curvature);
+  EXPECT_DOUBLE_EQ(c.wire.length, 1.0);
+}
+
+TEST(Config, ErrorsNameTheKeyAndTheAllowedRange) {
+  Config c;
+  EXPECT_NE(error_of([&] { apply_override(c, "wire.colour=3"); }).find("wire.colour"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "sim.substeps=1.5"); }).find("integer"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "wire.radius=\"thick\""); }).find("number"), std::string::npos);
+  const std::string range = error_of([&] { apply_override(c, "wire.radius=-1"); });
+  EXPECT_NE(range.find("wire.radius"), std::string::npos);
+  EXPECT_NE(range.find("out of range"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "material.density=nan"); }).find("finite"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "material.density=inf"); }).find("finite"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "nokey"); }).find("key=value"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "task.signed_curvature=1"); }).find("true or false"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_toml(c, "[wire\nlength=1", "f.toml"); }).find("f.toml"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_toml(c, "length = 1", "f.toml"); }).find("section"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_config_file(c, "/nonexistent/x.toml"); }).find("cannot read"), std::string::npos);
+}
+
+TEST(Config, CrossFieldConstraints) {
+  Config c;
+  c.gripper.travel_min = 0.2;
+  EXPECT_NE(error_of([&] { validate(c); }).find("travel_min"), std::string::npos);
+  Config d;
+  d.wire.segments_per_metre = 10;
+  d.wire.length = 0.1; // one segment
+  EXPECT_NE(error_of([&] { validate(d); }).find("segments"), std::string::npos);
+}
+
+TEST(Config, EveryKeyTheTaskNeedsExists) {
+  const Config c;
+  for (const char* k : {"wire.length", "wire.radius", "wire.segments_per_metre", "material.youngs_modulus",
+                        "material.yield_stress", "material.hardening_modulus", "material.density",
+                        "grip.stiffness", "grip.damping", "gripper.max_force", "gripper.max_speed", "sim.dt",
+                        "sim.substeps", "task.tracked_points", "task.threshold", "task.episode_steps"})
+    EXPECT_NO_THROW(get_value(c, k)) << k;
+}

@@ -1,0 +1,80 @@
+#include "core/goal.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/env.hpp"
+#include "core/io.hpp"
+
+using namespace ductile;
+
+namespace {
+std::string temp_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "ductile_goal_test";
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+} // namespace
+
+TEST(Goal, SineGoalIsPlasticAndOfOrderOneAwayFromStraight) {
+  const Config c;
+  const Goal g = make_sine_goal(c, {0.02, 8.0, 3.0});
+  ASSERT_EQ(static_cast<int>(g.curvature.size()), c.task.tracked_points - 2);
+  const double L = curvature_distance(std::vector<double>(g.curvature.size(), 0.0), g.curvature);
+  EXPECT_GT(L, 0.5);
+  EXPECT_LT(L, 3.0);
+  EXPECT_EQ(g.actions.size(), 75u);
+}
+
+TEST(Goal, SaveLoadRoundTrip) {
+  const Config c;
+  const Goal g = make_sine_goal(c, {0.01, 4.0, 1.5});
+  const std::string p = temp_path("round.json");
+  save_goal(g, p);
+  const Goal h = load_goal(p, c);
+  ASSERT_EQ(h.curvature.size(), g.curvature.size());
+  for (size_t i = 0; i < g.curvature.size(); ++i) EXPECT_DOUBLE_EQ(h.curvature[i], g.curvature[i]);
+  EXPECT_DOUBLE_EQ(h.sine.amplitude, 0.01);
+  EXPECT_EQ(h.actions, g.actions);
+  EXPECT_TRUE((h.points - g.points).cwiseAbs().maxCoeff() < 1e-15);
+}
+
+TEST(Goal, IncompatibleConfigurationIsRefusedNamingTheKey) {
+  const Config c;
+  const std::string p = temp_path("other.json");
+  save_goal(make_sine_goal(c, {0.01, 4.0, 1.5}), p);
+  Config other = c;
+  other.wire.radius = 0.5e-3;
+  try {
+    load_goal(p, other);
+    FAIL() << "expected a refusal";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("wire.radius"), std::string::npos) << e.what();
+  }
+  // keys that do not change the shape are fine
+  Config fine = c;
+  fine.task.threshold = 0.1;
+  EXPECT_NO_THROW(load_goal(p, fine));
+}
+
+TEST(Goal, MalformedFilesAreRefused) {
+  const Config c;
+  const std::string p = temp_path("bad.json");
+  for (const char* text : {"", "{", "[]", R"({"format": "other"})",
+                           R"({"format": "ductile-goal", "version": 2})",
+                           R"({"format": "ductile-goal", "version": 1, "curvature": "x"})",
+                           R"({"format": "ductile-goal", "version": 1, "curvature": [1, 2]})"}) {
+    write(p, text);
+    EXPECT_THROW(load_goal(p, c), InputError) << text;
+  }
+  EXPECT_THROW(load_goal(temp_path("missing.json"), c), InputError);
+}
+
+TEST(Goal, ParseSineValidates) {
+  EXPECT_NO_THROW(parse_sine("0.02,8,3"));
+  for (const char* bad : {"", "1,2", "a,b,c", "0.02,0,3", "0.02,8,-1", "nan,8,3", "0.02,8,3,4"})
+    EXPECT_THROW(parse_sine(bad), InputError) << bad;
+}
