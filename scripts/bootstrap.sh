@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# ductile — set up a Debian 12 machine, build, and run the demo or the whole test suite.
+#
+#   scripts/bootstrap.sh demo   install what is missing, build Release, run the main job
+#   scripts/bootstrap.sh test   install what is missing, build Release and a sanitizer build, run all tests
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-demo}
+jobs=$(nproc 2>/dev/null || echo 2)
+
+packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-dev libtomlplusplus-dev
+  nlohmann-json3-dev libgtest-dev)
+
+install_missing() {
+  local missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "installing: ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+build() { # build DIR [cmake args...]
+  local dir=$1
+  shift
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$dir" -j"$jobs"
+}
+
+install_missing
+case "$mode" in
+  demo)
+    build build
+    out=out/demo
+    mkdir -p "$out"
+    ./build/ductile verify
+    ./build/ductile goal --sine 0.02,8,3 --out "$out/goal.json"
+    ./build/ductile rollout --sine 0.02,8,3 --goal "$out/goal.json" --out "$out/rollout"
+    echo "demo output in $out/"
+    ;;
+  test)
+    start=$(date +%s)
+    build build
+    (cd build && ctest --output-on-failure -j"$jobs")
+    # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
+    build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    (cd build-asan && DUCTILE_STRESS_STEPS=5000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --output-on-failure -j"$jobs")
+    echo "all tests passed in $(($(date +%s) - start)) s"
+    ;;
+  *)
+    echo "usage: scripts/bootstrap.sh demo|test" >&2
+    exit 2
+    ;;
+esac
