@@ -44,13 +44,28 @@ target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ductile_core PUBLIC Eigen3::Eigen box2d::box2d nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
 
+# [SECTION] render: draw lists, plots, the GL 3.3 backend, OSMesa and PNG
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+add_library(ductile_render STATIC
+  render/font.cpp
+  render/draw_list.cpp
+  render/plot.cpp
+  render/scene.cpp
+  render/gl_backend.cpp
+  render/offscreen.cpp)
+target_link_libraries(ductile_render PUBLIC ductile_core PkgConfig::OSMESA Threads::Threads)
+target_compile_definitions(ductile_render PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
 # [SECTION] the command line
 add_executable(ductile
   app/main.cpp
   app/cli_common.cpp
+  app/script.cpp
   app/cmd_sim.cpp
-  app/cmd_bench.cpp)
-target_link_libraries(ductile PRIVATE ductile_core Threads::Threads)
+  app/cmd_bench.cpp
+  app/cmd_render.cpp)
+target_link_libraries(ductile PRIVATE ductile_core ductile_render Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()
@@ -69,8 +84,16 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/goal_test.cpp
     tests/core/verify_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
+  add_executable(render_tests
+    tests/render/draw_list_test.cpp
+    tests/render/plot_test.cpp
+    tests/render/scene_test.cpp
+    tests/render/offscreen_test.cpp)
+  target_link_libraries(render_tests PRIVATE ductile_render GTest::gtest_main)
+  target_compile_definitions(render_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
   add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
     ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

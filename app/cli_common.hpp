@@ -33,4 +33,5 @@ int& exit_code();
 namespace ductile {
 void register_sim_commands(CLI::App& app);
 void register_bench_commands(CLI::App& app);
+void register_render_commands(CLI::App& app); ///< after register_bench_commands
 } // namespace ductile

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "app/cli_common.hpp"
+#include "app/script.hpp"
 #include "core/curvature.hpp"
 #include "core/env.hpp"
 #include "core/goal.hpp"
@@ -101,27 +102,14 @@ void register_rollout(CLI::App& app) {
   cmd->add_option("--out", o->out, "output directory")->required();
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
-      if (o->sine.empty() == o->actions.empty())
-        throw InputError("rollout needs exactly one of --sine or --actions");
       const Config cfg = o->cfg.resolve();
-      SineSpec sine;
-      Eigen::MatrixXd actions;
-      if (!o->sine.empty()) sine = parse_sine(o->sine);
-      if (!o->actions.empty()) {
-        actions = read_numeric_csv(o->actions, 1, 1);
-        for (Eigen::Index i = 0; i < actions.rows(); ++i)
-          if (std::abs(actions(i, 0)) > 1.0)
-            throw InputError(o->actions + ": action " + num(actions(i, 0)) + " in data row " +
-                             std::to_string(i + 1) + " is outside [-1, 1]");
-      }
+      const ActionScript script = ActionScript::parse(o->sine, o->actions);
       std::vector<double> goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg).curvature;
       ensure_output_dir(o->out);
       WireEnv env(cfg, goal);
       env.reset(0);
-      const int steps = o->steps > 0 ? o->steps
-                        : o->sine.empty() ? static_cast<int>(actions.rows())
-                                          : cfg.task.episode_steps;
+      const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
       std::ostringstream traj;
       traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
       for (int i = 0; i < env.observation_size() - 6; ++i) traj << ",kappa_" << i;
@@ -132,8 +120,7 @@ void register_rollout(CLI::App& app) {
       bool truncated = false, blowup = false;
       int done = 0;
       for (int k = 0; k < steps; ++k) {
-        a[0] = o->sine.empty() ? (k < actions.rows() ? actions(k, 0) : 0.0)
-                               : sine_action(cfg, sine, k, env.state().x[2 * env.model().n]);
+        a[0] = script.action(env, k);
         r = env.step(a);
         ++done;
         traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "ductile 0.1.0");
   ductile::register_sim_commands(app);
   ductile::register_bench_commands(app);
+  ductile::register_render_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

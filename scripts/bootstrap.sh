@@ -9,7 +9,7 @@ mode=${1:-demo}
 jobs=$(nproc 2>/dev/null || echo 2)
 
 packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-dev libtomlplusplus-dev
-  nlohmann-json3-dev libgtest-dev)
+  nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev)
 
 install_missing() {
   local missing=()
@@ -40,6 +40,7 @@ case "$mode" in
     ./build/ductile verify
     ./build/ductile goal --sine 0.02,8,3 --out "$out/goal.json"
     ./build/ductile rollout --sine 0.02,8,3 --goal "$out/goal.json" --out "$out/rollout"
+    ./build/ductile render --sine 0.02,8,3 --goal "$out/goal.json" --steps 100 --every 5 --out "$out/frames"
     echo "demo output in $out/"
     ;;
   test)

@@ -115,6 +115,32 @@ python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass']
 expect 0 "PASS" "$bin" verify --set wire.radius=1e-3
 expect 2 "out of range" "$bin" verify --set wire.radius=0
 
+# render
+expect 0 "wrote 3 frames of 160x120" "$bin" render --sine 0.02,8,3 --steps 10 --every 5 --size 160x120 --out "$tmp/frames"
+[ -s "$tmp/frames/frame_000002.png" ] || { echo "FAIL: render did not write frame_000002.png"; fails=$((fails + 1)); }
+python3 - "$tmp/frames/frame_000000.png" <<'PY' || { echo "FAIL: frame is not a 160x120 PNG"; fails=$((fails + 1)); }
+import struct, sys
+d = open(sys.argv[1], 'rb').read(24)
+assert d[:8] == b'\x89PNG\r\n\x1a\n' and struct.unpack('>II', d[16:24]) == (160, 120)
+PY
+expect 0 "" "$bin" render --actions "$tmp/a.csv" --goal "$tmp/g.json" --color-by curvature --size 64x48 --out "$tmp/frames2"
+for bad in 0x10 10x0 -5x5 99999x10 abc 10x10x10; do
+  expect 2 "size" "$bin" render --sine 0.02,8,3 --size "$bad" --out "$tmp/fb"
+done
+expect 2 "font" "$bin" render --sine 0.02,8,3 --font "$tmp/none.ttf" --out "$tmp/fb"
+expect 2 "TrueType" "$bin" render --sine 0.02,8,3 --font "$tmp/a.csv" --out "$tmp/fb"
+DUCTILE_ASSETS=/nonexistent expect 2 "" "$bin" render --sine 0.02,8,3 --font "$tmp/none.ttf" --out "$tmp/fb"
+expect 2 "not a directory" "$bin" render --sine 0.02,8,3 --out "$tmp/afile"
+expect 2 "color-by|plastic" "$bin" render --sine 0.02,8,3 --color-by rainbow --out "$tmp/fb"
+[ ! -e "$tmp/fb" ] || [ -z "$(ls -A "$tmp/fb")" ] || { echo "FAIL: a refused render left files"; fails=$((fails + 1)); }
+if command -v ffmpeg >/dev/null 2>&1; then
+  expect 0 "wrote .*v.mp4" "$bin" render --sine 0.02,8,3 --steps 10 --size 64x48 --out "$tmp/fv" --video "$tmp/v.mp4"
+  [ -s "$tmp/v.mp4" ] || { echo "FAIL: no video"; fails=$((fails + 1)); }
+else
+  expect 1 "ffmpeg is not installed" "$bin" render --sine 0.02,8,3 --steps 10 --size 64x48 --out "$tmp/fv" --video "$tmp/v.mp4"
+fi
+expect 0 "frames_per_s_with_png" "$bin" bench render --frames 20 --json
+
 # shipped goals load with the default configuration
 for g in "$src"/assets/goals/*.json; do
   expect 0 "" "$bin" rollout --actions "$tmp/a.csv" --goal "$g" --out "$tmp/rg"
