@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 #include <toml++/toml.h>
+#include <variant>
 
 namespace ductile {
 namespace {
@@ -59,14 +60,7 @@ const char* type_name(const double&) { return "float"; }
 const char* type_name(const int&) { return "integer"; }
 const char* type_name(const bool&) { return "boolean"; }
 
-// shortest text that reads back to the same double
-std::string fmt(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-std::string range_text(double lo, double hi) { return "[" + fmt(lo) + ", " + fmt(hi) + "]"; }
+std::string range_text(double lo, double hi) { return "[" + format_number(lo) + ", " + format_number(hi) + "]"; }
 
 // assigns a TOML node to a field, checking type and range
 void assign(double& ref, const toml::node& n, const std::string& key, double lo, double hi) {
@@ -79,7 +73,7 @@ void assign(double& ref, const toml::node& n, const std::string& key, double lo,
     throw ConfigError(key + ": expected a number");
   if (!std::isfinite(v)) throw ConfigError(key + ": value must be finite");
   if (v < lo || v > hi)
-    throw ConfigError(key + ": " + fmt(v) + " is out of range " + range_text(lo, hi));
+    throw ConfigError(key + ": " + format_number(v) + " is out of range " + range_text(lo, hi));
   ref = v;
 }
 void assign(int& ref, const toml::node& n, const std::string& key, double lo, double hi) {
@@ -96,41 +90,36 @@ void assign(bool& ref, const toml::node& n, const std::string& key, double, doub
   ref = b->get();
 }
 
-// sets one key from a node; throws for unknown keys
-void set_key(Config& cfg, const std::string& key, const toml::node& node) {
-  bool found = false;
-  for_each_field(cfg, [&](const char* k, auto& ref, double lo, double hi, const char*, const char*) {
-    if (key == k) {
-      assign(ref, node, key, lo, hi);
-      found = true;
-    }
-  });
-  if (!found) throw ConfigError("unknown configuration key '" + key + "'");
-}
-
-void apply_table(Config& cfg, const toml::table& root) {
-  for (auto&& [section, node] : root) {
-    const std::string sec(section.str());
-    auto tbl = node.as_table();
-    if (!tbl) throw ConfigError("'" + sec + "' must be a [section] table");
-    for (auto&& [name, value] : *tbl) set_key(cfg, sec + "." + std::string(name.str()), value);
-  }
-}
-
 } // namespace
 
-const std::vector<FieldInfo>& config_fields() {
-  static const std::vector<FieldInfo> fields = [] {
-    std::vector<FieldInfo> out;
-    Config c;
-    for_each_field(c, [&](const char* k, auto& ref, double lo, double hi, const char* unit,
-                          const char* doc) { out.push_back({k, type_name(ref), unit, lo, hi, doc}); });
-    return out;
-  }();
-  return fields;
+// [SECTION] Settings
+
+std::string format_number(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
-void apply_toml(Config& cfg, const std::string& text, const std::string& source) {
+template <class T> void Settings::add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc) {
+  entries_.push_back({{key, type_name(ref), unit, lo, hi, doc}, &ref});
+}
+void Settings::add(const char* k, double& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
+void Settings::add(const char* k, int& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
+void Settings::add(const char* k, bool& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
+
+const Settings::Entry& Settings::find(const std::string& key) const {
+  for (const auto& e : entries_)
+    if (e.info.key == key) return e;
+  throw ConfigError("unknown configuration key '" + key + "'");
+}
+
+void Settings::set(const std::string& key, const void* toml_node) {
+  const toml::node& node = *static_cast<const toml::node*>(toml_node);
+  const Entry& e = find(key);
+  std::visit([&](auto* ref) { assign(*ref, node, key, e.info.min, e.info.max); }, e.ref);
+}
+
+void Settings::apply_toml(const std::string& text, const std::string& source) {
   toml::table root;
   try {
     root = toml::parse(text, source);
@@ -139,64 +128,61 @@ void apply_toml(Config& cfg, const std::string& text, const std::string& source)
     s << source << ":" << e.source().begin.line << ": " << e.description();
     throw ConfigError(s.str());
   }
-  apply_table(cfg, root);
+  for (auto&& [section, node] : root) {
+    const std::string sec(section.str());
+    auto tbl = node.as_table();
+    if (!tbl) throw ConfigError("'" + sec + "' must be a [section] table");
+    for (auto&& [name, value] : *tbl) set(sec + "." + std::string(name.str()), &value);
+  }
 }
 
-void load_config_file(Config& cfg, const std::string& path) {
+void Settings::load_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("cannot read configuration file '" + path + "'");
   std::stringstream ss;
   ss << in.rdbuf();
-  apply_toml(cfg, ss.str(), path);
+  apply_toml(ss.str(), path);
 }
 
-void apply_override(Config& cfg, const std::string& assignment) {
+void Settings::apply_override(const std::string& assignment) {
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ConfigError("--set expects key=value, got '" + assignment + "'");
+  if (eq == std::string::npos || eq == 0) throw ConfigError("--set expects key=value, got '" + assignment + "'");
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
+  find(key); // unknown keys first
   toml::table t;
   try {
     t = toml::parse("v = " + value);
   } catch (const toml::parse_error&) {
     throw ConfigError(key + ": cannot parse value '" + value + "'");
   }
-  set_key(cfg, key, *t.get("v"));
+  set(key, t.get("v"));
 }
 
-void validate(const Config& c) {
-  // per-key ranges are checked on assignment; re-check here for programmatic configs
-  for_each_field(const_cast<Config&>(c),
-                 [&](const char* k, auto& ref, double lo, double hi, const char*, const char*) {
-                   const double v = static_cast<double>(ref);
-                   if (!std::isfinite(v)) throw ConfigError(std::string(k) + ": value must be finite");
-                   if (v < lo || v > hi)
-                     throw ConfigError(std::string(k) + ": " + fmt(v) + " is out of range " +
-                                       range_text(lo, hi));
-                 });
-  const double n = c.wire.length * c.wire.segments_per_metre;
-  if (std::lround(n) < 2 || std::lround(n) > 100000)
-    throw ConfigError("wire.segments_per_metre: wire.length * segments_per_metre = " + fmt(n) +
-                      " segments, allowed [2, 100000]");
-  if (c.wire.radius * 4 > c.wire.length)
-    throw ConfigError("wire.radius: " + fmt(c.wire.radius) + " m is too thick for a wire of " +
-                      fmt(c.wire.length) + " m (at most length / 4)");
-  if (c.gripper.travel_min >= c.gripper.travel_max)
-    throw ConfigError("gripper.travel_min: " + fmt(c.gripper.travel_min) +
-                      " must be below gripper.travel_max = " + fmt(c.gripper.travel_max));
-  if (c.gripper.travel_max < c.wire.length || c.gripper.travel_min > c.wire.length)
-    throw ConfigError("gripper.travel_min/travel_max: [" + fmt(c.gripper.travel_min) + ", " +
-                      fmt(c.gripper.travel_max) + "] must contain wire.length = " +
-                      fmt(c.wire.length));
+void Settings::check_ranges() const {
+  for (const auto& e : entries_) {
+    const double v = value(e.info.key);
+    if (!std::isfinite(v)) throw ConfigError(e.info.key + ": value must be finite");
+    if (v < e.info.min || v > e.info.max)
+      throw ConfigError(e.info.key + ": " + format_number(v) + " is out of range " + range_text(e.info.min, e.info.max));
+  }
 }
 
-std::string to_toml(const Config& cfg) {
+double Settings::value(const std::string& key) const {
+  return std::visit([](auto* ref) { return static_cast<double>(*ref); }, find(key).ref);
+}
+
+std::vector<FieldInfo> Settings::fields() const {
+  std::vector<FieldInfo> out;
+  for (const auto& e : entries_) out.push_back(e.info);
+  return out;
+}
+
+std::string Settings::to_toml() const {
   std::ostringstream out;
   std::string section;
-  for_each_field(const_cast<Config&>(cfg), [&](const char* k, auto& ref, double, double,
-                                               const char* unit, const char* doc) {
-    const std::string key(k);
+  for (const auto& e : entries_) {
+    const std::string& key = e.info.key;
     const auto dot = key.find('.');
     const std::string sec = key.substr(0, dot);
     if (sec != section) {
@@ -204,52 +190,114 @@ std::string to_toml(const Config& cfg) {
       section = sec;
     }
     out << key.substr(dot + 1) << " = ";
-    using T = std::decay_t<decltype(ref)>;
-    if constexpr (std::is_same_v<T, bool>)
-      out << (ref ? "true" : "false");
-    else if constexpr (std::is_same_v<T, int>)
-      out << ref;
-    else {
-      std::string s = fmt(ref);
-      if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-      out << s;
-    }
-    out << "  # " << unit << ", " << doc << "\n";
-  });
+    std::visit(
+        [&](auto* ref) {
+          using T = std::decay_t<decltype(*ref)>;
+          if constexpr (std::is_same_v<T, bool>)
+            out << (*ref ? "true" : "false");
+          else if constexpr (std::is_same_v<T, int>)
+            out << *ref;
+          else {
+            std::string s = format_number(*ref);
+            if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+            out << s;
+          }
+        },
+        e.ref);
+    out << "  # " << e.info.unit << ", " << e.info.doc << "\n";
+  }
   return out.str();
 }
 
-double get_value(const Config& cfg, const std::string& key) {
-  double v = 0;
-  bool found = false;
-  for_each_field(const_cast<Config&>(cfg),
-                 [&](const char* k, auto& ref, double, double, const char*, const char*) {
-                   if (key == k) {
-                     v = static_cast<double>(ref);
-                     found = true;
-                   }
-                 });
-  if (!found) throw ConfigError("unknown configuration key '" + key + "'");
-  return v;
+// [SECTION] Config
+
+void bind(Settings& s, Config& c) {
+  for_each_field(c, [&](const char* k, auto& ref, double lo, double hi, const char* unit, const char* doc) {
+    s.add(k, ref, lo, hi, unit, doc);
+  });
 }
 
-std::vector<std::string> differing_keys(const Config& a, const Config& b,
-                                        const std::vector<std::string>& prefixes) {
+const std::vector<FieldInfo>& config_fields() {
+  static const std::vector<FieldInfo> fields = [] {
+    Config c;
+    Settings s;
+    bind(s, c);
+    return s.fields();
+  }();
+  return fields;
+}
+
+void apply_toml(Config& cfg, const std::string& text, const std::string& source) {
+  Settings s;
+  bind(s, cfg);
+  s.apply_toml(text, source);
+}
+
+void load_config_file(Config& cfg, const std::string& path) {
+  Settings s;
+  bind(s, cfg);
+  s.load_file(path);
+}
+
+void apply_override(Config& cfg, const std::string& assignment) {
+  Settings s;
+  bind(s, cfg);
+  s.apply_override(assignment);
+}
+
+void validate(const Config& c) {
+  Settings s;
+  bind(s, const_cast<Config&>(c));
+  s.check_ranges();
+  const double n = c.wire.length * c.wire.segments_per_metre;
+  if (std::lround(n) < 2 || std::lround(n) > 100000)
+    throw ConfigError("wire.segments_per_metre: wire.length * segments_per_metre = " + format_number(n) +
+                      " segments, allowed [2, 100000]");
+  if (c.wire.radius * 4 > c.wire.length)
+    throw ConfigError("wire.radius: " + format_number(c.wire.radius) + " m is too thick for a wire of " +
+                      format_number(c.wire.length) + " m (at most length / 4)");
+  if (c.gripper.travel_min >= c.gripper.travel_max)
+    throw ConfigError("gripper.travel_min: " + format_number(c.gripper.travel_min) +
+                      " must be below gripper.travel_max = " + format_number(c.gripper.travel_max));
+  if (c.gripper.travel_max < c.wire.length || c.gripper.travel_min > c.wire.length)
+    throw ConfigError("gripper.travel_min/travel_max: [" + format_number(c.gripper.travel_min) + ", " +
+                      format_number(c.gripper.travel_max) + "] must contain wire.length = " +
+                      format_number(c.wire.length));
+}
+
+std::string to_toml(const Config& cfg) {
+  Settings s;
+  bind(s, const_cast<Config&>(cfg));
+  return s.to_toml();
+}
+
+double get_value(const Config& cfg, const std::string& key) {
+  Settings s;
+  bind(s, const_cast<Config&>(cfg));
+  return s.value(key);
+}
+
+std::vector<std::string> differing_keys(const Config& a, const Config& b, const std::vector<std::string>& prefixes) {
+  Settings sa, sb;
+  bind(sa, const_cast<Config&>(a));
+  bind(sb, const_cast<Config&>(b));
   std::vector<std::string> out;
-  for (const auto& f : config_fields()) {
+  for (const auto& f : sa.fields()) {
     bool match = prefixes.empty();
     for (const auto& p : prefixes) match = match || f.key.rfind(p, 0) == 0;
     if (!match) continue;
-    const double va = get_value(a, f.key), vb = get_value(b, f.key);
-    if (va != vb) out.push_back(f.key + " (" + fmt(va) + " vs " + fmt(vb) + ")");
+    const double va = sa.value(f.key), vb = sb.value(f.key);
+    if (va != vb) out.push_back(f.key + " (" + format_number(va) + " vs " + format_number(vb) + ")");
   }
   return out;
 }
 
 Config resolve_config(const std::string& file, const std::vector<std::string>& overrides) {
   Config cfg;
-  if (!file.empty()) load_config_file(cfg, file);
-  for (const auto& o : overrides) apply_override(cfg, o);
+  Settings s;
+  bind(s, cfg);
+  if (!file.empty()) s.load_file(file);
+  for (const auto& o : overrides) s.apply_override(o);
   validate(cfg);
   return cfg;
 }

@@ -6,6 +6,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace ductile {
@@ -87,6 +88,43 @@ struct FieldInfo {
   double min = 0, max = 0;
   std::string doc;
 };
+
+/// A table of named references to configuration fields: TOML loading, `--set key=value`,
+/// range checks and printing for any set of definition structs (the wire's Config, the agents').
+class Settings {
+public:
+  void add(const char* key, double& ref, double min, double max, const char* unit, const char* doc);
+  void add(const char* key, int& ref, double min, double max, const char* unit, const char* doc);
+  void add(const char* key, bool& ref, double min, double max, const char* unit, const char* doc);
+  /// Applies a TOML document; throws ConfigError naming the key (or file and line).
+  void apply_toml(const std::string& toml_text, const std::string& source);
+  void load_file(const std::string& path);
+  /// One "section.key=value" override, the value parsed as a TOML value.
+  void apply_override(const std::string& assignment);
+  /// Checks every value against its range.
+  void check_ranges() const;
+  /// Value of a key as a double (booleans 0/1); throws ConfigError for an unknown key.
+  double value(const std::string& key) const;
+  std::vector<FieldInfo> fields() const;
+  /// All keys as a TOML document with units and descriptions as comments.
+  std::string to_toml() const;
+
+private:
+  struct Entry {
+    FieldInfo info;
+    std::variant<double*, int*, bool*> ref;
+  };
+  template <class T> void add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc);
+  const Entry& find(const std::string& key) const;
+  void set(const std::string& key, const void* toml_node); // a toml::node, kept out of this header
+  std::vector<Entry> entries_;
+};
+
+/// Shortest decimal text that reads back to the same double.
+std::string format_number(double v);
+
+/// Registers every key of a Config (the wire, material, grips, gripper, simulation, task).
+void bind(Settings& s, Config& cfg);
 
 /// All keys, in declaration order.
 const std::vector<FieldInfo>& config_fields();

@@ -1,0 +1,84 @@
+// ductile — a small float32 neural-network core on Eigen: dense layers, ReLU and tanh, Adam.
+//
+// Activations are (features x batch) matrices, one column per sample. Backward passes are written
+// by hand and checked against finite differences in tests/agents/nn_test.cpp.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "agents/rng.hpp"
+
+namespace ductile::nn {
+
+using Mat = Eigen::MatrixXf;
+using Vec = Eigen::VectorXf;
+
+enum class Activation { Identity, ReLU, Tanh };
+
+/// A parameter tensor and its gradient, for optimisers and checkpoints.
+struct ParamRef {
+  std::string name;
+  float* value;
+  float* grad;
+  Eigen::Index size;
+  std::vector<int64_t> shape;
+};
+
+/// Dense layer y = W x + b.
+struct Linear {
+  Mat W, dL_dW; ///< (out x in)
+  Vec b, dL_db; ///< (out)
+  /// PyTorch's default initialisation: W and b uniform in +/- 1 / sqrt(in).
+  Linear(int in, int out, Rng& rng);
+};
+
+/// Multi-layer perceptron: Linear, activation, ..., Linear, output activation.
+class MLP {
+public:
+  MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng);
+  int in_size() const { return in_; }
+  int out_size() const { return out_; }
+
+  /// Forward pass; keeps what backward needs. x: (in x batch). Returns (out x batch).
+  const Mat& forward(const Eigen::Ref<const Mat>& x);
+  /// Forward pass without keeping anything (evaluation).
+  Mat predict(const Eigen::Ref<const Mat>& x) const;
+  /// Backward pass of the last forward: adds dL/dparams into the gradients and returns dL/dx.
+  Mat backward(const Eigen::Ref<const Mat>& dL_dy);
+  void zero_grad();
+
+  /// theta_target <- tau theta + (1 - tau) theta_target (Polyak averaging).
+  void soft_update_from(const MLP& src, float tau);
+  std::vector<ParamRef> params(const std::string& prefix);
+  std::vector<Linear>& layers() { return layers_; }
+  const std::vector<Linear>& layers() const { return layers_; }
+
+private:
+  int in_, out_;
+  Activation hidden_act_, out_act_;
+  std::vector<Linear> layers_;
+  std::vector<Mat> inputs_; ///< input of each layer (post-activation of the previous)
+  std::vector<Mat> outputs_; ///< post-activation output of each layer
+};
+
+/// Adam with PyTorch's defaults (beta1 0.9, beta2 0.999, eps 1e-8) and bias correction.
+class Adam {
+public:
+  Adam(std::vector<ParamRef> params, float lr, float beta1 = 0.9f, float beta2 = 0.999f, float eps = 1e-8f);
+  void step();
+  void zero_grad();
+  float lr;
+  int64_t t = 0;
+  std::vector<ParamRef>& params() { return params_; }
+  std::vector<Vec>& m() { return m_; }
+  std::vector<Vec>& v() { return v_; }
+
+private:
+  std::vector<ParamRef> params_;
+  std::vector<Vec> m_, v_;
+  float b1_, b2_, eps_;
+};
+
+} // namespace ductile::nn

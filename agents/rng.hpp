@@ -1,0 +1,78 @@
+// ductile — a small, checkpointable random number generator (xoshiro256**) with the normal and
+// uniform draws the agents need. Same seed, same build: the same numbers.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace ductile {
+
+class Rng {
+public:
+  explicit Rng(uint64_t seed = 0) { reseed(seed); }
+  void reseed(uint64_t seed) {
+    uint64_t z = seed;
+    for (auto& w : s_) w = splitmix(z);
+    has_spare_ = false;
+  }
+  uint64_t next() {
+    const uint64_t r = rotl(s_[1] * 5, 7) * 9, t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return r;
+  }
+  /// Uniform in [0, 1).
+  double uniform() { return (next() >> 11) * 0x1.0p-53; }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  /// Integer in [0, n).
+  uint64_t below(uint64_t n) { return static_cast<uint64_t>(uniform() * static_cast<double>(n)) % n; }
+  /// Standard normal (Marsaglia polar method).
+  double normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    double u, v, q;
+    do {
+      u = 2 * uniform() - 1;
+      v = 2 * uniform() - 1;
+      q = u * u + v * v;
+    } while (q >= 1 || q == 0);
+    const double f = std::sqrt(-2 * std::log(q) / q);
+    spare_ = v * f;
+    has_spare_ = true;
+    return u * f;
+  }
+
+  /// The whole state, for checkpoints.
+  struct State {
+    std::array<uint64_t, 4> s;
+    double spare;
+    bool has_spare;
+  };
+  State state() const { return {s_, spare_, has_spare_}; }
+  void set_state(const State& st) {
+    s_ = st.s;
+    spare_ = st.spare;
+    has_spare_ = st.has_spare;
+  }
+
+private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  static uint64_t splitmix(uint64_t& z) {
+    uint64_t r = (z += 0x9e3779b97f4a7c15ULL);
+    r = (r ^ (r >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    r = (r ^ (r >> 27)) * 0x94d049bb133111ebULL;
+    return r ^ (r >> 31);
+  }
+  std::array<uint64_t, 4> s_{};
+  double spare_ = 0;
+  bool has_spare_ = false;
+};
+
+} // namespace ductile
