@@ -39,10 +39,23 @@ add_library(ductile_core STATIC
   core/env.cpp
   core/goal.cpp
   core/verify.cpp
+  core/pendulum.cpp
   core/io.cpp)
 target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ductile_core PUBLIC Eigen3::Eigen box2d::box2d nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
+
+# [SECTION] agents: the network core, replay, DDPG, TD3, SAC, checkpoints and the trainer
+add_library(ductile_agents STATIC
+  agents/nn.cpp
+  agents/replay.cpp
+  agents/ddpg.cpp
+  agents/td3.cpp
+  agents/sac.cpp
+  agents/registry.cpp
+  agents/checkpoint.cpp
+  agents/trainer.cpp)
+target_link_libraries(ductile_agents PUBLIC ductile_core)
 
 # [SECTION] render: draw lists, plots, the GL 3.3 backend, OSMesa and PNG
 find_package(PkgConfig REQUIRED)
@@ -64,8 +77,9 @@ add_executable(ductile
   app/script.cpp
   app/cmd_sim.cpp
   app/cmd_bench.cpp
-  app/cmd_render.cpp)
-target_link_libraries(ductile PRIVATE ductile_core ductile_render Threads::Threads)
+  app/cmd_render.cpp
+  app/cmd_agents.cpp)
+target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()
@@ -91,8 +105,16 @@ if(DUCTILE_BUILD_TESTS)
     tests/render/offscreen_test.cpp)
   target_link_libraries(render_tests PRIVATE ductile_render GTest::gtest_main)
   target_compile_definitions(render_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_executable(agents_tests
+    tests/agents/nn_test.cpp
+    tests/agents/replay_test.cpp
+    tests/agents/algorithms_test.cpp
+    tests/agents/checkpoint_test.cpp
+    tests/agents/trainer_test.cpp)
+  target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(agents_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
   add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
     ${CMAKE_CURRENT_SOURCE_DIR})

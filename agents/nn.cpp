@@ -56,12 +56,14 @@ Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
   return h;
 }
 
-Mat MLP::backward(const Eigen::Ref<const Mat>& dL_dy) {
+Mat MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads) {
   Mat g = dL_dy;
   for (size_t k = layers_.size(); k-- > 0;) {
     activate_backward(g, outputs_[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
-    layers_[k].dL_dW.noalias() += g * inputs_[k].transpose();
-    layers_[k].dL_db += g.rowwise().sum();
+    if (param_grads) {
+      layers_[k].dL_dW.noalias() += g * inputs_[k].transpose();
+      layers_[k].dL_db += g.rowwise().sum();
+    }
     Mat dx = layers_[k].W.transpose() * g;
     g.swap(dx);
   }
@@ -103,8 +105,8 @@ Adam::Adam(std::vector<ParamRef> params, float lr_, float beta1, float beta2, fl
 }
 
 void Adam::step() {
-  ++t;
-  const float c1 = 1.0f - std::pow(b1_, static_cast<float>(t)), c2 = 1.0f - std::pow(b2_, static_cast<float>(t));
+  t += 1.0f;
+  const float c1 = 1.0f - std::pow(b1_, t), c2 = 1.0f - std::pow(b2_, t);
   for (size_t i = 0; i < params_.size(); ++i) {
     Eigen::Map<Vec> w(params_[i].value, params_[i].size), g(params_[i].grad, params_[i].size);
     m_[i] = b1_ * m_[i] + (1.0f - b1_) * g;

@@ -45,8 +45,9 @@ public:
   const Mat& forward(const Eigen::Ref<const Mat>& x);
   /// Forward pass without keeping anything (evaluation).
   Mat predict(const Eigen::Ref<const Mat>& x) const;
-  /// Backward pass of the last forward: adds dL/dparams into the gradients and returns dL/dx.
-  Mat backward(const Eigen::Ref<const Mat>& dL_dy);
+  /// Backward pass of the last forward: adds dL/dparams into the gradients (unless
+  /// `param_grads` is false, when only the input gradient is wanted) and returns dL/dx.
+  Mat backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads = true);
   void zero_grad();
 
   /// theta_target <- tau theta + (1 - tau) theta_target (Polyak averaging).
@@ -70,7 +71,8 @@ public:
   void step();
   void zero_grad();
   float lr;
-  int64_t t = 0;
+  float t = 0;      ///< steps taken (a float so that checkpoints store it as a tensor; exact to 2^24)
+  float t_grad = 0; ///< unused gradient slot of `t` for ParamRef
   std::vector<ParamRef>& params() { return params_; }
   std::vector<Vec>& m() { return m_; }
   std::vector<Vec>& v() { return v_; }

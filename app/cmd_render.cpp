@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "app/cli_common.hpp"
+#include "app/frames.hpp"
 #include "app/script.hpp"
 #include "core/io.hpp"
 #include "render/offscreen.hpp"
@@ -15,28 +16,6 @@
 
 namespace ductile {
 namespace {
-
-// "640x480" -> (640, 480), refusing zero, negative and oversized images
-std::pair<int, int> parse_size(const std::string& s) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
-    throw InputError("--size expects WIDTHxHEIGHT, got '" + s + "'");
-  const int m = max_offscreen_size();
-  if (w <= 0 || h <= 0 || w > m || h > m)
-    throw InputError("--size " + s + " is outside 1x1 .. " + std::to_string(m) + "x" + std::to_string(m));
-  return {w, h};
-}
-
-Font load_font(const std::string& given) {
-  const std::string path = given.empty() ? find_asset("fonts/DejaVuSans.ttf") : given;
-  if (path.empty()) throw InputError("font file assets/fonts/DejaVuSans.ttf not found (set DUCTILE_ASSETS or --font)");
-  try {
-    return Font::load(path);
-  } catch (const std::runtime_error& e) {
-    throw InputError(e.what());
-  }
-}
 
 std::string frame_name(const std::string& dir, int index) {
   char buf[32];
@@ -47,14 +26,16 @@ std::string frame_name(const std::string& dir, int index) {
 void register_render(CLI::App& app) {
   struct Opts {
     cli::ConfigOptions cfg;
-    std::string sine, actions, goal, out, size = "640x480", video, font, color = "plastic";
+    std::string sine, actions, policy, goal, out, size = "640x480", video, font, color = "plastic";
     int every = 1, steps = 0;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("render", "run an episode headless and write PNG frames");
   auto* sine = cmd->add_option("--sine", o->sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
   auto* acts = cmd->add_option("--actions", o->actions, "CSV with one action in [-1, 1] per control step");
-  sine->excludes(acts);
+  auto* pol = cmd->add_option("--policy", o->policy, "checkpoint whose deterministic policy acts");
+  sine->excludes(acts)->excludes(pol);
+  acts->excludes(pol);
   cmd->add_option("--goal", o->goal, "goal file to show as a ghost and measure L against");
   cmd->add_option("--size", o->size, "frame size WIDTHxHEIGHT in pixels (default 640x480)");
   cmd->add_option("--every", o->every, "write a frame every K control steps (default 1)")->check(CLI::PositiveNumber);
@@ -69,37 +50,25 @@ void register_render(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const Config cfg = o->cfg.resolve();
-      const ActionScript script = ActionScript::parse(o->sine, o->actions);
+      const ActionScript script = ActionScript::parse(o->sine, o->actions, o->policy, cfg);
       const auto [w, h] = parse_size(o->size);
       Goal goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg);
-      const Font font = load_font(o->font);
-      ensure_output_dir(o->out);
+      FrameDumper dump(o->out, w, h, o->font, goal.wire);
+      dump.color_by_curvature = o->color == "curvature";
       WireEnv env(cfg, goal.curvature);
       env.reset(0);
-      OffscreenRenderer renderer(w, h, font);
-      PngWriter writer;
-      std::vector<double> history;
       const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
-      int frames = 0;
-      auto emit = [&](const StepResult* last, double action) {
-        DrawList dl(w, h, &font);
-        FrameContent f = frame_from_env(env, goal.wire, history, last, action);
-        f.color_by_curvature = o->color == "curvature";
-        build_frame(dl, f);
-        writer.write(frame_name(o->out, frames++), renderer.render(dl));
-      };
-      emit(nullptr, 0.0);
+      dump.frame(env, nullptr, 0.0);
       Eigen::VectorXd a(1);
       for (int k = 0; k < steps; ++k) {
         a[0] = script.action(env, k);
         const StepResult r = env.step(a);
-        history.push_back(r.info.distance);
-        if ((k + 1) % o->every == 0 || r.truncated || k + 1 == steps) emit(&r, a[0]);
+        dump.record(r.info.distance);
+        if ((k + 1) % o->every == 0 || r.truncated || k + 1 == steps) dump.frame(env, &r, a[0]);
         if (r.truncated) break;
       }
-      const std::string err = writer.finish();
-      if (!err.empty()) throw std::runtime_error(err);
+      const int frames = dump.finish();
       std::printf("wrote %d frames of %dx%d to %s/\n", frames, w, h, o->out.c_str());
       if (!o->video.empty()) {
         if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
@@ -175,6 +144,49 @@ void register_bench_render(CLI::App& app) {
 }
 
 } // namespace
+
+std::pair<int, int> parse_size(const std::string& s) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
+    throw InputError("--size expects WIDTHxHEIGHT, got '" + s + "'");
+  const int m = max_offscreen_size();
+  if (w <= 0 || h <= 0 || w > m || h > m)
+    throw InputError("--size " + s + " is outside 1x1 .. " + std::to_string(m) + "x" + std::to_string(m));
+  return {w, h};
+}
+
+Font load_font(const std::string& given) {
+  const std::string path = given.empty() ? find_asset("fonts/DejaVuSans.ttf") : given;
+  if (path.empty()) throw InputError("font file assets/fonts/DejaVuSans.ttf not found (set DUCTILE_ASSETS or --font)");
+  try {
+    return Font::load(path);
+  } catch (const std::runtime_error& e) {
+    throw InputError(e.what());
+  }
+}
+
+FrameDumper::FrameDumper(const std::string& dir, int width, int height, const std::string& font_path,
+                         Eigen::MatrixXd goal_wire)
+    : dir_(dir), w_(width), h_(height), font_(load_font(font_path)), goal_wire_(std::move(goal_wire)) {
+  ensure_output_dir(dir);
+  renderer_ = std::make_unique<OffscreenRenderer>(w_, h_, font_);
+  writer_ = std::make_unique<PngWriter>();
+}
+
+void FrameDumper::frame(const WireEnv& env, const StepResult* last, double action) {
+  DrawList dl(w_, h_, &font_);
+  FrameContent f = frame_from_env(env, goal_wire_, history_, last, action);
+  f.color_by_curvature = color_by_curvature;
+  build_frame(dl, f);
+  writer_->write(frame_name(dir_, count_++), renderer_->render(dl));
+}
+
+int FrameDumper::finish() {
+  const std::string err = writer_->finish();
+  if (!err.empty()) throw std::runtime_error(err);
+  return count_;
+}
 
 void register_render_commands(CLI::App& app) {
   register_render(app);

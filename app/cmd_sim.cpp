@@ -87,14 +87,16 @@ void register_goal(CLI::App& app) {
 void register_rollout(CLI::App& app) {
   struct Opts {
     ConfigOptions cfg;
-    std::string sine, actions, goal, out;
+    std::string sine, actions, policy, goal, out;
     int steps = 0;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("rollout", "run one episode with scripted actions and record it");
   auto* sine = cmd->add_option("--sine", o->sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
   auto* acts = cmd->add_option("--actions", o->actions, "CSV with one action in [-1, 1] per control step");
-  sine->excludes(acts);
+  auto* pol = cmd->add_option("--policy", o->policy, "checkpoint whose deterministic policy acts");
+  sine->excludes(acts)->excludes(pol);
+  acts->excludes(pol);
   cmd->add_option("--goal", o->goal, "goal file (default: the straight wire)");
   cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
       ->check(CLI::PositiveNumber);
@@ -103,56 +105,18 @@ void register_rollout(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       const Config cfg = o->cfg.resolve();
-      const ActionScript script = ActionScript::parse(o->sine, o->actions);
+      const ActionScript script = ActionScript::parse(o->sine, o->actions, o->policy, cfg);
       std::vector<double> goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg).curvature;
       ensure_output_dir(o->out);
       WireEnv env(cfg, goal);
       env.reset(0);
       const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
-      std::ostringstream traj;
-      traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
-      for (int i = 0; i < env.observation_size() - 6; ++i) traj << ",kappa_" << i;
-      traj << "\n";
-      const double tc = cfg.sim.dt * cfg.sim.action_repeat;
-      Eigen::VectorXd a(1);
-      StepResult r;
-      bool truncated = false, blowup = false;
-      int done = 0;
-      for (int k = 0; k < steps; ++k) {
-        a[0] = script.action(env, k);
-        r = env.step(a);
-        ++done;
-        traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);
-        for (int i = env.observation_size() - 6; i < env.observation_size(); ++i)
-          traj << "," << num(i == env.observation_size() - 1 ? r.observation[i] * cfg.task.torque_scale
-                                                             : r.observation[i]);
-        traj << "," << num(r.info.distance) << "," << num(r.reward);
-        for (int i = 0; i < env.observation_size() - 6; ++i) traj << "," << num(r.observation[i]);
-        traj << "\n";
-        blowup = r.info.blowup;
-        if (r.truncated) {
-          truncated = true;
-          break;
-        }
-      }
-      write_file_atomic(o->out + "/trajectory.csv", traj.str());
-      const Eigen::MatrixXd pts = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
-      std::ostringstream fp;
-      fp << "x,y\n";
-      for (Eigen::Index i = 0; i < pts.rows(); ++i) fp << num(pts(i, 0)) << "," << num(pts(i, 1)) << "\n";
-      write_file_atomic(o->out + "/final_points.csv", fp.str());
-      nlohmann::json sum = {{"return", env.episode_return()},
-                            {"final_L", env.distance()},
-                            {"max_plastic_rotation", WireSolver::max_plastic_rotation(env.state())},
-                            {"steps", done},
-                            {"truncated", truncated},
-                            {"blowup", blowup}};
-      write_file_atomic(o->out + "/summary.json", sum.dump(2) + "\n");
-      std::printf("%d steps, return %.3f, final L %.4f, max plastic rotation %.4f rad%s -> %s/\n", done,
-                  env.episode_return(), env.distance(), WireSolver::max_plastic_rotation(env.state()),
-                  blowup ? " (BLOW-UP)" : "", o->out.c_str());
-      return blowup ? 1 : 0;
+      const EpisodeSummary sum = record_episode(env, script, steps, o->out);
+      std::printf("%d steps, return %.3f, final L %.4f, max plastic rotation %.4f rad%s -> %s/\n", sum.steps,
+                  sum.episode_return, sum.final_distance, sum.max_plastic_rotation, sum.blowup ? " (BLOW-UP)" : "",
+                  o->out.c_str());
+      return sum.blowup ? 1 : 0;
     });
   });
 }

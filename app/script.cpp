@@ -2,13 +2,23 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "agents/trainer.hpp"
 #include "core/io.hpp"
 
 namespace ductile {
 
-ActionScript ActionScript::parse(const std::string& sine_text, const std::string& actions_file) {
-  if (sine_text.empty() == actions_file.empty()) throw InputError("give exactly one of --sine or --actions");
+ActionScript ActionScript::parse(const std::string& sine_text, const std::string& actions_file,
+                                 const std::string& policy_file, const Config& cfg) {
+  if (!sine_text.empty() + !actions_file.empty() + !policy_file.empty() != 1)
+    throw InputError("give exactly one of --sine, --actions or --policy");
   ActionScript s;
+  if (!policy_file.empty()) {
+    s.policy = load_policy(policy_file, nullptr, cfg.task.tracked_points - 2 + 6, 1);
+    return s;
+  }
   if (!sine_text.empty()) {
     s.is_sine = true;
     s.sine = parse_sine(sine_text);
@@ -23,12 +33,67 @@ ActionScript ActionScript::parse(const std::string& sine_text, const std::string
 }
 
 int ActionScript::default_steps(const Config& cfg) const {
-  return is_sine ? cfg.task.episode_steps : static_cast<int>(actions.rows());
+  return is_sine || policy ? cfg.task.episode_steps : static_cast<int>(actions.rows());
 }
 
 double ActionScript::action(const WireEnv& env, int k) const {
+  if (policy) return policy->act_deterministic(env.observation().cast<float>())[0];
   if (is_sine) return sine_action(env.config(), sine, k, env.state().x[2 * env.model().n]);
   return k < actions.rows() ? actions(k, 0) : 0.0;
+}
+
+EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int steps, const std::string& dir,
+                              const std::function<void(const StepResult&, double)>& on_step) {
+  const Config& cfg = env.config();
+  const int nk = env.observation_size() - 6;
+  std::ostringstream traj;
+  traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
+  for (int i = 0; i < nk; ++i) traj << ",kappa_" << i;
+  traj << "\n";
+  const double tc = cfg.sim.dt * cfg.sim.action_repeat;
+  EpisodeSummary sum;
+  Eigen::VectorXd a(1);
+  for (int k = 0; k < steps; ++k) {
+    a[0] = script.action(env, k);
+    const StepResult r = env.step(a);
+    ++sum.steps;
+    traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);
+    for (int i = nk; i < nk + 6; ++i)
+      traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]); // tau in N m
+    traj << "," << num(r.info.distance) << "," << num(r.reward);
+    for (int i = 0; i < nk; ++i) traj << "," << num(r.observation[i]);
+    traj << "\n";
+    if (r.info.distance < cfg.task.threshold) {
+      if (sum.success_step < 0) sum.success_step = k;
+    } else {
+      sum.success_step = -1;
+    }
+    if (on_step) on_step(r, a[0]);
+    sum.blowup = r.info.blowup;
+    if (r.truncated) {
+      sum.truncated = true;
+      break;
+    }
+  }
+  sum.episode_return = env.episode_return();
+  sum.final_distance = env.distance();
+  sum.max_plastic_rotation = WireSolver::max_plastic_rotation(env.state());
+  write_file_atomic(dir + "/trajectory.csv", traj.str());
+  const Eigen::MatrixXd pts = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
+  std::ostringstream fp;
+  fp << "x,y\n";
+  for (Eigen::Index i = 0; i < pts.rows(); ++i) fp << num(pts(i, 0)) << "," << num(pts(i, 1)) << "\n";
+  write_file_atomic(dir + "/final_points.csv", fp.str());
+  const nlohmann::json j = {{"return", sum.episode_return},
+                            {"final_L", sum.final_distance},
+                            {"max_plastic_rotation", sum.max_plastic_rotation},
+                            {"steps", sum.steps},
+                            {"truncated", sum.truncated},
+                            {"blowup", sum.blowup},
+                            {"success", sum.success_step >= 0},
+                            {"success_step", sum.success_step}};
+  write_file_atomic(dir + "/summary.json", j.dump(2) + "\n");
+  return sum;
 }
 
 } // namespace ductile

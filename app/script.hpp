@@ -2,8 +2,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
+#include <memory>
 #include <string>
 
+#include "agents/agent.hpp"
 #include "core/env.hpp"
 #include "core/goal.hpp"
 
@@ -12,14 +15,31 @@ namespace ductile {
 struct ActionScript {
   bool is_sine = false;
   SineSpec sine;
-  Eigen::MatrixXd actions; ///< one column
+  Eigen::MatrixXd actions;        ///< one column
+  std::shared_ptr<Agent> policy;  ///< acts deterministically when set
 
-  /// Exactly one of `sine_text` and `actions_file` must be given. Throws InputError.
-  static ActionScript parse(const std::string& sine_text, const std::string& actions_file);
+  /// Exactly one of the three must be given; a policy must match the task's sizes (cfg).
+  /// Throws InputError.
+  static ActionScript parse(const std::string& sine_text, const std::string& actions_file,
+                            const std::string& policy_file, const Config& cfg);
   /// Steps to run when --steps is not given.
   int default_steps(const Config& cfg) const;
   /// Action at control step k for the environment's current state.
   double action(const WireEnv& env, int k) const;
 };
+
+/// What record_episode() measured.
+struct EpisodeSummary {
+  int steps = 0;
+  double episode_return = 0, final_distance = 0, max_plastic_rotation = 0;
+  bool truncated = false, blowup = false;
+  int success_step = -1; ///< first step from which L stayed below the threshold (-1: never)
+};
+
+/// Runs `steps` control steps from the environment's current state and writes
+/// DIR/trajectory.csv, DIR/final_points.csv and DIR/summary.json (docs/formats.md).
+/// `on_step` is called after every step (for frames).
+EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int steps, const std::string& dir,
+                              const std::function<void(const StepResult&, double)>& on_step = {});
 
 } // namespace ductile

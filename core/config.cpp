@@ -1,5 +1,6 @@
 #include "core/config.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -11,7 +12,6 @@
 namespace ductile {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // the one table of keys: (key, reference, min, max, unit, doc)
 template <class C, class F> void for_each_field(C& c, F&& f) {
@@ -106,6 +106,9 @@ template <class T> void Settings::add_entry(const char* key, T& ref, double lo, 
 void Settings::add(const char* k, double& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
 void Settings::add(const char* k, int& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
 void Settings::add(const char* k, bool& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
+void Settings::add(const char* k, std::string& r, std::vector<std::string> allowed, const char* d) {
+  entries_.push_back({{k, "string", "-", 0, 0, d}, &r, std::move(allowed)});
+}
 
 const Settings::Entry& Settings::find(const std::string& key) const {
   for (const auto& e : entries_)
@@ -116,7 +119,24 @@ const Settings::Entry& Settings::find(const std::string& key) const {
 void Settings::set(const std::string& key, const void* toml_node) {
   const toml::node& node = *static_cast<const toml::node*>(toml_node);
   const Entry& e = find(key);
-  std::visit([&](auto* ref) { assign(*ref, node, key, e.info.min, e.info.max); }, e.ref);
+  if (auto* str = std::get_if<std::string*>(&e.ref)) {
+    auto v = node.as_string();
+    if (!v) throw ConfigError(key + ": expected a string");
+    const std::string val = v->get();
+    if (!e.allowed.empty() && std::find(e.allowed.begin(), e.allowed.end(), val) == e.allowed.end()) {
+      std::string list;
+      for (const auto& a : e.allowed) list += (list.empty() ? "" : ", ") + a;
+      throw ConfigError(key + ": '" + val + "' is not one of " + list);
+    }
+    **str = val;
+    return;
+  }
+  std::visit(
+      [&](auto* ref) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(*ref)>, std::string>)
+          assign(*ref, node, key, e.info.min, e.info.max);
+      },
+      e.ref);
 }
 
 void Settings::apply_toml(const std::string& text, const std::string& source) {
@@ -161,6 +181,7 @@ void Settings::apply_override(const std::string& assignment) {
 
 void Settings::check_ranges() const {
   for (const auto& e : entries_) {
+    if (std::holds_alternative<std::string*>(e.ref)) continue;
     const double v = value(e.info.key);
     if (!std::isfinite(v)) throw ConfigError(e.info.key + ": value must be finite");
     if (v < e.info.min || v > e.info.max)
@@ -169,7 +190,14 @@ void Settings::check_ranges() const {
 }
 
 double Settings::value(const std::string& key) const {
-  return std::visit([](auto* ref) { return static_cast<double>(*ref); }, find(key).ref);
+  return std::visit(
+      [&](auto* ref) -> double {
+        if constexpr (std::is_same_v<std::decay_t<decltype(*ref)>, std::string>)
+          throw ConfigError(key + " is a string, not a number");
+        else
+          return static_cast<double>(*ref);
+      },
+      find(key).ref);
 }
 
 std::vector<FieldInfo> Settings::fields() const {
@@ -193,7 +221,9 @@ std::string Settings::to_toml() const {
     std::visit(
         [&](auto* ref) {
           using T = std::decay_t<decltype(*ref)>;
-          if constexpr (std::is_same_v<T, bool>)
+          if constexpr (std::is_same_v<T, std::string>)
+            out << toml::value<std::string>(*ref);
+          else if constexpr (std::is_same_v<T, bool>)
             out << (*ref ? "true" : "false");
           else if constexpr (std::is_same_v<T, int>)
             out << *ref;

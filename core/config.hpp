@@ -96,6 +96,8 @@ public:
   void add(const char* key, double& ref, double min, double max, const char* unit, const char* doc);
   void add(const char* key, int& ref, double min, double max, const char* unit, const char* doc);
   void add(const char* key, bool& ref, double min, double max, const char* unit, const char* doc);
+  /// A string key; `allowed` lists the accepted values (empty: any).
+  void add(const char* key, std::string& ref, std::vector<std::string> allowed, const char* doc);
   /// Applies a TOML document; throws ConfigError naming the key (or file and line).
   void apply_toml(const std::string& toml_text, const std::string& source);
   void load_file(const std::string& path);
@@ -103,7 +105,8 @@ public:
   void apply_override(const std::string& assignment);
   /// Checks every value against its range.
   void check_ranges() const;
-  /// Value of a key as a double (booleans 0/1); throws ConfigError for an unknown key.
+  /// Value of a key as a double (booleans 0/1; strings are not numbers: ConfigError);
+  /// throws ConfigError for an unknown key.
   double value(const std::string& key) const;
   std::vector<FieldInfo> fields() const;
   /// All keys as a TOML document with units and descriptions as comments.
@@ -112,7 +115,8 @@ public:
 private:
   struct Entry {
     FieldInfo info;
-    std::variant<double*, int*, bool*> ref;
+    std::variant<double*, int*, bool*, std::string*> ref;
+    std::vector<std::string> allowed;
   };
   template <class T> void add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc);
   const Entry& find(const std::string& key) const;

@@ -1,0 +1,93 @@
+// ductile — what every learning algorithm offers the trainer. One file per algorithm
+// (ddpg.cpp, td3.cpp, sac.cpp) on the shared network, optimiser and replay core.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <thread>
+#include <string>
+#include <vector>
+
+#include "agents/nn.hpp"
+#include "agents/replay.hpp"
+#include "agents/rng.hpp"
+#include "core/config.hpp"
+
+namespace ductile {
+
+/// Losses and diagnostics of one gradient update.
+struct UpdateStats {
+  float critic_loss = 0;
+  float actor_loss = 0; ///< NaN when the actor was not updated this time
+  float alpha = 0;      ///< SAC's temperature (0 for the others)
+};
+
+class Agent {
+public:
+  Agent(int obs_dim, int act_dim) : obs_dim_(obs_dim), act_dim_(act_dim) {}
+  virtual ~Agent() = default;
+  Agent(const Agent&) = delete; // optimisers point into the networks
+  Agent& operator=(const Agent&) = delete;
+  virtual std::string algo() const = 0;
+  int obs_dim() const { return obs_dim_; }
+  int act_dim() const { return act_dim_; }
+
+  /// The deterministic policy (the mean action), for evaluation. Actions are in [-1, 1].
+  virtual Eigen::VectorXf act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) = 0;
+  /// The exploration policy; `pretrain` is true before learning starts (min_steps_learn).
+  virtual Eigen::VectorXf act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) = 0;
+  /// One gradient update on a minibatch.
+  virtual UpdateStats update(const Batch& batch, Rng& rng) = 0;
+  /// Every tensor that defines the agent's learning state (networks, targets, optimiser moments,
+  /// counters), for checkpoints.
+  virtual std::vector<nn::ParamRef> tensors() = 0;
+  /// The policy network's tensors only (what inference needs).
+  virtual std::vector<nn::ParamRef> policy_tensors() = 0;
+
+  virtual int batch_size() const = 0;
+  virtual int min_steps_learn() const = 0;
+  virtual int updates_per_step() const = 0;
+  virtual double discount() const = 0;
+
+protected:
+  int obs_dim_, act_dim_;
+};
+
+struct DdpgConfig;
+struct Td3Config;
+struct SacConfig;
+struct AgentConfigs;
+
+/// The algorithms the trainer knows.
+const std::vector<std::string>& algorithm_names();
+/// Builds an agent (throws ConfigError for an unknown algorithm).
+std::unique_ptr<Agent> make_agent(const std::string& algo, const AgentConfigs& cfg, int obs_dim, int act_dim,
+                                  uint64_t seed);
+
+// [SECTION] shared helpers of the algorithms
+
+/// Stacks observations over actions: the critic's input ((obs + act) x B).
+inline nn::Mat concat_rows(const Eigen::Ref<const nn::Mat>& a, const Eigen::Ref<const nn::Mat>& b) {
+  nn::Mat out(a.rows() + b.rows(), a.cols());
+  out << a, b;
+  return out;
+}
+
+/// Runs two independent jobs at once (the twin critics' updates): `second` on another thread.
+/// Each job touches only its own network, so the result does not depend on the scheduling.
+template <class F1, class F2> void run_in_parallel(F1&& first, F2&& second) {
+  std::thread t(std::forward<F2>(second));
+  first();
+  t.join();
+}
+
+/// Counters stored in checkpoints as one-element tensors.
+struct Counter {
+  float value = 0, grad = 0;
+  nn::ParamRef ref(const std::string& name) { return {name, &value, &grad, 1, {1}}; }
+};
+
+/// Adds an optimiser's moments and step count to a tensor list.
+void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::string& name);
+
+} // namespace ductile

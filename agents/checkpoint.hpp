@@ -1,0 +1,48 @@
+// ductile — checkpoints in the safetensors layout (docs/formats.md): an 8-byte little-endian header
+// length, a JSON header naming each tensor's dtype, shape and byte range, then raw little-endian
+// tensors. Python reads them with `safetensors.numpy.load_file` or twenty lines of numpy.
+// "__metadata__" holds the algorithm, sizes, configuration and an FNV-1a checksum of the data.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "agents/nn.hpp"
+
+namespace ductile {
+
+/// A tensor read from a checkpoint.
+struct StoredTensor {
+  std::string dtype; ///< "F32" or "F64"
+  std::vector<int64_t> shape;
+  std::vector<uint8_t> bytes;
+};
+
+struct CheckpointData {
+  std::map<std::string, std::string> metadata;
+  std::map<std::string, StoredTensor> tensors;
+};
+
+/// Extra tensors that are not ParamRefs (float64 state, replay buffers).
+struct RawTensor {
+  std::string name, dtype; ///< "F32", "F64" or "U8"
+  std::vector<int64_t> shape;
+  const void* data;
+  size_t bytes;
+};
+
+constexpr const char* kCheckpointFormat = "ductile-checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+/// Writes atomically. Throws std::runtime_error.
+void save_checkpoint(const std::string& path, std::map<std::string, std::string> metadata,
+                     const std::vector<nn::ParamRef>& tensors, const std::vector<RawTensor>& raw = {});
+/// Reads and validates (header, sizes, offsets, checksum). Throws InputError naming the problem.
+CheckpointData load_checkpoint(const std::string& path);
+/// Copies stored tensors into `tensors` by name; throws InputError for a missing tensor or a shape
+/// mismatch.
+void restore_tensors(const CheckpointData& ck, const std::vector<nn::ParamRef>& tensors, const std::string& path);
+
+} // namespace ductile

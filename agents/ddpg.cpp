@@ -1,0 +1,68 @@
+// DDPG: deterministic actor mu(s), critic Q(s, a), both with slowly tracking targets.
+#include "agents/ddpg.hpp"
+
+#include <cmath>
+
+namespace ductile {
+
+using nn::Activation;
+using nn::Mat;
+
+Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
+    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+      actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_),
+      actor_t_(actor_), critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      critic_t_(critic_), actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
+      critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {}
+
+Eigen::VectorXf Ddpg::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
+
+Eigen::VectorXf Ddpg::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool, Rng& rng) {
+  Eigen::VectorXf a = actor_.predict(obs);
+  for (int i = 0; i < a.size(); ++i) a[i] = std::clamp(a[i] + static_cast<float>(c_.action_std * rng.normal()), -1.0f, 1.0f);
+  return a;
+}
+
+UpdateStats Ddpg::update(const Batch& b, Rng&) {
+  UpdateStats st;
+  const float B = static_cast<float>(b.reward.size());
+  const float gamma = static_cast<float>(c_.discount);
+  // critic: y = r + gamma (1 - terminated) Q'(s', mu'(s')); loss = mean (Q(s, a) - y)^2
+  const Mat a2 = actor_t_.predict(b.next_obs);
+  const Mat q2 = critic_t_.predict(concat_rows(b.next_obs, a2));
+  const Eigen::RowVectorXf y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
+  critic_opt_.zero_grad();
+  const Mat& q = critic_.forward(concat_rows(b.obs, b.act));
+  const Eigen::RowVectorXf err = q.row(0) - y;
+  st.critic_loss = err.squaredNorm() / B;
+  critic_.backward(2.0f / B * err);
+  critic_opt_.step();
+  // actor: loss = -mean Q(s, mu(s)), the deterministic policy gradient, eq. (4) of the seed paper
+  st.actor_loss = NAN;
+  updates_.value += 1;
+  if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
+    actor_opt_.zero_grad();
+    const Mat& mu = actor_.forward(b.obs);
+    st.actor_loss = -critic_.forward(concat_rows(b.obs, mu)).mean();
+    const Mat dx = critic_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false); // dL/d(s, a) only
+    actor_.backward(dx.bottomRows(act_dim_));
+    actor_opt_.step();
+    // target averaging
+    actor_t_.soft_update_from(actor_, static_cast<float>(c_.tau));
+    critic_t_.soft_update_from(critic_, static_cast<float>(c_.tau));
+  }
+  return st;
+}
+
+std::vector<nn::ParamRef> Ddpg::tensors() {
+  std::vector<nn::ParamRef> t = actor_.params("actor");
+  for (auto& p : actor_t_.params("actor_target")) t.push_back(p);
+  for (auto& p : critic_.params("critic")) t.push_back(p);
+  for (auto& p : critic_t_.params("critic_target")) t.push_back(p);
+  append_adam(t, actor_opt_, "adam.actor");
+  append_adam(t, critic_opt_, "adam.critic");
+  t.push_back(updates_.ref("updates"));
+  return t;
+}
+
+} // namespace ductile

@@ -1,0 +1,149 @@
+// SAC: soft Q targets with the policy's entropy, a reparameterised squashed Gaussian actor, and a
+// temperature alpha learned to keep the entropy near -dim(A).
+#include "agents/sac.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ductile {
+
+using nn::Activation;
+using nn::Mat;
+
+namespace {
+constexpr float kHalfLog2Pi = 0.91893853320467274f;
+constexpr float kLog2 = 0.69314718055994531f;
+inline float softplus(float x) { return x > 20 ? x : std::log1p(std::exp(x)); }
+} // namespace
+
+SquashedSample squashed_gaussian(const Mat& mean, const Mat& raw, const Mat& eps, double lo, double hi) {
+  SquashedSample s;
+  s.log_std = raw.cwiseMax(static_cast<float>(lo)).cwiseMin(static_cast<float>(hi));
+  s.sigma = s.log_std.array().exp().matrix();
+  s.eps = eps;
+  s.u = mean + s.sigma.cwiseProduct(eps);
+  s.action = s.u.array().tanh().matrix();
+  s.log_prob.setZero(mean.cols());
+  for (Eigen::Index b = 0; b < mean.cols(); ++b)
+    for (Eigen::Index i = 0; i < mean.rows(); ++i) {
+      const float u = s.u(i, b), e = eps(i, b);
+      s.log_prob[b] += -0.5f * e * e - s.log_std(i, b) - kHalfLog2Pi - 2.0f * (kLog2 - u - softplus(-2.0f * u));
+    }
+  return s;
+}
+
+void squashed_gaussian_backward(const SquashedSample& s, const Mat& raw, const Mat& dL_da,
+                                const Eigen::RowVectorXf& dL_dlogp, double lo, double hi, Mat& dmean, Mat& dls) {
+  // d log p / d u = 2 tanh(u) = 2 a; u = mean + sigma eps with eps fixed
+  dmean.resize(s.u.rows(), s.u.cols());
+  dls.resize(s.u.rows(), s.u.cols());
+  for (Eigen::Index b = 0; b < s.u.cols(); ++b)
+    for (Eigen::Index i = 0; i < s.u.rows(); ++i) {
+      const float a = s.action(i, b), se = s.sigma(i, b) * s.eps(i, b);
+      const float du = dL_da(i, b) * (1.0f - a * a) + dL_dlogp[b] * 2.0f * a;
+      dmean(i, b) = du;
+      const bool inside = raw(i, b) > lo && raw(i, b) < hi;
+      dls(i, b) = inside ? du * se - dL_dlogp[b] : 0.0f;
+    }
+}
+
+Sac::Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed)
+    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+      actor_(obs_dim, {c.hidden1, c.hidden2}, 2 * act_dim, Activation::ReLU, Activation::Identity, init_rng_),
+      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
+      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
+      actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
+      q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
+      q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)),
+      log_alpha_(static_cast<float>(std::log(c.initial_alpha))),
+      alpha_opt_({{"log_alpha", &log_alpha_, &log_alpha_grad_, 1, {1}}}, static_cast<float>(c.critic_lr)),
+      target_entropy_(std::isnan(c.target_entropy) ? -static_cast<float>(act_dim) : static_cast<float>(c.target_entropy)) {}
+
+Eigen::VectorXf Sac::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) {
+  return actor_.predict(obs).topRows(act_dim_).array().tanh().matrix();
+}
+
+Eigen::VectorXf Sac::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) {
+  const Mat out = actor_.predict(obs);
+  Eigen::VectorXf a(act_dim_);
+  for (int i = 0; i < act_dim_; ++i) {
+    const double ls = std::clamp<double>(out(act_dim_ + i, 0), c_.log_std_min, c_.log_std_max);
+    const double sd = pretrain ? c_.pretrain_std : std::exp(ls);
+    a[i] = static_cast<float>(std::tanh(out(i, 0) + sd * rng.normal()));
+  }
+  return a;
+}
+
+SquashedSample Sac::sample(const Mat& obs, Rng& rng, Mat* raw_out) {
+  const Mat& out = actor_.forward(obs);
+  Mat eps(act_dim_, obs.cols());
+  for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = static_cast<float>(rng.normal());
+  if (raw_out) *raw_out = out.bottomRows(act_dim_);
+  return squashed_gaussian(out.topRows(act_dim_), out.bottomRows(act_dim_), eps, c_.log_std_min, c_.log_std_max);
+}
+
+UpdateStats Sac::update(const Batch& b, Rng& rng) {
+  UpdateStats st;
+  const float B = static_cast<float>(b.reward.size());
+  const float alpha = std::exp(log_alpha_);
+  // soft target: y = r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s'))
+  const SquashedSample next = sample(b.next_obs, rng, nullptr);
+  const Mat x2 = concat_rows(b.next_obs, next.action);
+  const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
+  const Eigen::RowVectorXf y = b.reward.transpose().array() + static_cast<float>(c_.discount) *
+                                                                  (1.0f - b.terminated.transpose().array()) *
+                                                                  (qmin.array() - alpha * next.log_prob.array());
+  const Mat x = concat_rows(b.obs, b.act);
+  float loss[2] = {0, 0};
+  auto fit = [&](nn::MLP& q, nn::Adam& opt, float& l) {
+    opt.zero_grad();
+    const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
+    l = err.squaredNorm() / B;
+    q.backward(2.0f / B * err);
+    opt.step();
+  };
+  run_in_parallel([&] { fit(q1_, q1_opt_, loss[0]); }, [&] { fit(q2_, q2_opt_, loss[1]); });
+  st.critic_loss = loss[0] + loss[1];
+  // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
+  actor_opt_.zero_grad();
+  Mat raw;
+  const SquashedSample cur = sample(b.obs, rng, &raw);
+  const Mat xa = concat_rows(b.obs, cur.action);
+  const Eigen::RowVectorXf v1 = q1_.forward(xa).row(0);
+  const Mat dx1 = q1_.backward(Mat::Constant(1, b.obs.cols(), 1.0f), false);
+  const Eigen::RowVectorXf v2 = q2_.forward(xa).row(0);
+  const Mat dx2 = q2_.backward(Mat::Constant(1, b.obs.cols(), 1.0f), false);
+  Mat dL_da(act_dim_, b.obs.cols());
+  for (Eigen::Index k = 0; k < b.obs.cols(); ++k)
+    dL_da.col(k) = -(v1[k] <= v2[k] ? dx1.col(k) : dx2.col(k)).bottomRows(act_dim_) / B;
+  const Eigen::RowVectorXf dL_dlogp = Eigen::RowVectorXf::Constant(b.obs.cols(), alpha / B);
+  Mat dmean, dls;
+  squashed_gaussian_backward(cur, raw, dL_da, dL_dlogp, c_.log_std_min, c_.log_std_max, dmean, dls);
+  actor_.backward(concat_rows(dmean, dls));
+  actor_opt_.step();
+  st.actor_loss = (alpha * cur.log_prob.array() - v1.cwiseMin(v2).array()).mean();
+  // temperature: minimise -mean(log_alpha (log pi + target_entropy))
+  log_alpha_grad_ = -(cur.log_prob.array() + target_entropy_).mean();
+  alpha_opt_.step();
+  st.alpha = std::exp(log_alpha_);
+  const float tau = static_cast<float>(c_.tau);
+  q1_t_.soft_update_from(q1_, tau);
+  q2_t_.soft_update_from(q2_, tau);
+  return st;
+}
+
+std::vector<nn::ParamRef> Sac::tensors() {
+  std::vector<nn::ParamRef> t;
+  const std::pair<nn::MLP*, const char*> nets[] = {
+      {&actor_, "actor"}, {&q1_, "q1"}, {&q1_t_, "q1_target"}, {&q2_, "q2"}, {&q2_t_, "q2_target"}};
+  for (const auto& [net, name] : nets)
+    for (auto& p : net->params(name)) t.push_back(p);
+  append_adam(t, actor_opt_, "adam.actor");
+  append_adam(t, q1_opt_, "adam.q1");
+  append_adam(t, q2_opt_, "adam.q2");
+  t.push_back({"log_alpha", &log_alpha_, &log_alpha_grad_, 1, {1}});
+  append_adam(t, alpha_opt_, "adam.alpha");
+  return t;
+}
+
+} // namespace ductile

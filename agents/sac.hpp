@@ -1,0 +1,70 @@
+// ductile — SAC (Haarnoja et al. 2018, with the learned temperature of the follow-up paper) with
+// rlpyt's defaults: tanh-squashed Gaussian policy, twin critics, automatic entropy tuning.
+#pragma once
+
+#include "agents/agent.hpp"
+
+namespace ductile {
+
+struct SacConfig {
+  double discount = 0.99;       ///< gamma
+  int batch_size = 256;         ///< transitions per update
+  int min_steps_learn = 10000;  ///< environment steps before the first update
+  int updates_per_step = 1;     ///< gradient updates per environment step
+  double tau = 0.005;           ///< target averaging of the critics
+  double actor_lr = 3e-4;       ///< Adam learning rate of the policy
+  double critic_lr = 3e-4;      ///< Adam learning rate of the critics and of log(alpha)
+  int hidden1 = 256, hidden2 = 256; ///< hidden layer sizes
+  double initial_alpha = 1.0;   ///< starting temperature
+  double target_entropy = NAN;  ///< NaN: -dim(A)
+  double log_std_min = -20.0;   ///< clamp of the policy's log std
+  double log_std_max = 2.0;
+  double pretrain_std = 0.75;   ///< std of the exploration before learning starts
+};
+
+/// A tanh-squashed Gaussian sample a = tanh(mu + sigma eps) and its log-probability.
+struct SquashedSample {
+  nn::Mat action;        ///< (act x B)
+  Eigen::RowVectorXf log_prob; ///< (B)
+  nn::Mat u, sigma, eps; ///< pre-squash sample, std, noise
+  nn::Mat log_std;       ///< clamped log std
+};
+/// Samples with given noise; the log-probability includes the tanh correction
+/// log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2 u)) (SAC paper, appendix C).
+SquashedSample squashed_gaussian(const nn::Mat& mean, const nn::Mat& log_std_raw, const nn::Mat& eps, double lo, double hi);
+/// Gradients of a loss through the sample: given dL/da and dL/dlog_prob, returns dL/dmean and
+/// dL/dlog_std_raw (zero where the clamp is active).
+void squashed_gaussian_backward(const SquashedSample& s, const nn::Mat& log_std_raw, const nn::Mat& dL_da,
+                                const Eigen::RowVectorXf& dL_dlogp, double lo, double hi, nn::Mat& dL_dmean,
+                                nn::Mat& dL_dlogstd);
+
+class Sac : public Agent {
+public:
+  Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed);
+  std::string algo() const override { return "sac"; }
+  Eigen::VectorXf act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) override;
+  Eigen::VectorXf act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) override;
+  UpdateStats update(const Batch& b, Rng& rng) override;
+  std::vector<nn::ParamRef> tensors() override;
+  std::vector<nn::ParamRef> policy_tensors() override { return actor_.params("actor"); }
+  int batch_size() const override { return c_.batch_size; }
+  int min_steps_learn() const override { return c_.min_steps_learn; }
+  int updates_per_step() const override { return c_.updates_per_step; }
+  double discount() const override { return c_.discount; }
+
+  float alpha() const { return std::exp(log_alpha_); }
+  float target_entropy() const { return target_entropy_; }
+  nn::MLP& actor() { return actor_; }
+
+private:
+  SquashedSample sample(const nn::Mat& obs, Rng& rng, nn::Mat* raw_out);
+  SacConfig c_;
+  Rng init_rng_;
+  nn::MLP actor_, q1_, q1_t_, q2_, q2_t_;
+  nn::Adam actor_opt_, q1_opt_, q2_opt_;
+  float log_alpha_ = 0, log_alpha_grad_ = 0;
+  nn::Adam alpha_opt_;
+  float target_entropy_;
+};
+
+} // namespace ductile

@@ -1,0 +1,90 @@
+// TD3: twin critics with a min target, target policy smoothing, delayed actor and target updates.
+#include "agents/td3.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ductile {
+
+using nn::Activation;
+using nn::Mat;
+
+Td3::Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed)
+    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+      actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_), actor_t_(actor_),
+      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
+      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
+      actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
+      q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
+      q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)) {}
+
+Eigen::VectorXf Td3::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
+
+Eigen::VectorXf Td3::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) {
+  Eigen::VectorXf a = actor_.predict(obs);
+  const double sd = pretrain ? c_.pretrain_std : c_.action_std;
+  for (int i = 0; i < a.size(); ++i) a[i] = std::clamp(a[i] + static_cast<float>(sd * rng.normal()), -1.0f, 1.0f);
+  return a;
+}
+
+Mat Td3::target_action(const Mat& next_obs, Rng& rng) {
+  Mat a = actor_t_.predict(next_obs);
+  const float clip = static_cast<float>(c_.target_noise_clip);
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const float noise = std::clamp(static_cast<float>(c_.target_noise_std * rng.normal()), -clip, clip);
+    a.data()[i] = std::clamp(a.data()[i] + noise, -1.0f, 1.0f);
+  }
+  return a;
+}
+
+UpdateStats Td3::update(const Batch& b, Rng& rng) {
+  UpdateStats st;
+  const float B = static_cast<float>(b.reward.size());
+  // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a~')
+  const Mat x2 = concat_rows(b.next_obs, target_action(b.next_obs, rng));
+  const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
+  const Eigen::RowVectorXf y = b.reward.transpose().array() +
+                               static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * qmin.array();
+  const Mat x = concat_rows(b.obs, b.act);
+  float loss[2] = {0, 0};
+  auto fit = [&](nn::MLP& q, nn::Adam& opt, float& l) {
+    opt.zero_grad();
+    const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
+    l = err.squaredNorm() / B;
+    q.backward(2.0f / B * err);
+    opt.step();
+  };
+  run_in_parallel([&] { fit(q1_, q1_opt_, loss[0]); }, [&] { fit(q2_, q2_opt_, loss[1]); });
+  st.critic_loss = loss[0] + loss[1];
+  st.actor_loss = NAN;
+  updates_.value += 1;
+  if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
+    // actor: maximise Q1(s, mu(s))
+    actor_opt_.zero_grad();
+    const Mat& mu = actor_.forward(b.obs);
+    st.actor_loss = -q1_.forward(concat_rows(b.obs, mu)).mean();
+    const Mat dx = q1_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false); // dL/d(s, a) only
+    actor_.backward(dx.bottomRows(act_dim_));
+    actor_opt_.step();
+    const float tau = static_cast<float>(c_.tau);
+    actor_t_.soft_update_from(actor_, tau);
+    q1_t_.soft_update_from(q1_, tau);
+    q2_t_.soft_update_from(q2_, tau);
+  }
+  return st;
+}
+
+std::vector<nn::ParamRef> Td3::tensors() {
+  std::vector<nn::ParamRef> t;
+  const std::pair<nn::MLP*, const char*> nets[] = {{&actor_, "actor"}, {&actor_t_, "actor_target"}, {&q1_, "q1"},
+                                                   {&q1_t_, "q1_target"}, {&q2_, "q2"}, {&q2_t_, "q2_target"}};
+  for (const auto& [net, name] : nets)
+    for (auto& p : net->params(name)) t.push_back(p);
+  append_adam(t, actor_opt_, "adam.actor");
+  append_adam(t, q1_opt_, "adam.q1");
+  append_adam(t, q2_opt_, "adam.q2");
+  t.push_back(updates_.ref("updates"));
+  return t;
+}
+
+} // namespace ductile

@@ -1,0 +1,52 @@
+// ductile — TD3 (Fujimoto et al. 2018) with rlpyt's defaults (and its actor learning rate used).
+#pragma once
+
+#include "agents/agent.hpp"
+
+namespace ductile {
+
+struct Td3Config {
+  double discount = 0.99;        ///< gamma
+  int batch_size = 100;          ///< transitions per update
+  int min_steps_learn = 10000;   ///< environment steps before the first update
+  int updates_per_step = 1;      ///< gradient updates per environment step
+  double tau = 0.005;            ///< target averaging
+  int policy_delay = 2;          ///< actor and target update interval, in critic updates
+  double actor_lr = 1e-3;        ///< Adam learning rate of the actor
+  double critic_lr = 1e-3;       ///< Adam learning rate of both critics
+  int hidden1 = 400, hidden2 = 300; ///< hidden layer sizes
+  double action_std = 0.1;       ///< exploration noise std once learning has started
+  double pretrain_std = 0.5;     ///< exploration noise std before learning starts
+  double target_noise_std = 0.2; ///< target policy smoothing noise std
+  double target_noise_clip = 0.5; ///< target policy smoothing noise clip
+};
+
+class Td3 : public Agent {
+public:
+  Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed);
+  std::string algo() const override { return "td3"; }
+  Eigen::VectorXf act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) override;
+  Eigen::VectorXf act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) override;
+  UpdateStats update(const Batch& b, Rng& rng) override;
+  std::vector<nn::ParamRef> tensors() override;
+  std::vector<nn::ParamRef> policy_tensors() override { return actor_.params("actor"); }
+  int batch_size() const override { return c_.batch_size; }
+  int min_steps_learn() const override { return c_.min_steps_learn; }
+  int updates_per_step() const override { return c_.updates_per_step; }
+  double discount() const override { return c_.discount; }
+
+  /// Target action with clipped smoothing noise: clip(mu'(s') + clip(N(0, s), -c, c), -1, 1).
+  nn::Mat target_action(const nn::Mat& next_obs, Rng& rng);
+  nn::MLP& actor() { return actor_; }
+  nn::MLP& actor_target() { return actor_t_; }
+  int64_t updates() const { return static_cast<int64_t>(updates_.value); }
+
+private:
+  Td3Config c_;
+  Rng init_rng_;
+  nn::MLP actor_, actor_t_, q1_, q1_t_, q2_, q2_t_;
+  nn::Adam actor_opt_, q1_opt_, q2_opt_;
+  Counter updates_;
+};
+
+} // namespace ductile

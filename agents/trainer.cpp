@@ -1,0 +1,394 @@
+#include "agents/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "agents/checkpoint.hpp"
+#include "core/io.hpp"
+#include "core/pendulum.hpp"
+
+namespace ductile {
+
+namespace fs = std::filesystem;
+
+// [SECTION] configuration
+
+void bind(Settings& s, TrainConfig& c) {
+  s.add("train.steps", c.steps, 1, 2e9, "-", "environment steps to train for");
+  s.add("train.eval_interval", c.eval_interval, 1, 2e9, "-", "environment steps between evaluations");
+  s.add("train.eval_episodes", c.eval_episodes, 0, 10000, "-", "evaluation episodes (0: 1 if deterministic, else 10)");
+  s.add("train.checkpoint_interval", c.checkpoint_interval, 1, 2e9, "-", "steps between resumable checkpoints");
+  s.add("train.replay_capacity", c.replay_capacity, 1, 1e8, "-", "transitions kept in the replay buffer");
+}
+
+namespace {
+// the [run] keys are kept as strings so that the file stays plain TOML
+struct RunStrings {
+  std::string algo, env, seed, goal;
+};
+void bind_run(Settings& s, RunSpec& r, RunStrings& rs) {
+  rs.algo = r.algo;
+  rs.env = r.env;
+  rs.seed = std::to_string(r.seed);
+  rs.goal = r.goal_path;
+  s.add("run.algo", rs.algo, algorithm_names(), "learning algorithm");
+  s.add("run.env", rs.env, {"wire", "pendulum"}, "environment");
+  s.add("run.seed", rs.seed, {}, "random seed");
+  s.add("run.goal", rs.goal, {}, "goal file of the wire (empty: the straight wire)");
+}
+} // namespace
+
+void bind(Settings& s, RunSpec& r) {
+  bind(s, r.wire);
+  bind(s, r.train);
+  bind(s, r.agents);
+}
+
+std::string run_toml(const RunSpec& r) {
+  RunSpec copy = r;
+  Settings s;
+  RunStrings rs;
+  bind_run(s, copy, rs);
+  bind(s, copy);
+  std::string out = s.to_toml();
+  // the goal itself, so that a run can be evaluated without its goal file
+  out += "\n# goal curvature used by the run\n[goal]\ncurvature = [";
+  for (size_t i = 0; i < r.goal.size(); ++i) out += (i ? ", " : "") + format_number(r.goal[i]);
+  out += "]\n";
+  return out;
+}
+
+RunSpec read_run_toml(const std::string& path) { return parse_run_toml(read_text_file(path), path); }
+
+RunSpec parse_run_toml(const std::string& text, const std::string& path) {
+  // split off the [goal] table (an array, which Settings does not hold)
+  const auto g = text.find("\n[goal]");
+  RunSpec r;
+  Settings s;
+  RunStrings rs;
+  bind_run(s, r, rs);
+  bind(s, r);
+  s.apply_toml(text.substr(0, g), path);
+  r.algo = rs.algo;
+  r.env = rs.env;
+  r.goal_path = rs.goal;
+  char* end = nullptr;
+  r.seed = std::strtoull(rs.seed.c_str(), &end, 10);
+  if (rs.seed.empty() || *end) throw ConfigError("run.seed: '" + rs.seed + "' is not an unsigned integer");
+  if (g != std::string::npos) {
+    const auto open = text.find('[', g + 7), close = text.find(']', open);
+    if (open == std::string::npos || close == std::string::npos) throw InputError(path + ": malformed [goal] table");
+    std::stringstream ss(text.substr(open + 1, close - open - 1));
+    std::string cell;
+    while (std::getline(ss, cell, ','))
+      if (cell.find_first_not_of(" \n") != std::string::npos) r.goal.push_back(std::stod(cell));
+  }
+  validate(r.wire);
+  return r;
+}
+
+std::unique_ptr<Env> make_env(const RunSpec& r) {
+  if (r.env == "pendulum") return std::make_unique<PendulumEnv>();
+  if (r.env == "wire") return std::make_unique<WireEnv>(r.wire, r.goal);
+  throw ConfigError("unknown environment '" + r.env + "' (wire or pendulum)");
+}
+
+// [SECTION] evaluation
+
+EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& observer) {
+  EvalResult res;
+  const bool wire = env.name() == "wire";
+  const double threshold = wire ? static_cast<WireEnv&>(env).config().task.threshold : 0.0;
+  for (int e = 0; e < episodes; ++e) {
+    Eigen::VectorXd obs = env.reset(seed_base + e);
+    double ret = 0, last_L = NAN;
+    int since = -1, k = 0;
+    for (bool done = false; !done; ++k) {
+      const Eigen::VectorXf a = agent.act_deterministic(obs.cast<float>());
+      const StepResult r = env.step(a.cast<double>());
+      ret += r.reward;
+      obs = r.observation;
+      done = r.terminated || r.truncated;
+      if (observer) observer(env, e, k, a[0]);
+      if (wire) {
+        last_L = r.info.distance;
+        if (last_L < threshold) {
+          if (since < 0) since = k;
+        } else {
+          since = -1;
+        }
+      }
+    }
+    res.returns.push_back(ret);
+    if (e == 0 && wire) {
+      res.final_distance = last_L;
+      res.success = since >= 0;
+      res.success_step = since;
+    }
+  }
+  double sum = 0, sq = 0;
+  for (double v : res.returns) sum += v;
+  res.mean = sum / res.returns.size();
+  for (double v : res.returns) sq += (v - res.mean) * (v - res.mean);
+  res.stdev = std::sqrt(sq / res.returns.size());
+  return res;
+}
+
+// [SECTION] checkpoints
+
+namespace {
+
+constexpr uint64_t kEvalSeedBase = 1000000000ULL;
+
+std::map<std::string, std::string> policy_metadata(const RunSpec& spec, const Agent& agent, int64_t step) {
+  return {{"algo", spec.algo},
+          {"env", spec.env},
+          {"obs_dim", std::to_string(agent.obs_dim())},
+          {"act_dim", std::to_string(agent.act_dim())},
+          {"step", std::to_string(step)},
+          {"config", run_toml(spec)}};
+}
+
+bool all_finite(const std::vector<nn::ParamRef>& ts) {
+  for (const auto& t : ts)
+    if (!Eigen::Map<const Eigen::VectorXf>(t.value, t.size).allFinite()) return false;
+  return true;
+}
+
+// training state that is not the agent's
+struct LoopState {
+  int64_t step = 0, episode = 0, updates = 0;
+  double best = -INFINITY;
+  std::vector<double> recent_returns; ///< training episode returns since the last evaluation
+};
+
+std::string join(const std::vector<double>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + format_number(v[i]);
+  return s;
+}
+
+void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, const Rng& rng,
+                 const LoopState& ls) {
+  auto md = policy_metadata(spec, agent, ls.step);
+  md["episode"] = std::to_string(ls.episode);
+  md["updates"] = std::to_string(ls.updates);
+  md["best"] = format_number(ls.best);
+  md["recent_returns"] = join(ls.recent_returns);
+  md["replay_size"] = std::to_string(rb.size());
+  md["replay_position"] = std::to_string(rb.position());
+  const Rng::State st = rng.state();
+  const int64_t n = rb.size();
+  const int64_t od = rb.obs().rows(), ad = rb.act().rows();
+  std::vector<RawTensor> raw = {
+      {"rng", "U8", {static_cast<int64_t>(sizeof st)}, &st, sizeof st},
+      {"replay.obs", "F32", {n, od}, rb.obs().data(), static_cast<size_t>(n * od) * 4},
+      {"replay.act", "F32", {n, ad}, rb.act().data(), static_cast<size_t>(n * ad) * 4},
+      {"replay.next_obs", "F32", {n, od}, rb.next_obs().data(), static_cast<size_t>(n * od) * 4},
+      {"replay.reward", "F32", {n}, rb.rewards().data(), static_cast<size_t>(n) * 4},
+      {"replay.terminated", "U8", {n}, rb.terminated().data(), static_cast<size_t>(n)},
+      {"replay.truncated", "U8", {n}, rb.truncated().data(), static_cast<size_t>(n)}};
+  save_checkpoint(path, md, agent.tensors(), raw);
+}
+
+void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls) {
+  const CheckpointData ck = load_checkpoint(path);
+  restore_tensors(ck, agent.tensors(), path);
+  auto get = [&](const char* k) {
+    const auto it = ck.metadata.find(k);
+    if (it == ck.metadata.end()) throw InputError(path + ": not a resumable checkpoint (no " + k + ")");
+    return it->second;
+  };
+  ls.step = std::stoll(get("step"));
+  ls.episode = std::stoll(get("episode"));
+  ls.updates = std::stoll(get("updates"));
+  ls.best = std::stod(get("best"));
+  ls.recent_returns.clear();
+  std::stringstream ss(get("recent_returns"));
+  for (std::string c; std::getline(ss, c, ',');) ls.recent_returns.push_back(std::stod(c));
+  const int64_t n = std::stoll(get("replay_size")), pos = std::stoll(get("replay_position"));
+  auto raw = [&](const char* name, void* dst, size_t bytes) {
+    const auto it = ck.tensors.find(name);
+    if (it == ck.tensors.end() || it->second.bytes.size() != bytes) throw InputError(path + ": bad tensor " + name);
+    std::memcpy(dst, it->second.bytes.data(), bytes);
+  };
+  if (n > rb.capacity()) throw InputError(path + ": replay buffer larger than train.replay_capacity");
+  Rng::State st;
+  raw("rng", &st, sizeof st);
+  rng.set_state(st);
+  const int64_t od = rb.obs().rows(), ad = rb.act().rows();
+  raw("replay.obs", rb.obs().data(), static_cast<size_t>(n * od) * 4);
+  raw("replay.act", rb.act().data(), static_cast<size_t>(n * ad) * 4);
+  raw("replay.next_obs", rb.next_obs().data(), static_cast<size_t>(n * od) * 4);
+  raw("replay.reward", rb.rewards().data(), static_cast<size_t>(n) * 4);
+  raw("replay.terminated", rb.terminated().data(), static_cast<size_t>(n));
+  raw("replay.truncated", rb.truncated().data(), static_cast<size_t>(n));
+  rb.set_counters(n, pos);
+}
+
+const char* kProgressHeader =
+    "env_steps,wall_time_s,eval_return_mean,eval_return_std,train_episode_return,final_L,success,success_step,"
+    "critic_loss,actor_loss,alpha,updates_per_s\n";
+
+// keeps the rows of progress.csv up to `step` (for resume)
+std::string progress_up_to(const std::string& path, int64_t step) {
+  std::ifstream in(path);
+  std::string line, out = kProgressHeader;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (std::stoll(line.substr(0, line.find(','))) <= step) out += line + "\n";
+  }
+  return out;
+}
+
+} // namespace
+
+// [SECTION] training
+
+int train(RunSpec spec, const TrainOptions& opt) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  ensure_output_dir(opt.out_dir);
+  const std::string dir = opt.out_dir;
+  std::unique_ptr<Env> env = make_env(spec), eval_env = make_env(spec);
+  std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);
+  ReplayBuffer rb(env->observation_size(), env->action_size(), spec.train.replay_capacity);
+  Rng rng(spec.seed ^ 0x5eedULL);
+  LoopState ls;
+  std::string progress = kProgressHeader;
+  if (opt.resume) {
+    if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
+    load_latest(dir + "/latest.safetensors", *agent, rb, rng, ls);
+    progress = progress_up_to(dir + "/progress.csv", ls.step);
+  }
+  write_file_atomic(dir + "/config.toml", run_toml(spec));
+  write_file_atomic(dir + "/progress.csv", progress);
+  const int eval_episodes = spec.train.eval_episodes > 0 ? spec.train.eval_episodes : (env->deterministic() ? 1 : 10);
+  const uint64_t episode_seed = spec.seed * 1000003ULL;
+  Eigen::VectorXd obs = env->reset(episode_seed + static_cast<uint64_t>(ls.episode));
+  double ep_return = 0;
+  bool at_boundary = true, checkpoint_due = false;
+  UpdateStats last{NAN, NAN, NAN};
+  Batch batch;
+  int64_t updates_since = 0;
+  auto t_eval = clock::now();
+  const int64_t total = spec.train.steps;
+  int status = 0;
+
+  while (ls.step < total) {
+    // act and store
+    const bool pretrain = ls.step < agent->min_steps_learn();
+    const Eigen::VectorXf a = agent->act_explore(obs.cast<float>(), pretrain, rng);
+    const StepResult r = env->step(a.cast<double>());
+    rb.add(obs.cast<float>(), a, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated, r.truncated);
+    ep_return += r.reward;
+    ++ls.step;
+    at_boundary = r.terminated || r.truncated;
+    if (at_boundary) {
+      ls.recent_returns.push_back(ep_return);
+      ep_return = 0;
+      ++ls.episode;
+      obs = env->reset(episode_seed + static_cast<uint64_t>(ls.episode));
+    } else {
+      obs = r.observation;
+    }
+    // learn: truncation bootstraps, only termination stops it (the buffer's terminated flag)
+    if (ls.step >= agent->min_steps_learn()) {
+      for (int u = 0; u < agent->updates_per_step(); ++u) {
+        rb.sample(agent->batch_size(), rng, batch);
+        last = agent->update(batch, rng);
+        ++ls.updates;
+        ++updates_since;
+      }
+      if (!std::isfinite(last.critic_loss) || (!std::isnan(last.actor_loss) && !std::isfinite(last.actor_loss))) {
+        std::fprintf(stderr, "ductile: training stopped at step %lld: non-finite loss; the last good checkpoint is kept\n",
+                     static_cast<long long>(ls.step));
+        status = 1;
+        break;
+      }
+    }
+    // evaluate
+    if (ls.step % spec.train.eval_interval == 0 || ls.step == total) {
+      if (!all_finite(agent->tensors())) {
+        std::fprintf(stderr, "ductile: training stopped at step %lld: non-finite parameter; the last good checkpoint is kept\n",
+                     static_cast<long long>(ls.step));
+        status = 1;
+        break;
+      }
+      const EvalResult ev = evaluate(*agent, *eval_env, eval_episodes, kEvalSeedBase, opt.on_eval_step);
+      const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
+      const double ups = updates_since / std::max(1e-9, std::chrono::duration<double>(clock::now() - t_eval).count());
+      double train_ret = NAN;
+      if (!ls.recent_returns.empty()) {
+        train_ret = 0;
+        for (double v : ls.recent_returns) train_ret += v;
+        train_ret /= ls.recent_returns.size();
+      }
+      char row[512];
+      std::snprintf(row, sizeof row, "%lld,%.3f,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,%.6g,%.1f\n",
+                    static_cast<long long>(ls.step), wall, ev.mean, ev.stdev, train_ret, ev.final_distance,
+                    ev.success ? 1 : 0, ev.success_step, last.critic_loss, last.actor_loss, last.alpha, ups);
+      progress += row;
+      write_file_atomic(dir + "/progress.csv", progress);
+      ls.recent_returns.clear();
+      updates_since = 0;
+      t_eval = clock::now();
+      if (ev.mean > ls.best) {
+        ls.best = ev.mean;
+        save_checkpoint(dir + "/best.safetensors", policy_metadata(spec, *agent, ls.step), agent->tensors());
+      }
+      if (opt.progress_bar) {
+        const double frac = static_cast<double>(ls.step) / total;
+        const double eta = wall / frac * (1 - frac);
+        std::fprintf(stderr, "\r[%-30s] %5.1f%%  step %lld  eval %.1f  best %.1f  ETA %.0f s   ",
+                     std::string(static_cast<size_t>(30 * frac), '#').c_str(), 100 * frac,
+                     static_cast<long long>(ls.step), ev.mean, ls.best, eta);
+      } else {
+        std::fprintf(stderr, "step %lld  eval return %.2f +/- %.2f  best %.2f  %.0f updates/s  %.0f s\n",
+                     static_cast<long long>(ls.step), ev.mean, ev.stdev, ls.best, ups, wall);
+      }
+    }
+    if (ls.step % spec.train.checkpoint_interval == 0) checkpoint_due = true;
+    // resumable checkpoints are taken at episode boundaries, where the environment restarts from its seed
+    if (checkpoint_due && at_boundary) {
+      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls);
+      checkpoint_due = false;
+    }
+  }
+  if (opt.progress_bar) std::fprintf(stderr, "\n");
+  if (status == 0) {
+    if (at_boundary) save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls);
+    save_checkpoint(dir + "/final.safetensors", policy_metadata(spec, *agent, ls.step), agent->tensors());
+  }
+  return status;
+}
+
+std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, int expect_obs, int expect_act) {
+  const CheckpointData ck = load_checkpoint(path);
+  auto get = [&](const char* k) {
+    const auto it = ck.metadata.find(k);
+    if (it == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks '" + k + "'");
+    return it->second;
+  };
+  const int obs = std::stoi(get("obs_dim")), act = std::stoi(get("act_dim"));
+  if (expect_obs >= 0 && obs != expect_obs)
+    throw InputError(path + ": checkpoint observation size " + std::to_string(obs) + " does not match the environment's " +
+                     std::to_string(expect_obs));
+  if (expect_act >= 0 && act != expect_act)
+    throw InputError(path + ": checkpoint action size " + std::to_string(act) + " does not match the environment's " +
+                     std::to_string(expect_act));
+  // the run's configuration rebuilds the same networks
+  const RunSpec spec = parse_run_toml(get("config"), path + " (metadata config)");
+  std::unique_ptr<Agent> agent = make_agent(get("algo"), spec.agents, obs, act, 0);
+  restore_tensors(ck, agent->tensors(), path);
+  if (spec_out) *spec_out = spec;
+  return agent;
+}
+
+} // namespace ductile

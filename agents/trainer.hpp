@@ -1,0 +1,81 @@
+// ductile — the training loop: exploration, replay, updates, deterministic evaluation, progress,
+// checkpoints and exact resume.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/registry.hpp"
+#include "core/config.hpp"
+#include "core/env.hpp"
+
+namespace ductile {
+
+struct TrainConfig {
+  int steps = 100000;              ///< environment steps to train for
+  int eval_interval = 10000;       ///< environment steps between evaluations
+  int eval_episodes = 0;           ///< evaluation episodes; 0: 1 if the environment is deterministic, else 10
+  int checkpoint_interval = 10000; ///< environment steps between resumable checkpoints
+  int replay_capacity = 1000000;   ///< transitions kept in the replay buffer
+};
+void bind(Settings& s, TrainConfig& c);
+
+/// Everything a run is made of: the environment's and the agents' configuration, resolved.
+struct RunSpec {
+  std::string algo = "sac";
+  std::string env = "wire";       ///< "wire" or "pendulum"
+  uint64_t seed = 0;
+  Config wire;                    ///< the wire environment's configuration
+  AgentConfigs agents;
+  TrainConfig train;
+  std::vector<double> goal;       ///< goal curvature for the wire (empty: straight)
+  std::string goal_path;          ///< where the goal came from (recorded only)
+};
+
+/// Binds every key of a run (wire, train, ddpg, td3, sac) into one table.
+void bind(Settings& s, RunSpec& r);
+/// The run's configuration as TOML (with `algo`, `env`, `seed` and `goal` in [run]).
+std::string run_toml(const RunSpec& r);
+/// Reads a run's config.toml back (RUN_DIR/config.toml). Throws ConfigError/InputError.
+RunSpec read_run_toml(const std::string& path);
+/// The same from text (`source` names it in messages).
+RunSpec parse_run_toml(const std::string& text, const std::string& source);
+
+/// Builds the environment of a run. Throws ConfigError for an unknown name.
+std::unique_ptr<Env> make_env(const RunSpec& r);
+
+/// Result of evaluating a policy.
+struct EvalResult {
+  std::vector<double> returns;
+  double mean = 0, stdev = 0;
+  double final_distance = NAN; ///< wire: L at the end of the (first) episode
+  bool success = false;        ///< wire: L below the threshold from some step to the end
+  int success_step = -1;       ///< wire: first step of that final stretch
+};
+
+/// Called for every step of an evaluation episode (for frame dumps): env, step index, eval index.
+using EvalObserver = std::function<void(const Env& env, int episode, int step, double action)>;
+
+/// Runs `episodes` deterministic-policy episodes.
+EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& obs = {});
+
+struct TrainOptions {
+  std::string out_dir;
+  bool resume = false;
+  bool progress_bar = false; ///< a terminal: redraw one line; else print a line per evaluation
+  EvalObserver on_eval_step; ///< optional
+};
+
+/// Trains, writing RUN_DIR/config.toml, progress.csv, latest.safetensors (resumable),
+/// best.safetensors and final.safetensors. Returns 0, or 1 if training stopped on a non-finite
+/// value (the last good checkpoint is kept). Throws InputError for a bad resume directory.
+int train(RunSpec spec, const TrainOptions& opt);
+
+/// Loads a policy checkpoint written by train() and the run spec it records.
+/// Throws InputError (corrupted, truncated, or sizes that do not match `expect_obs`/`expect_act`
+/// when those are >= 0, with both sizes named).
+std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, int expect_obs = -1, int expect_act = -1);
+
+} // namespace ductile

@@ -1,0 +1,460 @@
+// ductile — learning: `train`, `eval`, `experiment` and `bench agents`.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "agents/checkpoint.hpp"
+#include "agents/trainer.hpp"
+#include "app/cli_common.hpp"
+#include "app/frames.hpp"
+#include "app/script.hpp"
+#include "core/io.hpp"
+#include "render/plot.hpp"
+
+namespace ductile {
+namespace {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+
+constexpr const char* kDefaultSine = "0.02,8,3";
+
+// goal of a wire run: a file, or the default sine goal made with the run's configuration
+void resolve_goal(RunSpec& spec, const std::string& goal_file) {
+  if (spec.env != "wire") return;
+  if (!goal_file.empty()) {
+    spec.goal = load_goal(goal_file, spec.wire).curvature;
+    spec.goal_path = goal_file;
+  } else {
+    spec.goal = make_sine_goal(spec.wire, parse_sine(kDefaultSine)).curvature;
+    spec.goal_path = std::string("sine:") + kDefaultSine;
+  }
+}
+
+// [SECTION] train
+void register_train(CLI::App& app) {
+  struct Opts {
+    std::string algo = "sac", env = "wire", goal, out, resume, config;
+    std::vector<std::string> overrides;
+    uint64_t seed = 0;
+    int steps = 0, frames_every = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("train", "train DDPG, TD3 or SAC on the wire or on Pendulum");
+  cmd->add_option("--algo", o->algo, "ddpg, td3 or sac")->check(CLI::IsMember(algorithm_names()));
+  cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
+  cmd->add_option("--goal", o->goal, std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
+  cmd->add_option("--seed", o->seed, "random seed");
+  cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
+  cmd->add_option("--config", o->config, "TOML file with any keys of `ductile train ... --print-config`");
+  cmd->add_option("--set", o->overrides, "override one key: section.key=value (repeatable)")
+      ->expected(1)
+      ->type_size(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--frames-every", o->frames_every, "dump frames of evaluation episodes, one every N control steps")
+      ->check(CLI::PositiveNumber);
+  auto* out = cmd->add_option("--out", o->out, "run directory");
+  auto* res = cmd->add_option("--resume", o->resume, "continue the run in this directory from latest.safetensors");
+  out->excludes(res);
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      RunSpec spec;
+      std::string dir = o->out;
+      if (!o->resume.empty()) {
+        dir = o->resume;
+        spec = read_run_toml(dir + "/config.toml");
+      } else {
+        if (dir.empty()) throw InputError("train needs --out RUN_DIR (or --resume RUN_DIR)");
+        spec.algo = o->algo;
+        spec.env = o->env;
+        spec.seed = o->seed;
+      }
+      Settings s;
+      bind(s, spec);
+      if (!o->config.empty()) s.load_file(o->config);
+      for (const auto& kv : o->overrides) s.apply_override(kv);
+      if (o->steps > 0) spec.train.steps = o->steps;
+      validate(spec.wire);
+      if (o->resume.empty()) resolve_goal(spec, o->goal);
+      TrainOptions opt;
+      opt.out_dir = dir;
+      opt.resume = !o->resume.empty();
+      opt.progress_bar = ::isatty(2);
+      std::unique_ptr<FrameDumper> dump;
+      int eval_index = 0;
+      if (o->frames_every > 0 && spec.env == "wire") {
+        opt.on_eval_step = [&, every = o->frames_every](const Env& env, int episode, int step, double action) {
+          if (episode != 0) return;
+          const auto& w = static_cast<const WireEnv&>(env);
+          if (step == 0) {
+            if (dump) dump->finish();
+            char sub[64];
+            std::snprintf(sub, sizeof sub, "/frames/eval_%04d", eval_index++);
+            dump = std::make_unique<FrameDumper>(dir + sub, 640, 480, "", Eigen::MatrixXd());
+          }
+          dump->record(w.distance());
+          if (step % every == 0) dump->frame(w, nullptr, action);
+        };
+      }
+      const int status = train(spec, opt);
+      if (dump) dump->finish();
+      std::printf("run %s: %s\n", dir.c_str(), status == 0 ? "done" : "stopped");
+      return status;
+    });
+  });
+}
+
+// [SECTION] eval
+void register_eval(CLI::App& app) {
+  struct Opts {
+    std::string policy, goal, out, frames;
+    int episodes = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("eval", "evaluate a checkpoint's deterministic policy");
+  cmd->add_option("--policy", o->policy, "checkpoint (best.safetensors, final.safetensors, ...)")->required();
+  cmd->add_option("--goal", o->goal, "goal file (default: the goal the policy was trained on)");
+  cmd->add_option("--episodes", o->episodes, "episodes (default: 1 for the deterministic wire, 10 otherwise)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", o->frames, "also write the first episode's frames to this directory");
+  cmd->add_option("--out", o->out, "output directory")->required();
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      RunSpec spec;
+      std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
+      if (!o->goal.empty()) spec.goal = load_goal(o->goal, spec.wire).curvature;
+      std::unique_ptr<Env> env = make_env(spec);
+      if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
+        throw InputError(o->policy + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
+                         std::to_string(agent->act_dim()) + " do not match the environment's " +
+                         std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()));
+      ensure_output_dir(o->out);
+      const int episodes = o->episodes > 0 ? o->episodes : (env->deterministic() ? 1 : 10);
+      std::unique_ptr<FrameDumper> dump;
+      EvalObserver observer;
+      if (!o->frames.empty() && spec.env == "wire") {
+        dump = std::make_unique<FrameDumper>(o->frames, 640, 480, "",
+                                             o->goal.empty() ? Eigen::MatrixXd() : load_goal(o->goal, spec.wire).wire);
+        observer = [&](const Env& e, int episode, int, double action) {
+          if (episode != 0) return;
+          const auto& w = static_cast<const WireEnv&>(e);
+          dump->record(w.distance());
+          dump->frame(w, nullptr, action);
+        };
+      }
+      const EvalResult ev = evaluate(*agent, *env, episodes, 1000000000ULL, observer);
+      if (dump) dump->finish();
+      std::ostringstream csv;
+      csv << "episode,return\n";
+      for (size_t i = 0; i < ev.returns.size(); ++i) csv << i << "," << num(ev.returns[i]) << "\n";
+      write_file_atomic(o->out + "/episodes.csv", csv.str());
+      nlohmann::json j = {{"episodes", episodes}, {"return_mean", ev.mean}, {"return_std", ev.stdev}};
+      if (spec.env == "wire") {
+        // the first episode again, recorded step by step like `ductile rollout`
+        auto& w = static_cast<WireEnv&>(*env);
+        w.reset(1000000000ULL);
+        ActionScript script;
+        script.policy = agent;
+        const EpisodeSummary sum = record_episode(w, script, w.config().task.episode_steps, o->out);
+        j["final_L"] = sum.final_distance;
+        j["success"] = sum.success_step >= 0;
+        j["success_step"] = sum.success_step;
+      }
+      write_file_atomic(o->out + "/eval.json", j.dump(2) + "\n");
+      std::printf("%d episode(s): return %.3f +/- %.3f%s -> %s/\n", episodes, ev.mean, ev.stdev,
+                  spec.env == "wire" ? (ev.success ? ", success" : ", no success") : "", o->out.c_str());
+      return 0;
+    });
+  });
+}
+
+// [SECTION] experiment
+struct Progress {
+  std::vector<double> steps, eval;
+  std::vector<int> success;
+};
+
+Progress read_progress(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open (is the run finished?)");
+  Progress p;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    if (c.size() < 7) throw InputError(path + ": malformed row '" + line + "'");
+    p.steps.push_back(std::stod(c[0]));
+    p.eval.push_back(std::stod(c[2]));
+    p.success.push_back(std::stoi(c[6]));
+  }
+  if (p.steps.empty()) throw InputError(path + ": no evaluations yet");
+  return p;
+}
+
+void aggregate(const std::string& dir, const std::vector<std::string>& algos) {
+  std::ostringstream summary;
+  summary << "algo,trials,max_return,final_return_mean,final_return_std,first_success_steps_mean,successful_trials\n";
+  PlotSpec plot;
+  plot.title = "mean evaluation return (band: +/- half a standard deviation)";
+  plot.x_label = "environment steps";
+  plot.y_label = "return";
+  const Color palette[] = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255}, {214, 39, 40, 255}};
+  int ci = 0;
+  for (const auto& algo : algos) {
+    std::vector<Progress> runs;
+    for (const auto& e : fs::directory_iterator(dir + "/" + algo)) {
+      if (!e.is_directory() || !fs::exists(e.path() / "progress.csv")) continue;
+      runs.push_back(read_progress((e.path() / "progress.csv").string()));
+    }
+    if (runs.empty()) throw InputError(dir + "/" + algo + ": no finished trials");
+    double best = -INFINITY, fsum = 0, fsq = 0, succ_sum = 0;
+    int succ_n = 0;
+    size_t len = runs[0].steps.size();
+    for (const auto& r : runs) {
+      len = std::min(len, r.steps.size());
+      for (double v : r.eval) best = std::max(best, v);
+      fsum += r.eval.back();
+      for (size_t i = 0; i < r.success.size(); ++i)
+        if (r.success[i]) {
+          succ_sum += r.steps[i];
+          ++succ_n;
+          break;
+        }
+    }
+    const double fmean = fsum / runs.size();
+    for (const auto& r : runs) fsq += (r.eval.back() - fmean) * (r.eval.back() - fmean);
+    summary << algo << "," << runs.size() << "," << num(best) << "," << num(fmean) << ","
+            << num(std::sqrt(fsq / runs.size())) << "," << (succ_n ? num(succ_sum / succ_n) : "") << "," << succ_n
+            << "\n";
+    PlotSeries s{algo};
+    s.color = palette[ci++ % 4];
+    for (size_t i = 0; i < len; ++i) {
+      double m = 0, q = 0;
+      for (const auto& r : runs) m += r.eval[i];
+      m /= runs.size();
+      for (const auto& r : runs) q += (r.eval[i] - m) * (r.eval[i] - m);
+      const double sd = std::sqrt(q / runs.size());
+      s.x.push_back(runs[0].steps[i]);
+      s.y.push_back(m);
+      s.lo.push_back(m - 0.5 * sd);
+      s.hi.push_back(m + 0.5 * sd);
+    }
+    plot.series.push_back(s);
+  }
+  write_file_atomic(dir + "/summary.csv", summary.str());
+  const Font font = load_font("");
+  const int W = 900, H = 560;
+  DrawList dl(W, H, &font);
+  dl.background = {255, 255, 255, 255};
+  draw_plot(dl, plot, {10, 10}, {W - 10.0f, H - 10.0f});
+  OffscreenRenderer r(W, H, font);
+  const std::vector<uint8_t> png = encode_png(r.render(dl));
+  write_file_atomic(dir + "/figure3.png", std::string(png.begin(), png.end()));
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string x; std::getline(ss, x, ',');)
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+
+void register_experiment(CLI::App& app) {
+  struct Opts {
+    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config;
+    std::vector<std::string> overrides;
+    int trials = 5, steps = 0, jobs = 0;
+    bool print = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("experiment", "several trials of several algorithms, then summary.csv and figure3.png");
+  cmd->add_option("--algos", o->algos, "comma-separated algorithms (default ddpg,td3,sac)");
+  cmd->add_option("--trials", o->trials, "trials (seeds 0 .. N-1) per algorithm")->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->steps, "environment steps per trial")->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", o->jobs, "trials at once (default: the number of cores)")->check(CLI::PositiveNumber);
+  cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
+  cmd->add_option("--goal", o->goal, "goal file of the wire");
+  cmd->add_option("--config", o->config, "TOML file passed to every trial");
+  cmd->add_option("--set", o->overrides, "override passed to every trial (repeatable)")
+      ->expected(1)
+      ->type_size(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
+  cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
+  cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      const auto algos = split_list(o->algos);
+      for (const auto& a : algos)
+        if (std::find(algorithm_names().begin(), algorithm_names().end(), a) == algorithm_names().end())
+          throw InputError("--algos: unknown algorithm '" + a + "'");
+      if (!o->aggregate_dir.empty()) {
+        aggregate(o->aggregate_dir, algos);
+        std::printf("wrote %s/summary.csv and %s/figure3.png\n", o->aggregate_dir.c_str(), o->aggregate_dir.c_str());
+        return 0;
+      }
+      if (o->out.empty()) throw InputError("experiment needs --out DIR (or --aggregate DIR)");
+      char exe[4096];
+      const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof exe - 1);
+      const std::string self = n > 0 ? std::string(exe, n) : "ductile";
+      std::vector<std::vector<std::string>> commands;
+      for (const auto& a : algos)
+        for (int t = 0; t < o->trials; ++t) {
+          std::vector<std::string> c = {self, "train", "--algo", a, "--env", o->env, "--seed", std::to_string(t),
+                                        "--out", o->out + "/" + a + "/seed_" + std::to_string(t)};
+          if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
+          if (!o->goal.empty()) c.insert(c.end(), {"--goal", o->goal});
+          if (!o->config.empty()) c.insert(c.end(), {"--config", o->config});
+          for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
+          commands.push_back(c);
+        }
+      if (o->print) {
+        for (const auto& c : commands) {
+          std::string line;
+          for (size_t i = 0; i < c.size(); ++i) line += (i ? " " : "") + (i == 0 ? std::string("ductile") : c[i]);
+          std::printf("%s\n", line.c_str());
+        }
+        return 0;
+      }
+      ensure_output_dir(o->out);
+      const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
+      size_t next = 0;
+      int running = 0, failed = 0;
+      std::map<pid_t, std::string> names;
+      while (next < commands.size() || running > 0) {
+        while (running < jobs && next < commands.size()) {
+          const auto& c = commands[next++];
+          const std::string log = c[9] + ".log";
+          fs::create_directories(fs::path(c[9]).parent_path());
+          const pid_t pid = ::fork();
+          if (pid == 0) {
+            std::FILE* f = std::freopen(log.c_str(), "w", stderr);
+            (void)f;
+            std::freopen("/dev/null", "w", stdout);
+            std::vector<char*> argv;
+            for (const auto& s : c) argv.push_back(const_cast<char*>(s.c_str()));
+            argv.push_back(nullptr);
+            ::execv(argv[0], argv.data());
+            _exit(127);
+          }
+          names[pid] = c[9];
+          ++running;
+          std::fprintf(stderr, "started %s\n", c[9].c_str());
+        }
+        int status = 0;
+        const pid_t done = ::wait(&status);
+        if (done < 0) break;
+        --running;
+        const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+        failed += !ok;
+        std::fprintf(stderr, "%s %s\n", ok ? "finished" : "FAILED", names[done].c_str());
+      }
+      aggregate(o->out, algos);
+      std::printf("%zu trials (%d failed); wrote %s/summary.csv and %s/figure3.png\n", commands.size(), failed,
+                  o->out.c_str(), o->out.c_str());
+      return failed ? 1 : 0;
+    });
+  });
+}
+
+// [SECTION] bench agents
+double sgemm_gflops() {
+  const int n = 512;
+  nn::Mat a = nn::Mat::Random(n, n), b = nn::Mat::Random(n, n), c(n, n);
+  c.noalias() = a * b;
+  const auto t0 = clock_type::now();
+  int reps = 0;
+  while (std::chrono::duration<double>(clock_type::now() - t0).count() < 1.0) {
+    c.noalias() = a * b;
+    ++reps;
+  }
+  return 2.0 * n * n * n * reps / std::chrono::duration<double>(clock_type::now() - t0).count() / 1e9;
+}
+
+void register_bench_agents(CLI::App& app) {
+  struct Opts {
+    bool json = false;
+    double seconds = 3;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.get_subcommand("bench")->add_subcommand("agents", "gradient updates and training steps per second");
+  cmd->add_flag("--json", o->json, "print JSON");
+  cmd->add_option("--seconds", o->seconds, "measuring time per figure")->check(CLI::PositiveNumber);
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      const Config cfg;
+      const int obs_dim = cfg.task.tracked_points - 2 + 6, act_dim = 1;
+      nlohmann::json j;
+      j["sgemm_gflops"] = sgemm_gflops();
+      for (const auto& algo : algorithm_names()) {
+        AgentConfigs ac;
+        auto agent = make_agent(algo, ac, obs_dim, act_dim, 1);
+        ReplayBuffer rb(obs_dim, act_dim, 20000);
+        Rng rng(1);
+        Eigen::VectorXf ob = Eigen::VectorXf::Random(obs_dim), a(1);
+        for (int i = 0; i < 20000; ++i) {
+          a[0] = static_cast<float>(rng.uniform(-1, 1));
+          rb.add(ob, a, static_cast<float>(rng.normal()), Eigen::VectorXf::Random(obs_dim), false, false);
+        }
+        Batch batch;
+        auto t0 = clock_type::now();
+        int updates = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++updates;
+        }
+        const double ups = updates / std::chrono::duration<double>(clock_type::now() - t0).count();
+        // end to end on the wire: act, step, store, update
+        WireEnv env(cfg, make_sine_goal(cfg, parse_sine(kDefaultSine)).curvature);
+        Eigen::VectorXd obs = env.reset(0);
+        t0 = clock_type::now();
+        int steps = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          const Eigen::VectorXf act = agent->act_explore(obs.cast<float>(), false, rng);
+          const StepResult r = env.step(act.cast<double>());
+          rb.add(obs.cast<float>(), act, static_cast<float>(r.reward), r.observation.cast<float>(), false, r.truncated);
+          obs = r.truncated ? env.reset(0) : r.observation;
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++steps;
+        }
+        const double sps = steps / std::chrono::duration<double>(clock_type::now() - t0).count();
+        j[algo] = {{"updates_per_s", ups}, {"env_steps_per_s", sps}};
+      }
+      if (o->json) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else {
+        std::printf("single-core SGEMM (512x512, Eigen): %.1f GFLOP/s\n", j["sgemm_gflops"].get<double>());
+        std::printf("%6s %16s %22s\n", "algo", "updates/s", "wire training steps/s");
+        for (const auto& algo : algorithm_names())
+          std::printf("%6s %16.0f %22.0f\n", algo.c_str(), j[algo]["updates_per_s"].get<double>(),
+                      j[algo]["env_steps_per_s"].get<double>());
+      }
+      return 0;
+    });
+  });
+}
+
+} // namespace
+
+void register_agent_commands(CLI::App& app) {
+  register_train(app);
+  register_eval(app);
+  register_experiment(app);
+  register_bench_agents(app);
+}
+
+} // namespace ductile

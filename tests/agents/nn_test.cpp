@@ -1,0 +1,105 @@
+#include "agents/nn.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+using namespace ductile;
+using namespace ductile::nn;
+
+namespace {
+
+// central differences of a scalar loss with respect to every entry of `x` (double accumulation)
+Mat numeric_gradient(const std::function<double()>& loss, float* x, Eigen::Index n, float eps = 1e-2f) {
+  Mat g(n, 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float keep = x[i];
+    x[i] = keep + eps;
+    const double lp = loss();
+    x[i] = keep - eps;
+    const double lm = loss();
+    x[i] = keep;
+    g(i) = static_cast<float>((lp - lm) / (2.0 * eps));
+  }
+  return g;
+}
+
+// a smooth scalar loss of the network output: sum of w .* y
+double weighted_sum(const Mat& y, const Mat& w) { return (y.cast<double>().array() * w.cast<double>().array()).sum(); }
+
+} // namespace
+
+TEST(NN, PyTorchDefaultInitialisationBounds) {
+  Rng rng(1);
+  Linear l(64, 10, rng);
+  const float bound = 1.0f / 8.0f;
+  EXPECT_LE(l.W.cwiseAbs().maxCoeff(), bound);
+  EXPECT_LE(l.b.cwiseAbs().maxCoeff(), bound);
+  EXPECT_GT(l.W.cwiseAbs().maxCoeff(), 0.9f * bound); // spread over the whole interval
+}
+
+class GradientCheck : public ::testing::TestWithParam<std::tuple<Activation, Activation>> {};
+
+TEST_P(GradientCheck, EveryParameterAndTheInputMatchFiniteDifferences) {
+  const auto [hidden, out] = GetParam();
+  Rng rng(3);
+  MLP net(4, {7, 5}, 3, hidden, out, rng);
+  Mat x = Mat::Random(4, 6), w = Mat::Random(3, 6);
+  // keep ReLU inputs away from the kink
+  auto loss = [&] { return weighted_sum(net.predict(x), w); };
+  net.zero_grad();
+  net.forward(x);
+  const Mat dx = net.backward(w);
+  const Mat ndx = numeric_gradient(loss, x.data(), x.size(), 1e-3f);
+  EXPECT_LT((Eigen::Map<const Mat>(dx.data(), dx.size(), 1) - ndx).cwiseAbs().maxCoeff(), 2e-3f);
+  for (auto& p : net.params("net")) {
+    const Mat num = numeric_gradient(loss, p.value, p.size, 1e-3f);
+    const Mat ana = Eigen::Map<const Mat>(p.grad, p.size, 1);
+    EXPECT_LT((ana - num).cwiseAbs().maxCoeff(), 2e-3f) << p.name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Activations, GradientCheck,
+                         ::testing::Values(std::tuple{Activation::ReLU, Activation::Identity},
+                                           std::tuple{Activation::ReLU, Activation::Tanh},
+                                           std::tuple{Activation::Tanh, Activation::Identity},
+                                           std::tuple{Activation::Tanh, Activation::Tanh}));
+
+TEST(NN, BackwardWithoutParameterGradientsLeavesThemAlone) {
+  Rng rng(4);
+  MLP net(3, {4}, 2, Activation::ReLU, Activation::Identity, rng);
+  net.zero_grad();
+  const Mat x = Mat::Random(3, 5);
+  net.forward(x);
+  const Mat a = net.backward(Mat::Ones(2, 5), false);
+  for (auto& p : net.params("n")) EXPECT_EQ(Eigen::Map<const Mat>(p.grad, p.size, 1).cwiseAbs().maxCoeff(), 0.0f);
+  net.forward(x);
+  EXPECT_TRUE(a.isApprox(net.backward(Mat::Ones(2, 5))));
+}
+
+TEST(NN, AdamStepMatchesHandComputedValues) {
+  float w[2] = {1.0f, -2.0f}, g[2] = {0.5f, -0.25f};
+  Adam opt({{"w", w, g, 2, {2}}}, 0.1f);
+  opt.step();
+  // step 1: m_hat = g, v_hat = g^2, so w -= lr * g / (|g| + eps)
+  EXPECT_NEAR(w[0], 1.0f - 0.1f * 0.5f / (0.5f + 1e-8f), 1e-6);
+  EXPECT_NEAR(w[1], -2.0f + 0.1f * 0.25f / (0.25f + 1e-8f), 1e-6);
+  g[0] = 1.0f;
+  g[1] = 0.0f;
+  opt.step();
+  // step 2 by hand: m = 0.9 * 0.05 + 0.1 * 1 = 0.145 (w0), v = 0.999 * 0.00025 + 0.001 = 0.00124975
+  const double m = 0.9 * 0.05 + 0.1 * 1.0, v = 0.999 * 0.00025 + 0.001;
+  const double mh = m / (1 - 0.81), vh = v / (1 - 0.999 * 0.999);
+  EXPECT_NEAR(w[0], 0.9 - 0.1 * mh / (std::sqrt(vh) + 1e-8), 1e-5);
+}
+
+TEST(NN, SoftUpdateIsPolyakAveraging) {
+  Rng rng(5);
+  MLP a(2, {3}, 1, Activation::ReLU, Activation::Identity, rng), b(2, {3}, 1, Activation::ReLU, Activation::Identity, rng);
+  const Mat before = b.layers()[0].W;
+  b.soft_update_from(a, 0.25f);
+  EXPECT_TRUE(b.layers()[0].W.isApprox(0.25f * a.layers()[0].W + 0.75f * before));
+  b.soft_update_from(a, 1.0f);
+  EXPECT_TRUE(b.layers()[1].b.isApprox(a.layers()[1].b));
+}

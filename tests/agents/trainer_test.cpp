@@ -1,0 +1,130 @@
+#include "agents/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/io.hpp"
+#include "core/pendulum.hpp"
+#include <sstream>
+
+using namespace ductile;
+namespace fs = std::filesystem;
+
+namespace {
+
+RunSpec small_pendulum_run(const std::string& algo, int steps) {
+  RunSpec r;
+  r.algo = algo;
+  r.env = "pendulum";
+  r.seed = 4;
+  r.train.steps = steps;
+  r.train.eval_interval = 400;
+  r.train.checkpoint_interval = 400;
+  r.train.eval_episodes = 2;
+  r.agents.td3.hidden1 = r.agents.td3.hidden2 = 16;
+  r.agents.td3.min_steps_learn = 300;
+  r.agents.sac.hidden1 = r.agents.sac.hidden2 = 16;
+  r.agents.sac.min_steps_learn = 300;
+  r.agents.ddpg.hidden1 = r.agents.ddpg.hidden2 = 16;
+  r.agents.ddpg.min_steps_learn = 300;
+  return r;
+}
+
+std::string dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / "ductile_trainer_test" / name;
+  fs::remove_all(d);
+  return d.string();
+}
+
+// progress.csv without the wall-time columns (wall_time_s and updates_per_s)
+std::string deterministic_columns(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    for (size_t i = 0; i < c.size(); ++i)
+      if (i != 1 && i != c.size() - 1) out += c[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+} // namespace
+
+TEST(Trainer, WritesConfigProgressAndCheckpoints) {
+  const std::string d = dir("files");
+  TrainOptions opt;
+  opt.out_dir = d;
+  ASSERT_EQ(train(small_pendulum_run("td3", 800), opt), 0);
+  for (const char* f : {"config.toml", "progress.csv", "latest.safetensors", "best.safetensors", "final.safetensors"})
+    EXPECT_TRUE(fs::exists(d + "/" + f)) << f;
+  const RunSpec back = read_run_toml(d + "/config.toml");
+  EXPECT_EQ(back.algo, "td3");
+  EXPECT_EQ(back.env, "pendulum");
+  EXPECT_EQ(back.seed, 4u);
+  EXPECT_EQ(back.agents.td3.hidden1, 16);
+  const std::string progress = deterministic_columns(d + "/progress.csv");
+  EXPECT_EQ(std::count(progress.begin(), progress.end(), '\n'), 3); // header + 2 evaluations
+  RunSpec spec;
+  auto agent = load_policy(d + "/final.safetensors", &spec, 3, 1);
+  EXPECT_EQ(agent->algo(), "td3");
+  EXPECT_THROW(load_policy(d + "/final.safetensors", nullptr, 15, 1), InputError);
+  try {
+    load_policy(d + "/final.safetensors", nullptr, 15, 1);
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("3"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("15"), std::string::npos);
+  }
+}
+
+TEST(Trainer, SameSeedSameProgress) {
+  TrainOptions a, b;
+  a.out_dir = dir("det_a");
+  b.out_dir = dir("det_b");
+  ASSERT_EQ(train(small_pendulum_run("sac", 800), a), 0);
+  ASSERT_EQ(train(small_pendulum_run("sac", 800), b), 0);
+  EXPECT_EQ(deterministic_columns(a.out_dir + "/progress.csv"), deterministic_columns(b.out_dir + "/progress.csv"));
+}
+
+TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
+  TrainOptions whole, part;
+  whole.out_dir = dir("whole");
+  part.out_dir = dir("part");
+  ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), whole), 0);
+  ASSERT_EQ(train(small_pendulum_run("ddpg", 800), part), 0); // stops at 800 with a checkpoint
+  part.resume = true;
+  ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), part), 0);
+  EXPECT_EQ(deterministic_columns(whole.out_dir + "/progress.csv"), deterministic_columns(part.out_dir + "/progress.csv"));
+  auto x = load_policy(whole.out_dir + "/final.safetensors", nullptr), y = load_policy(part.out_dir + "/final.safetensors", nullptr);
+  const Eigen::VectorXf o = Eigen::VectorXf::Constant(3, 0.2f);
+  EXPECT_EQ(x->act_deterministic(o), y->act_deterministic(o));
+}
+
+TEST(Trainer, ResumeWithoutCheckpointIsRefused) {
+  TrainOptions o;
+  o.out_dir = dir("empty");
+  o.resume = true;
+  EXPECT_THROW(train(small_pendulum_run("sac", 100), o), InputError);
+}
+
+TEST(Trainer, PendulumMatchesGymnasium) {
+  // one step from theta = 0 (upright) with full torque: theta' = 3 / (m l^2) u dt = 0.3
+  PendulumEnv env;
+  env.reset(1);
+  Eigen::VectorXd a(1);
+  a << 1.0;
+  double prev = env.theta(), prev_dot = env.theta_dot();
+  const StepResult r = env.step(a);
+  const double expected_dot = prev_dot + (3 * 10 / 2.0 * std::sin(prev) + 3.0 * 2.0) * 0.05;
+  EXPECT_NEAR(env.theta_dot(), std::clamp(expected_dot, -8.0, 8.0), 1e-12);
+  EXPECT_NEAR(env.theta(), prev + env.theta_dot() * 0.05, 1e-12);
+  EXPECT_LE(r.reward, 0.0);
+  for (int k = 1; k < 200; ++k) {
+    const StepResult s = env.step(a);
+    EXPECT_EQ(s.truncated, k == 199);
+  }
+}
