@@ -174,7 +174,7 @@ std::string join(const std::vector<double>& v) {
 }
 
 void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, const Rng& rng,
-                 const LoopState& ls) {
+                 const LoopState& ls, const Env& env, const Eigen::VectorXd& obs, double ep_return) {
   auto md = policy_metadata(spec, agent, ls.step);
   md["episode"] = std::to_string(ls.episode);
   md["updates"] = std::to_string(ls.updates);
@@ -183,10 +183,14 @@ void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
   md["replay_size"] = std::to_string(rb.size());
   md["replay_position"] = std::to_string(rb.position());
   const Rng::State st = rng.state();
+  md["episode_return"] = format_number(ep_return);
+  const std::vector<double> es = env.save_state();
   const int64_t n = rb.size();
   const int64_t od = rb.obs().rows(), ad = rb.act().rows();
   std::vector<RawTensor> raw = {
       {"rng", "U8", {static_cast<int64_t>(sizeof st)}, &st, sizeof st},
+      {"env.state", "F64", {static_cast<int64_t>(es.size())}, es.data(), es.size() * 8},
+      {"env.observation", "F64", {obs.size()}, obs.data(), static_cast<size_t>(obs.size()) * 8},
       {"replay.obs", "F32", {n, od}, rb.obs().data(), static_cast<size_t>(n * od) * 4},
       {"replay.act", "F32", {n, ad}, rb.act().data(), static_cast<size_t>(n * ad) * 4},
       {"replay.next_obs", "F32", {n, od}, rb.next_obs().data(), static_cast<size_t>(n * od) * 4},
@@ -196,7 +200,8 @@ void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
   save_checkpoint(path, md, agent.tensors(), raw);
 }
 
-void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls) {
+void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls, Env& env,
+                 Eigen::VectorXd& obs, double& ep_return) {
   const CheckpointData ck = load_checkpoint(path);
   restore_tensors(ck, agent.tensors(), path);
   auto get = [&](const char* k) {
@@ -229,20 +234,34 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
   raw("replay.terminated", rb.terminated().data(), static_cast<size_t>(n));
   raw("replay.truncated", rb.truncated().data(), static_cast<size_t>(n));
   rb.set_counters(n, pos);
+  ep_return = std::stod(get("episode_return"));
+  const auto es = ck.tensors.find("env.state");
+  const auto eo = ck.tensors.find("env.observation");
+  if (es == ck.tensors.end() || eo == ck.tensors.end() || eo->second.bytes.size() != static_cast<size_t>(obs.size()) * 8)
+    throw InputError(path + ": checkpoint lacks the environment state");
+  std::vector<double> state(es->second.bytes.size() / 8);
+  std::memcpy(state.data(), es->second.bytes.data(), es->second.bytes.size());
+  try {
+    env.load_state(state);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  std::memcpy(obs.data(), eo->second.bytes.data(), eo->second.bytes.size());
 }
 
 const char* kProgressHeader =
     "env_steps,wall_time_s,eval_return_mean,eval_return_std,train_episode_return,final_L,success,success_step,"
     "critic_loss,actor_loss,alpha,updates_per_s\n";
 
-// keeps the rows of progress.csv up to `step` (for resume)
-std::string progress_up_to(const std::string& path, int64_t step) {
+// keeps the scheduled rows of progress.csv up to `step` (for resume)
+std::string progress_up_to(const std::string& path, int64_t step, int64_t interval) {
   std::ifstream in(path);
   std::string line, out = kProgressHeader;
   std::getline(in, line);
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    if (std::stoll(line.substr(0, line.find(','))) <= step) out += line + "\n";
+    const int64_t s = std::stoll(line.substr(0, line.find(',')));
+    if (s <= step && s % interval == 0) out += line + "\n";
   }
   return out;
 }
@@ -262,18 +281,17 @@ int train(RunSpec spec, const TrainOptions& opt) {
   Rng rng(spec.seed ^ 0x5eedULL);
   LoopState ls;
   std::string progress = kProgressHeader;
+  const uint64_t episode_seed = spec.seed * 1000003ULL;
+  Eigen::VectorXd obs = env->reset(episode_seed);
+  double ep_return = 0;
   if (opt.resume) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
-    load_latest(dir + "/latest.safetensors", *agent, rb, rng, ls);
-    progress = progress_up_to(dir + "/progress.csv", ls.step);
+    load_latest(dir + "/latest.safetensors", *agent, rb, rng, ls, *env, obs, ep_return);
+    progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
   write_file_atomic(dir + "/progress.csv", progress);
   const int eval_episodes = spec.train.eval_episodes > 0 ? spec.train.eval_episodes : (env->deterministic() ? 1 : 10);
-  const uint64_t episode_seed = spec.seed * 1000003ULL;
-  Eigen::VectorXd obs = env->reset(episode_seed + static_cast<uint64_t>(ls.episode));
-  double ep_return = 0;
-  bool at_boundary = true, checkpoint_due = false;
   UpdateStats last{NAN, NAN, NAN};
   Batch batch;
   int64_t updates_since = 0;
@@ -289,8 +307,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
     rb.add(obs.cast<float>(), a, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated, r.truncated);
     ep_return += r.reward;
     ++ls.step;
-    at_boundary = r.terminated || r.truncated;
-    if (at_boundary) {
+    if (r.terminated || r.truncated) {
       ls.recent_returns.push_back(ep_return);
       ep_return = 0;
       ++ls.episode;
@@ -336,7 +353,9 @@ int train(RunSpec spec, const TrainOptions& opt) {
                     ev.success ? 1 : 0, ev.success_step, last.critic_loss, last.actor_loss, last.alpha, ups);
       progress += row;
       write_file_atomic(dir + "/progress.csv", progress);
-      ls.recent_returns.clear();
+      // an extra evaluation at the end of a run that is not on the schedule leaves the training
+      // statistics alone, so that a resumed run continues exactly like an uninterrupted one
+      if (ls.step % spec.train.eval_interval == 0) ls.recent_returns.clear();
       updates_since = 0;
       t_eval = clock::now();
       if (ev.mean > ls.best) {
@@ -354,16 +373,12 @@ int train(RunSpec spec, const TrainOptions& opt) {
                      static_cast<long long>(ls.step), ev.mean, ev.stdev, ls.best, ups, wall);
       }
     }
-    if (ls.step % spec.train.checkpoint_interval == 0) checkpoint_due = true;
-    // resumable checkpoints are taken at episode boundaries, where the environment restarts from its seed
-    if (checkpoint_due && at_boundary) {
-      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls);
-      checkpoint_due = false;
-    }
+    if (ls.step % spec.train.checkpoint_interval == 0)
+      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
   }
   if (opt.progress_bar) std::fprintf(stderr, "\n");
   if (status == 0) {
-    if (at_boundary) save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls);
+    save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
     save_checkpoint(dir + "/final.safetensors", policy_metadata(spec, *agent, ls.step), agent->tensors());
   }
   return status;

@@ -213,6 +213,7 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos) {
   int ci = 0;
   for (const auto& algo : algos) {
     std::vector<Progress> runs;
+    if (!fs::is_directory(dir + "/" + algo)) throw InputError(dir + "/" + algo + ": no trials of " + algo);
     for (const auto& e : fs::directory_iterator(dir + "/" + algo)) {
       if (!e.is_directory() || !fs::exists(e.path() / "progress.csv")) continue;
       runs.push_back(read_progress((e.path() / "progress.csv").string()));

@@ -95,6 +95,40 @@ void WireEnv::restore(const Snapshot& s) {
   chain_->sync(state_, 0.0);
 }
 
+std::vector<double> WireEnv::save_state() const {
+  std::vector<double> v(state_.x.data(), state_.x.data() + state_.x.size());
+  v.insert(v.end(), state_.v.data(), state_.v.data() + state_.v.size());
+  for (const auto& p : state_.plastic) v.insert(v.end(), {p.rest, p.alpha});
+  v.insert(v.end(), {state_.time, static_cast<double>(state_.substeps), static_cast<double>(state_.at_limit),
+                     state_.motor_force, state_.blown_up ? 1.0 : 0.0, static_cast<double>(steps_), return_, distance_});
+  v.insert(v.end(), obs_.data(), obs_.data() + obs_.size());
+  return v;
+}
+
+void WireEnv::load_state(const std::vector<double>& v) {
+  const size_t N = state_.x.size(), J = state_.plastic.size();
+  if (v.size() != 2 * N + 2 * J + 8 + static_cast<size_t>(obs_.size()))
+    throw std::invalid_argument("wire state has " + std::to_string(v.size()) + " values, expected " +
+                                std::to_string(2 * N + 2 * J + 8 + obs_.size()));
+  size_t k = 0;
+  for (size_t i = 0; i < N; ++i) state_.x[i] = v[k++];
+  for (size_t i = 0; i < N; ++i) state_.v[i] = v[k++];
+  for (auto& p : state_.plastic) {
+    p.rest = v[k++];
+    p.alpha = v[k++];
+  }
+  state_.time = v[k++];
+  state_.substeps = static_cast<int64_t>(v[k++]);
+  state_.at_limit = static_cast<int>(v[k++]);
+  state_.motor_force = v[k++];
+  state_.blown_up = v[k++] != 0;
+  steps_ = static_cast<int>(v[k++]);
+  return_ = v[k++];
+  distance_ = v[k++];
+  for (Eigen::Index i = 0; i < obs_.size(); ++i) obs_[i] = v[k++];
+  chain_->sync(state_, 0.0);
+}
+
 StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   if (action.size() != 1) throw std::invalid_argument("the wire takes one action value");
   if (!std::isfinite(action[0])) throw std::invalid_argument("action is not finite");

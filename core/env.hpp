@@ -48,6 +48,10 @@ public:
   /// True if reset() ignores the seed and step() is deterministic.
   virtual bool deterministic() const = 0;
   virtual std::string name() const = 0;
+  /// Everything that changes during an episode, flattened (for resumable checkpoints).
+  virtual std::vector<double> save_state() const = 0;
+  /// Restores save_state()'s output. Throws std::invalid_argument for a wrong length.
+  virtual void load_state(const std::vector<double>& state) = 0;
 };
 
 /// Reward of eq. (5) of the seed paper.
@@ -85,6 +89,8 @@ public:
   };
   Snapshot snapshot() const { return {state_, steps_, return_, obs_, distance_}; }
   void restore(const Snapshot& s);
+  std::vector<double> save_state() const override;
+  void load_state(const std::vector<double>& state) override;
 
   const WireModel& model() const { return solver_.model(); }
   const WireState& state() const { return state_; }

@@ -7,6 +7,8 @@
 
 #include <cstdint>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include "core/env.hpp"
 
@@ -23,6 +25,13 @@ public:
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) override;
   bool deterministic() const override { return false; }
   std::string name() const override { return "pendulum"; }
+  std::vector<double> save_state() const override { return {th_, thdot_, static_cast<double>(steps_)}; }
+  void load_state(const std::vector<double>& s) override {
+    if (s.size() != 3) throw std::invalid_argument("pendulum state has 3 values");
+    th_ = s[0];
+    thdot_ = s[1];
+    steps_ = static_cast<int>(s[2]);
+  }
   double theta() const { return th_; }
   double theta_dot() const { return thdot_; }
 

@@ -95,7 +95,7 @@ TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   whole.out_dir = dir("whole");
   part.out_dir = dir("part");
   ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), whole), 0);
-  ASSERT_EQ(train(small_pendulum_run("ddpg", 800), part), 0); // stops at 800 with a checkpoint
+  ASSERT_EQ(train(small_pendulum_run("ddpg", 700), part), 0); // stops mid-episode with a checkpoint
   part.resume = true;
   ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), part), 0);
   EXPECT_EQ(deterministic_columns(whole.out_dir + "/progress.csv"), deterministic_columns(part.out_dir + "/progress.csv"));

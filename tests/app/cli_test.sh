@@ -141,6 +141,43 @@ else
 fi
 expect 0 "frames_per_s_with_png" "$bin" bench render --frames 20 --json
 
+# learning
+small="--set sac.hidden1=16 --set sac.hidden2=16 --set sac.min_steps_learn=100 --set train.eval_interval=150 --set train.eval_episodes=1"
+expect 0 "done" "$bin" train --algo sac --env pendulum --steps 300 $small --out "$tmp/run"
+for f in config.toml progress.csv latest.safetensors best.safetensors final.safetensors; do
+  [ -s "$tmp/run/$f" ] || { echo "FAIL: train did not write $f"; fails=$((fails + 1)); }
+done
+expect 0 "done" "$bin" train --resume "$tmp/run" --steps 450
+[ "$(wc -l <"$tmp/run/progress.csv")" = 4 ] || { echo "FAIL: resumed progress rows"; fails=$((fails + 1)); }
+expect 0 "episode" "$bin" eval --policy "$tmp/run/final.safetensors" --episodes 2 --out "$tmp/ev"
+[ -s "$tmp/ev/episodes.csv" ] || { echo "FAIL: eval did not write episodes.csv"; fails=$((fails + 1)); }
+expect 2 "observation size 3 .* 15" "$bin" rollout --policy "$tmp/run/final.safetensors" --out "$tmp/rp"
+wsmall="--set td3.hidden1=16 --set td3.hidden2=16 --set td3.min_steps_learn=50 --set train.eval_interval=100 --set wire.segments_per_metre=200"
+expect 0 "done" "$bin" train --algo td3 --env wire --steps 100 $wsmall --goal "$tmp/g.json" --out "$tmp/wrun" --set wire.segments_per_metre=1000
+expect 0 "success|no success" "$bin" eval --policy "$tmp/wrun/final.safetensors" --out "$tmp/wev"
+[ -s "$tmp/wev/trajectory.csv" ] || { echo "FAIL: wire eval did not write trajectory.csv"; fails=$((fails + 1)); }
+expect 0 "steps" "$bin" rollout --policy "$tmp/wrun/final.safetensors" --goal "$tmp/g.json" --steps 20 --out "$tmp/wro"
+expect 0 "frames" "$bin" render --policy "$tmp/wrun/final.safetensors" --steps 10 --every 5 --size 64x48 --out "$tmp/wfr"
+expect 2 "algo" "$bin" train --algo ppo --out "$tmp/bad"
+expect 2 "env" "$bin" train --env cartpole --out "$tmp/bad"
+expect 2 "unknown configuration key 'sac.colour'" "$bin" train --set sac.colour=1 --out "$tmp/bad"
+expect 2 "sac.batch_size.*out of range" "$bin" train --set sac.batch_size=0 --out "$tmp/bad"
+expect 2 "--out" "$bin" train --algo sac
+expect 2 "config.toml" "$bin" train --resume "$tmp/nothing"
+expect 2 "cannot open" "$bin" eval --policy "$tmp/none.safetensors" --out "$tmp/bad"
+head -c 100 "$tmp/run/final.safetensors" >"$tmp/trunc.safetensors"
+expect 2 "truncated" "$bin" eval --policy "$tmp/trunc.safetensors" --out "$tmp/bad"
+python3 -c "import sys; d=bytearray(open(sys.argv[1],'rb').read()); d[-5]^=0xff; open(sys.argv[2],'wb').write(d)" \
+  "$tmp/run/final.safetensors" "$tmp/corrupt.safetensors"
+expect 2 "checksum" "$bin" eval --policy "$tmp/corrupt.safetensors" --out "$tmp/bad"
+expect 2 "unknown algorithm" "$bin" experiment --algos ddpg,ppo --out "$tmp/bad"
+expect 0 "ductile train --algo td3 --env wire --seed 1" "$bin" experiment --algos td3 --trials 2 --print-commands --out "$tmp/x"
+mkdir -p "$tmp/agg/sac/seed_0"
+cp "$tmp/run/progress.csv" "$tmp/agg/sac/seed_0/"
+expect 0 "figure3" "$bin" experiment --algos sac --aggregate "$tmp/agg"
+[ -s "$tmp/agg/figure3.png" ] && [ -s "$tmp/agg/summary.csv" ] || { echo "FAIL: aggregate"; fails=$((fails + 1)); }
+expect 2 "no finished trials|cannot open|sac" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
+
 # shipped goals load with the default configuration
 for g in "$src"/assets/goals/*.json; do
   expect 0 "" "$bin" rollout --actions "$tmp/a.csv" --goal "$g" --out "$tmp/rg"

@@ -88,6 +88,24 @@ TEST(Env, SnapshotRestoreGivesBitIdenticalTrajectories) {
     ASSERT_EQ(0, std::memcmp(first[i].data(), second[i].data(), sizeof(double) * first[i].size())) << i;
 }
 
+TEST(Env, SavedStateRestoresIntoAFreshEnvironment) {
+  const Config c;
+  WireEnv a(c, {}), b(c, {});
+  a.reset(0);
+  b.reset(0);
+  Eigen::VectorXd act(1);
+  act << -0.7;
+  for (int k = 0; k < 30; ++k) a.step(act);
+  b.load_state(a.save_state());
+  for (int k = 0; k < 20; ++k) {
+    act << std::cos(0.3 * k);
+    const StepResult ra = a.step(act), rb = b.step(act);
+    ASSERT_EQ(0, std::memcmp(ra.observation.data(), rb.observation.data(), sizeof(double) * ra.observation.size()));
+    ASSERT_EQ(ra.reward, rb.reward);
+  }
+  EXPECT_THROW(b.load_state({1.0, 2.0}), std::invalid_argument);
+}
+
 TEST(Env, BlowUpTruncatesWithTheFlagAndNoNaN) {
   // a tolerance no Newton iteration can reach with one iteration allowed forces a failure
   Config c;
