@@ -60,6 +60,7 @@ target_link_libraries(ductile_agents PUBLIC ductile_core)
 # [SECTION] render: draw lists, plots, the GL 3.3 backend, OSMesa and PNG
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb) # Debian's libstb holds the stb implementations
 add_library(ductile_render STATIC
   render/font.cpp
   render/draw_list.cpp
@@ -67,8 +68,15 @@ add_library(ductile_render STATIC
   render/scene.cpp
   render/gl_backend.cpp
   render/offscreen.cpp)
-target_link_libraries(ductile_render PUBLIC ductile_core PkgConfig::OSMESA Threads::Threads)
+target_link_libraries(ductile_render PUBLIC ductile_core PkgConfig::OSMESA PkgConfig::STB Threads::Threads)
 target_compile_definitions(ductile_render PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# [SECTION] the GUI: Dear ImGui and GLFW, drawn through the render backend
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+add_library(ductile_gui STATIC app/gui.cpp)
+target_include_directories(ductile_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ductile_gui PUBLIC ductile_agents ductile_render PkgConfig::IMGUI PkgConfig::GLFW ${CMAKE_DL_LIBS})
 
 # [SECTION] the command line
 add_executable(ductile
@@ -78,8 +86,9 @@ add_executable(ductile
   app/cmd_sim.cpp
   app/cmd_bench.cpp
   app/cmd_render.cpp
-  app/cmd_agents.cpp)
-target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render Threads::Threads)
+  app/cmd_agents.cpp
+  app/cmd_gui.cpp)
+target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render ductile_gui Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()

@@ -123,4 +123,41 @@ void DrawList::text(Vector2f pos, const std::string& s, Color c, float scale, Al
   }
 }
 
+uint32_t DrawList::add_raw_vertices(const DrawVertex* v, size_t n) {
+  const uint32_t base = static_cast<uint32_t>(vtx_.size());
+  vtx_.insert(vtx_.end(), v, v + n);
+  return base;
+}
+
+void DrawList::add_raw_command(const uint32_t* ind, size_t n, uint32_t base, uint32_t texture, const float clip[4]) {
+  DrawCommand cmd;
+  cmd.texture = texture;
+  cmd.first_index = static_cast<uint32_t>(idx_.size());
+  cmd.count = static_cast<uint32_t>(n);
+  for (int i = 0; i < 4; ++i) cmd.clip[i] = clip[i];
+  for (size_t i = 0; i < n; ++i) idx_.push_back(base + ind[i]);
+  raw_.push_back(cmd);
+}
+
+std::vector<DrawCommand> DrawList::commands() const {
+  // the gaps between raw commands are plain shapes: texture 0, no clip
+  std::vector<DrawCommand> out;
+  uint32_t at = 0;
+  auto plain_until = [&](uint32_t end) {
+    if (end > at) {
+      DrawCommand c;
+      c.first_index = at;
+      c.count = end - at;
+      out.push_back(c);
+    }
+  };
+  for (const auto& r : raw_) {
+    plain_until(r.first_index);
+    out.push_back(r);
+    at = r.first_index + r.count;
+  }
+  plain_until(static_cast<uint32_t>(idx_.size()));
+  return out;
+}
+
 } // namespace ductile

@@ -30,6 +30,13 @@ struct DrawVertex {
   uint32_t rgba;
 };
 
+/// A run of indices drawn with one texture and one clip rectangle.
+struct DrawCommand {
+  uint32_t texture = 0;                 ///< 0: the font atlas; others registered with the backend
+  uint32_t first_index = 0, count = 0;
+  float clip[4] = {0, 0, 1e9f, 1e9f};   ///< px: x0, y0, x1, y1
+};
+
 /// Horizontal text alignment relative to the given position.
 enum class Align { Left, Center, Right };
 
@@ -61,9 +68,17 @@ public:
 
   const std::vector<DrawVertex>& vertices() const { return vtx_; }
   const std::vector<uint32_t>& indices() const { return idx_; }
+  /// Commands covering the indices in order; everything drawn through the shape functions above
+  /// forms commands with texture 0 and no clip.
+  std::vector<DrawCommand> commands() const;
+  /// Raw triangles from elsewhere (a GUI library's output): first the vertices, whose base index
+  /// is returned, then commands of indices relative to that base, each with a texture and clip.
+  uint32_t add_raw_vertices(const DrawVertex* vertices, size_t n);
+  void add_raw_command(const uint32_t* indices, size_t n, uint32_t base, uint32_t texture, const float clip[4]);
   void clear() {
     vtx_.clear();
     idx_.clear();
+    raw_.clear();
   }
 
 private:
@@ -76,6 +91,7 @@ private:
   float wu_ = 0, wv_ = 0; // white texel
   std::vector<DrawVertex> vtx_;
   std::vector<uint32_t> idx_;
+  std::vector<DrawCommand> raw_; ///< commands made by append_raw (the rest is texture 0, unclipped)
 };
 
 } // namespace ductile

@@ -7,7 +7,6 @@
 #include <stdexcept>
 #include <unistd.h>
 
-#define STB_TRUETYPE_IMPLEMENTATION
 #include <stb/stb_truetype.h>
 
 namespace ductile {

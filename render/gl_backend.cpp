@@ -2,6 +2,8 @@
 
 #include <GL/glcorearb.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 #include <vector>
 
@@ -27,13 +29,14 @@ namespace ductile {
   X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D) X(PFNGLTEXPARAMETERIPROC, TexParameteri)    \
   X(PFNGLDELETETEXTURESPROC, DeleteTextures) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                 \
   X(PFNGLPIXELSTOREIPROC, PixelStorei) X(PFNGLDRAWELEMENTSPROC, DrawElements) X(PFNGLFINISHPROC, Finish)              \
-  X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETERRORPROC, GetError)
+  X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETERRORPROC, GetError) X(PFNGLSCISSORPROC, Scissor) X(PFNGLREADPIXELSPROC, ReadPixels)
 
 struct GlBackend::Impl {
 #define DUCTILE_DECLARE(type, name) type name = nullptr;
   DUCTILE_GL_FUNCTIONS(DUCTILE_DECLARE)
 #undef DUCTILE_DECLARE
   GLuint program = 0, vao = 0, vbo = 0, ibo = 0, texture = 0;
+  std::vector<GLuint> extra_textures; ///< ids 1, 2, ... of DrawCommand::texture
   GLint u_size = -1, u_atlas = -1;
 };
 
@@ -61,7 +64,25 @@ out vec4 out_color;
 void main() { out_color = vec4(frag_color.rgb, frag_color.a * texture(atlas, frag_uv).r); }
 )";
 
+GLuint upload_alpha(GlBackend::Impl& g, int w, int h, const unsigned char* texels) {
+  GLuint t = 0;
+  g.GenTextures(1, &t);
+  g.BindTexture(GL_TEXTURE_2D, t);
+  g.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  g.TexImage2D(GL_TEXTURE_2D, 0, GL_R8, w, h, 0, GL_RED, GL_UNSIGNED_BYTE, texels);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return t;
+}
+
 } // namespace
+
+uint32_t GlBackend::add_alpha_texture(int w, int h, const unsigned char* texels) {
+  impl_->extra_textures.push_back(upload_alpha(*impl_, w, h, texels));
+  return static_cast<uint32_t>(impl_->extra_textures.size());
+}
 
 GlBackend::GlBackend(GlLoader loader, const Font& font) : impl_(std::make_unique<Impl>()) {
   Impl& g = *impl_;
@@ -111,21 +132,16 @@ GlBackend::GlBackend(GlLoader loader, const Font& font) : impl_(std::make_unique
   g.VertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride, reinterpret_cast<void*>(offsetof(DrawVertex, rgba)));
   g.BindVertexArray(0);
 
-  g.GenTextures(1, &g.texture);
-  g.BindTexture(GL_TEXTURE_2D, g.texture);
-  g.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  g.TexImage2D(GL_TEXTURE_2D, 0, GL_R8, font.atlas_width(), font.atlas_height(), 0, GL_RED, GL_UNSIGNED_BYTE,
-               font.atlas().data());
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  g.texture = upload_alpha(g, font.atlas_width(), font.atlas_height(), font.atlas().data());
   if (g.GetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL error while setting up the renderer");
 }
 
 GlBackend::~GlBackend() {
   Impl& g = *impl_;
-  if (g.DeleteTextures) g.DeleteTextures(1, &g.texture);
+  if (g.DeleteTextures) {
+    g.DeleteTextures(1, &g.texture);
+    if (!g.extra_textures.empty()) g.DeleteTextures(static_cast<GLsizei>(g.extra_textures.size()), g.extra_textures.data());
+  }
   if (g.DeleteBuffers) {
     g.DeleteBuffers(1, &g.vbo);
     g.DeleteBuffers(1, &g.ibo);
@@ -158,11 +174,33 @@ void GlBackend::render(const DrawList& list, int w, int h) {
   g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
   g.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.indices().size() * sizeof(uint32_t)),
                list.indices().data(), GL_STREAM_DRAW);
-  g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(list.indices().size()), GL_UNSIGNED_INT, nullptr);
+  g.Enable(GL_SCISSOR_TEST);
+  for (const DrawCommand& c : list.commands()) {
+    if (c.count == 0) continue;
+    const GLuint tex = c.texture == 0 || c.texture > g.extra_textures.size() ? g.texture : g.extra_textures[c.texture - 1];
+    g.BindTexture(GL_TEXTURE_2D, tex);
+    // scissor in framebuffer pixels, origin bottom left
+    const float sx = static_cast<float>(w) / list.width(), sy = static_cast<float>(h) / list.height();
+    const int x0 = std::max(0, static_cast<int>(c.clip[0] * sx)), y0 = std::max(0, static_cast<int>(c.clip[1] * sy));
+    const int x1 = std::min(w, static_cast<int>(c.clip[2] * sx + 0.999f)), y1 = std::min(h, static_cast<int>(c.clip[3] * sy + 0.999f));
+    if (x1 <= x0 || y1 <= y0) continue;
+    g.Scissor(x0, h - y1, x1 - x0, y1 - y0);
+    g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(c.count), GL_UNSIGNED_INT,
+                   reinterpret_cast<void*>(static_cast<uintptr_t>(c.first_index) * sizeof(uint32_t)));
+  }
+  g.Disable(GL_SCISSOR_TEST);
   g.BindVertexArray(0);
 }
 
 void GlBackend::finish() { impl_->Finish(); }
+
+std::vector<unsigned char> GlBackend::read_pixels(int w, int h) {
+  std::vector<unsigned char> px(static_cast<size_t>(w) * h * 4), out(px.size());
+  impl_->PixelStorei(GL_PACK_ALIGNMENT, 1);
+  impl_->ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+  for (int y = 0; y < h; ++y) std::copy_n(&px[static_cast<size_t>(h - 1 - y) * w * 4], w * 4, &out[static_cast<size_t>(y) * w * 4]);
+  return out;
+}
 
 std::string GlBackend::description() const {
   const auto* v = impl_->GetString(GL_VERSION);

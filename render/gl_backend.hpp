@@ -24,13 +24,18 @@ public:
 
   /// Clears the framebuffer to the list's background and draws the list at width x height px.
   void render(const DrawList& list, int framebuffer_width, int framebuffer_height);
+  /// Registers an alpha texture (w x h, one byte per texel) and returns its DrawCommand id (>= 1).
+  uint32_t add_alpha_texture(int width, int height, const unsigned char* texels);
+  /// Reads the framebuffer (rows top to bottom, RGBA) after drawing; for window screenshots.
+  std::vector<unsigned char> read_pixels(int width, int height);
   /// Blocks until drawing has finished.
   void finish();
   /// GL_VERSION and GL_RENDERER of the context.
   std::string description() const;
 
+  struct Impl; ///< the loaded entry points and GL objects (gl_backend.cpp)
+
 private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

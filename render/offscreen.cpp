@@ -7,7 +7,6 @@
 
 #include "core/io.hpp"
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_image_write.h>
 
 namespace ductile {

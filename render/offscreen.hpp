@@ -40,6 +40,7 @@ public:
   int width() const { return image_.width; }
   int height() const { return image_.height; }
   std::string description() const { return backend_->description(); }
+  GlBackend& backend() { return *backend_; }
 
 private:
   void* ctx_ = nullptr;

@@ -4,7 +4,6 @@
 #include <filesystem>
 #include <fstream>
 
-#define STB_IMAGE_IMPLEMENTATION
 #include <stb/stb_image.h>
 
 #include "render_fixture.hpp"

@@ -1,0 +1,661 @@
+#include "app/gui.hpp"
+
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "agents/trainer.hpp"
+#include "core/io.hpp"
+#include "render/offscreen.hpp"
+
+#include <backends/imgui_impl_glfw.h>
+
+namespace ductile {
+
+namespace {
+constexpr float kSidePanel = 400.0f; // px, width of the panel column on the right
+
+int key_code(const std::string& name) {
+  if (name == "space") return GLFW_KEY_SPACE;
+  if (name == "left") return GLFW_KEY_LEFT;
+  if (name == "right") return GLFW_KEY_RIGHT;
+  if (name == "r") return GLFW_KEY_R;
+  if (name == "s") return GLFW_KEY_S;
+  if (name == "f1") return GLFW_KEY_F1;
+  if (name == "?") return GLFW_KEY_SLASH;
+  return -1;
+}
+} // namespace
+
+// [SECTION] scripts
+
+std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path) {
+  std::istringstream in(read_text_file(path));
+  std::vector<std::pair<int, GuiEvent>> out;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (const auto h = line.find('#'); h != std::string::npos) line.resize(h);
+    std::istringstream ls(line);
+    int frame;
+    std::string what;
+    if (!(ls >> frame)) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected 'FRAME EVENT ...'");
+    }
+    if (!(ls >> what) || frame < 0) throw InputError(path + ":" + std::to_string(lineno) + ": missing event");
+    GuiEvent e;
+    auto bad = [&](const std::string& why) { return InputError(path + ":" + std::to_string(lineno) + ": " + why); };
+    if (what == "mouse") {
+      e.kind = GuiEvent::MouseMove;
+      if (!(ls >> e.x >> e.y)) throw bad("mouse needs X Y");
+    } else if (what == "button_down" || what == "button_up") {
+      e.kind = what == "button_down" ? GuiEvent::MouseDown : GuiEvent::MouseUp;
+    } else if (what == "wheel") {
+      e.kind = GuiEvent::Wheel;
+      if (!(ls >> e.y)) throw bad("wheel needs a number of notches");
+    } else if (what == "key_down" || what == "key_up") {
+      e.kind = what == "key_down" ? GuiEvent::KeyDown : GuiEvent::KeyUp;
+      std::string k;
+      ls >> k;
+      e.key = key_code(k);
+      if (e.key < 0) throw bad("unknown key '" + k + "' (space, left, right, r, s, f1, ?)");
+    } else if (what == "preview" || what == "set_goal" || what == "load_goal" || what == "save_goal" ||
+               what == "load_policy" || what == "run_policy" || what == "screenshot" || what == "reset" ||
+               what == "random" || what == "jog_speed") {
+      e.kind = GuiEvent::Command;
+      e.command = what;
+      std::getline(ls >> std::ws, e.argument);
+    } else {
+      throw bad("unknown event '" + what + "'");
+    }
+    out.emplace_back(frame, e);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
+// [SECTION] the application
+
+GuiApp::GuiApp(const Config& c, const std::string& goal_file, const std::string& policy_file, const Font& font)
+    : cfg(c), edit(c), font_(font), list_(1, 1, &font) {
+  IMGUI_CHECKVERSION();
+  imgui_ = ImGui::CreateContext();
+  ImGui::SetCurrentContext(imgui_);
+  ImGuiIO& io = ImGui::GetIO();
+  io.IniFilename = nullptr; // no imgui.ini next to the user's files
+  io.KeyMap[ImGuiKey_Tab] = GLFW_KEY_TAB;
+  io.KeyMap[ImGuiKey_LeftArrow] = GLFW_KEY_LEFT;
+  io.KeyMap[ImGuiKey_RightArrow] = GLFW_KEY_RIGHT;
+  io.KeyMap[ImGuiKey_UpArrow] = GLFW_KEY_UP;
+  io.KeyMap[ImGuiKey_DownArrow] = GLFW_KEY_DOWN;
+  io.KeyMap[ImGuiKey_Backspace] = GLFW_KEY_BACKSPACE;
+  io.KeyMap[ImGuiKey_Enter] = GLFW_KEY_ENTER;
+  io.KeyMap[ImGuiKey_Escape] = GLFW_KEY_ESCAPE;
+  ImGui::StyleColorsDark();
+  env = std::make_unique<WireEnv>(cfg, std::vector<double>{});
+  if (!goal_file.empty()) {
+    try {
+      goal = load_goal(goal_file, cfg);
+      env->set_goal(goal.curvature);
+      has_goal = true;
+      std::snprintf(goal_path, sizeof goal_path, "%s", goal_file.c_str());
+    } catch (const std::exception& e) {
+      set_error(e.what());
+    }
+  }
+  if (!policy_file.empty()) {
+    std::snprintf(policy_path, sizeof policy_path, "%s", policy_file.c_str());
+    try {
+      policy = load_policy(policy_file, nullptr, env->observation_size(), env->action_size());
+    } catch (const std::exception& e) {
+      set_error(e.what());
+    }
+  }
+  env->reset(0);
+}
+
+GuiApp::~GuiApp() { ImGui::DestroyContext(imgui_); }
+
+void GuiApp::attach(GlBackend& backend) {
+  ImGui::SetCurrentContext(imgui_);
+  unsigned char* px;
+  int w, h;
+  ImGui::GetIO().Fonts->GetTexDataAsAlpha8(&px, &w, &h);
+  ui_texture_ = backend.add_alpha_texture(w, h, px);
+  ImGui::GetIO().Fonts->SetTexID(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(ui_texture_)));
+}
+
+bool GuiApp::take_screenshot_request() {
+  const bool r = screenshot_;
+  screenshot_ = false;
+  return r;
+}
+
+void GuiApp::rebuild(const Config& c) {
+  try {
+    validate(c);
+    auto next = std::make_unique<WireEnv>(c, has_goal ? goal.curvature : std::vector<double>{});
+    cfg = c;
+    env = std::move(next);
+    env->reset(0);
+    distance_history.clear();
+    trace.clear();
+    error.clear();
+  } catch (const std::exception& e) {
+    set_error(e.what());
+  }
+}
+
+void GuiApp::control_step(double action) {
+  Eigen::VectorXd a(1);
+  a << std::clamp(action, -1.0, 1.0);
+  last = env->step(a);
+  last_action = a[0];
+  distance_history.push_back(last.info.distance);
+  const int j = std::clamp(selected_joint, 0, env->model().n);
+  const double th = env->solver().joint_angle(env->state(), j);
+  trace.emplace_back(static_cast<float>(th / env->model().l), static_cast<float>(env->solver().joint_moment(env->state(), j)));
+  if (trace.size() > 4000) trace.erase(trace.begin(), trace.begin() + 1000);
+  if (last.truncated && !last.info.blowup) env->reset(0), distance_history.clear();
+  if (last.info.blowup) set_error("the simulation blew up; press R to reset");
+}
+
+void GuiApp::advance(double dt) {
+  const double tc = cfg.sim.dt * cfg.sim.action_repeat;
+  if (playing) accumulator_ += dt * speed;
+  if (step_once) {
+    accumulator_ += tc;
+    step_once = false;
+  }
+  int steps = 0;
+  while (accumulator_ >= tc && steps < 400) { // at most 16 s of simulation per frame
+    double a = 0;
+    if (policy && policy_running) a = policy->act_deterministic(env->observation().cast<float>())[0];
+    else a = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
+    control_step(a);
+    accumulator_ -= tc;
+    ++steps;
+  }
+  if (steps == 400) accumulator_ = 0;
+}
+
+void GuiApp::apply(const GuiEvent& e) {
+  ImGuiIO& io = ImGui::GetIO();
+  switch (e.kind) {
+  case GuiEvent::MouseMove:
+    if (panning_) pan_ += Eigen::Vector2f(e.x - mouse_x_, e.y - mouse_y_);
+    mouse_x_ = e.x;
+    mouse_y_ = e.y;
+    io.MousePos = ImVec2(e.x, e.y);
+    break;
+  case GuiEvent::MouseDown:
+    io.MouseDown[0] = true;
+    panning_ = !io.WantCaptureMouse && mouse_x_ < io.DisplaySize.x - kSidePanel;
+    break;
+  case GuiEvent::MouseUp:
+    io.MouseDown[0] = false;
+    panning_ = false;
+    break;
+  case GuiEvent::Wheel:
+    io.MouseWheel += e.y;
+    if (!io.WantCaptureMouse) zoom_ = std::clamp(zoom_ * std::pow(1.15f, e.y), 0.2f, 20.0f);
+    break;
+  case GuiEvent::KeyDown:
+  case GuiEvent::KeyUp: {
+    const bool down = e.kind == GuiEvent::KeyDown;
+    if (e.key >= 0 && e.key < 512) io.KeysDown[e.key] = down;
+    if (io.WantTextInput) break; // typing into a field
+    if (e.key == GLFW_KEY_LEFT) jog_keys = down ? -1 : (jog_keys < 0 ? 0 : jog_keys);
+    if (e.key == GLFW_KEY_RIGHT) jog_keys = down ? +1 : (jog_keys > 0 ? 0 : jog_keys);
+    if (!down) break;
+    if (e.key == GLFW_KEY_SPACE) playing = !playing;
+    if (e.key == GLFW_KEY_R) rebuild(cfg);
+    if (e.key == GLFW_KEY_S) screenshot_ = true;
+    if (e.key == GLFW_KEY_F1 || e.key == GLFW_KEY_SLASH) show_help = !show_help;
+    break;
+  }
+  case GuiEvent::Char:
+    io.AddInputCharacter(static_cast<unsigned>(e.key));
+    break;
+  case GuiEvent::Command:
+    try {
+      if (e.command == "preview") {
+        designer = parse_sine(e.argument);
+        preview = make_sine_goal(cfg, designer);
+        has_preview = true;
+      } else if (e.command == "set_goal" && has_preview) {
+        goal = preview;
+        has_goal = true;
+        env->set_goal(goal.curvature);
+      } else if (e.command == "load_goal") {
+        goal = load_goal(e.argument, cfg);
+        has_goal = true;
+        env->set_goal(goal.curvature);
+        error.clear();
+      } else if (e.command == "save_goal" && has_goal) {
+        save_goal(goal, e.argument);
+      } else if (e.command == "load_policy") {
+        policy = load_policy(e.argument, nullptr, env->observation_size(), env->action_size());
+        error.clear();
+      } else if (e.command == "run_policy") {
+        policy_running = policy != nullptr;
+      } else if (e.command == "screenshot") {
+        screenshot_ = true;
+      } else if (e.command == "reset") {
+        rebuild(cfg);
+      } else if (e.command == "jog_speed") {
+        jog_fraction = std::clamp(std::stof(e.argument), 0.0f, 1.0f);
+      }
+    } catch (const std::exception& ex) {
+      set_error(ex.what());
+    }
+    break;
+  }
+}
+
+void GuiApp::build_ui(int width, int height) {
+  const float x0 = static_cast<float>(width) - kSidePanel;
+  ImGui::SetNextWindowPos(ImVec2(x0, 0));
+  ImGui::SetNextWindowSize(ImVec2(kSidePanel, static_cast<float>(height)));
+  ImGui::Begin("ductile", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+  if (!error.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.35f, 0.3f, 1.0f));
+    ImGui::TextWrapped("%s", error.c_str());
+    ImGui::PopStyleColor();
+    if (ImGui::SmallButton("dismiss")) error.clear();
+  }
+  // simulation controls
+  if (ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (ImGui::Button(playing ? "Pause" : "Play")) playing = !playing;
+    ImGui::SameLine();
+    if (ImGui::Button("Step")) step_once = true;
+    ImGui::SameLine();
+    if (ImGui::Button("Reset")) rebuild(cfg);
+    ImGui::SameLine();
+    if (ImGui::Button("Screenshot")) screenshot_ = true;
+    ImGui::SliderFloat("speed", &speed, 0.25f, 8.0f, "x%.2f", ImGuiSliderFlags_Logarithmic);
+    ImGui::Checkbox("colour by curvature", &color_by_curvature);
+    ImGui::Text("t %.2f s  step %d  L %.4f  reward %+.3f  return %.2f", env->steps() * cfg.sim.dt * cfg.sim.action_repeat,
+                env->steps(), env->distance(), last.reward, env->episode_return());
+  }
+  // jog
+  if (ImGui::CollapsingHeader("Jog", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::Button("<< in");
+    const bool in = ImGui::IsItemActive();
+    ImGui::SameLine();
+    if (ImGui::Button("stop")) jog_buttons = 0, jog_keys = 0;
+    ImGui::SameLine();
+    ImGui::Button("out >>");
+    const bool outw = ImGui::IsItemActive();
+    jog_buttons = in ? -1 : outw ? 1 : 0;
+    ImGui::SliderFloat("jog speed", &jog_fraction, 0.0f, 1.0f, "%.2f x max");
+    const float f = static_cast<float>(std::abs(env->state().motor_force));
+    char label[64];
+    std::snprintf(label, sizeof label, "motor %.3f N of %.1f N", f, cfg.gripper.max_force);
+    ImGui::ProgressBar(f / static_cast<float>(cfg.gripper.max_force), ImVec2(-1, 0), label);
+    ImGui::Text("grip at %.2f mm", 1e3 * env->state().x[2 * env->model().n]);
+  }
+  // goal designer
+  if (ImGui::CollapsingHeader("Goal designer", ImGuiTreeNodeFlags_DefaultOpen)) {
+    float a = static_cast<float>(designer.amplitude * 1e3), p = static_cast<float>(designer.period),
+          d = static_cast<float>(designer.duration);
+    ImGui::SliderFloat("amplitude (mm)", &a, 0.0f, 50.0f);
+    ImGui::SliderFloat("period (s)", &p, 0.5f, 20.0f);
+    ImGui::SliderFloat("duration (s)", &d, 0.1f, 20.0f);
+    designer = {a * 1e-3, p, d};
+    if (ImGui::Button("Preview")) {
+      try {
+        preview = make_sine_goal(cfg, designer);
+        has_preview = true;
+      } catch (const std::exception& e) {
+        set_error(e.what());
+      }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Set as goal") && has_preview) {
+      goal = preview;
+      has_goal = true;
+      env->set_goal(goal.curvature);
+    }
+    ImGui::InputText("goal file", goal_path, sizeof goal_path);
+    if (ImGui::Button("Save goal") && has_goal) {
+      try {
+        save_goal(goal, goal_path);
+      } catch (const std::exception& e) {
+        set_error(e.what());
+      }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Load goal")) {
+      try {
+        goal = load_goal(goal_path, cfg);
+        has_goal = true;
+        env->set_goal(goal.curvature);
+        error.clear();
+      } catch (const std::exception& e) {
+        set_error(e.what());
+      }
+    }
+  }
+  // policy
+  if (ImGui::CollapsingHeader("Policy")) {
+    ImGui::InputText("checkpoint", policy_path, sizeof policy_path);
+    if (ImGui::Button("Load")) {
+      try {
+        policy = load_policy(policy_path, nullptr, env->observation_size(), env->action_size());
+        error.clear();
+      } catch (const std::exception& e) {
+        set_error(e.what());
+      }
+    }
+    ImGui::SameLine();
+    if (policy && ImGui::Button(policy_running ? "Pause policy" : "Run policy")) policy_running = !policy_running;
+    ImGui::Text("%s  action %+.3f  reward %+.3f  L %.4f", policy ? policy->algo().c_str() : "no policy", last_action,
+                last.reward, env->distance());
+  }
+  // material and simulation
+  if (ImGui::CollapsingHeader("Material and simulation")) {
+    float sy = static_cast<float>(edit.material.yield_stress / 1e6), h = static_cast<float>(edit.material.hardening_modulus / 1e6),
+          e = static_cast<float>(edit.material.youngs_modulus / 1e9), g = static_cast<float>(edit.grip.stiffness * 1e3),
+          spm = static_cast<float>(edit.wire.segments_per_metre);
+    ImGui::SliderFloat("yield stress (MPa)", &sy, 5.0f, 300.0f, "%.1f", ImGuiSliderFlags_Logarithmic);
+    ImGui::SliderFloat("hardening (MPa)", &h, 0.0f, 5000.0f, "%.0f");
+    ImGui::SliderFloat("modulus (GPa)", &e, 10.0f, 250.0f);
+    ImGui::SliderFloat("grip stiffness (mN m/rad)", &g, 0.0f, 100.0f);
+    ImGui::SliderFloat("segments per metre", &spm, 200.0f, 4000.0f, "%.0f");
+    ImGui::SliderInt("substeps", &edit.sim.substeps, 1, 8);
+    edit.material.yield_stress = sy * 1e6;
+    edit.material.hardening_modulus = h * 1e6;
+    edit.material.youngs_modulus = e * 1e9;
+    edit.grip.stiffness = g * 1e-3;
+    edit.wire.segments_per_metre = std::round(spm);
+    if (ImGui::Button("Apply (rebuilds the wire)")) rebuild(edit);
+  }
+  // plastic state
+  if (ImGui::CollapsingHeader("Plastic state")) {
+    const int n = env->model().n;
+    std::vector<float> rest(n + 1);
+    int at_yield = 0;
+    for (int j = 0; j <= n; ++j) {
+      rest[j] = static_cast<float>(env->state().plastic[j].rest);
+      const double my = env->model().law(j).m_y + env->model().law(j).k_h * env->state().plastic[j].alpha;
+      at_yield += std::abs(env->solver().joint_moment(env->state(), j)) >= 0.999 * my;
+    }
+    ImGui::PlotHistogram("rest angle", rest.data(), n + 1, 0, nullptr, -0.5f, 0.5f, ImVec2(0, 60));
+    ImGui::Text("joints at yield: %d (red in the scene)", at_yield);
+    if (ImGui::SliderInt("trace joint", &selected_joint, 0, n)) trace.clear();
+    ImGui::Text("joint %d: rest %.4f rad, alpha %.4f rad", selected_joint, env->state().plastic[selected_joint].rest,
+                env->state().plastic[selected_joint].alpha);
+    // moment-curvature trace: loading and unloading show the hysteresis
+    const ImVec2 p0 = ImGui::GetCursorScreenPos();
+    const ImVec2 size(kSidePanel - 30, 150);
+    ImGui::InvisibleButton("trace", size);
+    ImDrawList* dl = ImGui::GetWindowDrawList();
+    dl->AddRectFilled(p0, ImVec2(p0.x + size.x, p0.y + size.y), IM_COL32(30, 30, 35, 255));
+    if (trace.size() > 1) {
+      float kx = 1e-9f, my = 1e-12f;
+      for (auto [k, m] : trace) kx = std::max(kx, std::abs(k)), my = std::max(my, std::abs(m));
+      std::vector<ImVec2> pts;
+      for (auto [k, m] : trace)
+        pts.emplace_back(p0.x + size.x * (0.5f + 0.48f * k / kx), p0.y + size.y * (0.5f - 0.48f * m / my));
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), IM_COL32(250, 160, 60, 255), 0, 1.5f);
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "M vs kappa  (+/- %.2g N m, +/- %.3g 1/m)", my, kx);
+      dl->AddText(ImVec2(p0.x + 4, p0.y + 2), IM_COL32(220, 220, 220, 255), buf);
+    }
+  }
+  ImGui::End();
+  if (show_help) {
+    ImGui::SetNextWindowPos(ImVec2(40, 60), ImGuiCond_Always);
+    ImGui::Begin("Help", &show_help, ImGuiWindowFlags_AlwaysAutoResize);
+    ImGui::Text("space     play / pause\nleft/right  jog the gripper in / out\nR         reset\nS         screenshot\n"
+                "F1 or ?   this help\nmouse wheel  zoom the scene, drag  pan");
+    ImGui::End();
+  }
+}
+
+const DrawList& GuiApp::frame(double dt, int width, int height, const std::vector<GuiEvent>& events) {
+  ImGui::SetCurrentContext(imgui_);
+  ImGuiIO& io = ImGui::GetIO();
+  io.DisplaySize = ImVec2(static_cast<float>(width), static_cast<float>(height));
+  io.DeltaTime = static_cast<float>(std::max(dt, 1e-4));
+  for (const auto& e : events) apply(e);
+  advance(dt);
+  ImGui::NewFrame();
+  build_ui(width, height);
+  ImGui::Render();
+
+  // stage one: the scene and panels from render/, then the UI's triangles on top
+  list_ = DrawList(width, height, &font_);
+  const float scene_w = std::max(100.0f, width - kSidePanel);
+  FrameContent f = frame_from_env(*env, has_goal ? goal.wire : Eigen::MatrixXd(), distance_history, &last, last_action);
+  if (has_preview) f.preview_wire = preview.wire;
+  f.color_by_curvature = color_by_curvature;
+  const Theme theme;
+  list_.background = theme.background;
+  const float hud = font_.pixel_height() + 8;
+  list_.text({8, 4}, hud_text(f), theme.text);
+  view.min = {0, hud};
+  view.max = {scene_w, hud + 0.6f * (height - hud)};
+  view.zoom = zoom_;
+  view.pan = pan_;
+  view.fit(env->model());
+  draw_scene(list_, f, view, theme);
+  // joints at yield, highlighted
+  for (int j = 0; j <= env->model().n; ++j) {
+    const double my = env->model().law(j).m_y + env->model().law(j).k_h * env->state().plastic[j].alpha;
+    if (my > 0 && std::abs(env->solver().joint_moment(env->state(), j)) >= 0.999 * my)
+      list_.circle_filled(view.to_px(env->state().x[2 * j], env->state().x[2 * j + 1]), 4.0f, Color{230, 30, 30, 255}, 10);
+  }
+  draw_curvature_panel(list_, f, {0, view.max.y()}, {0.5f * scene_w, static_cast<float>(height)});
+  draw_distance_panel(list_, f, {0.5f * scene_w, view.max.y()}, {scene_w, static_cast<float>(height)});
+  const ImDrawData* dd = ImGui::GetDrawData();
+  std::vector<DrawVertex> verts;
+  std::vector<uint32_t> idx;
+  for (int l = 0; l < dd->CmdListsCount; ++l) {
+    const ImDrawList* cl = dd->CmdLists[l];
+    verts.resize(cl->VtxBuffer.Size);
+    for (int i = 0; i < cl->VtxBuffer.Size; ++i) {
+      const ImDrawVert& v = cl->VtxBuffer[i];
+      verts[i] = {v.pos.x, v.pos.y, v.uv.x, v.uv.y, v.col}; // ImU32 is r | g << 8 | b << 16 | a << 24 as well
+    }
+    const uint32_t base = list_.add_raw_vertices(verts.data(), verts.size());
+    for (const ImDrawCmd& c : cl->CmdBuffer) {
+      if (c.UserCallback) continue;
+      idx.resize(c.ElemCount);
+      for (unsigned i = 0; i < c.ElemCount; ++i) idx[i] = c.VtxOffset + cl->IdxBuffer[static_cast<int>(c.IdxOffset + i)];
+      const float clip[4] = {c.ClipRect.x, c.ClipRect.y, c.ClipRect.z, c.ClipRect.w};
+      list_.add_raw_command(idx.data(), idx.size(), base, static_cast<uint32_t>(reinterpret_cast<intptr_t>(c.TextureId)), clip);
+    }
+  }
+  return list_;
+}
+
+// [SECTION] event sources
+
+namespace {
+
+// random input for robustness tests: mouse moves, clicks, wheel, keys, over the whole window
+std::vector<GuiEvent> random_events(Rng& rng, int width, int height, std::vector<int>& held_keys) {
+  std::vector<GuiEvent> ev;
+  const int n = static_cast<int>(rng.below(4));
+  const int keys[] = {GLFW_KEY_SPACE, GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_R, GLFW_KEY_F1, GLFW_KEY_SLASH};
+  for (int i = 0; i < n; ++i) {
+    GuiEvent e;
+    switch (rng.below(6)) {
+    case 0:
+    case 1:
+      e.kind = GuiEvent::MouseMove;
+      e.x = static_cast<float>(rng.uniform(0, width));
+      e.y = static_cast<float>(rng.uniform(0, height));
+      break;
+    case 2: e.kind = rng.below(2) ? GuiEvent::MouseDown : GuiEvent::MouseUp; break;
+    case 3:
+      e.kind = GuiEvent::Wheel;
+      e.y = static_cast<float>(rng.uniform(-2, 2));
+      break;
+    case 4:
+      e.kind = GuiEvent::KeyDown;
+      e.key = keys[rng.below(6)];
+      held_keys.push_back(e.key);
+      break;
+    default:
+      if (held_keys.empty()) continue;
+      e.kind = GuiEvent::KeyUp;
+      e.key = held_keys.back();
+      held_keys.pop_back();
+    }
+    ev.push_back(e);
+  }
+  return ev;
+}
+
+// events of frame k from the script, expanding `random N`
+struct ScriptPlayer {
+  const std::vector<std::pair<int, GuiEvent>>& script;
+  size_t next = 0;
+  int random_until = -1;
+  Rng rng{7};
+  std::vector<int> held;
+  std::vector<GuiEvent> events(int k, int width, int height) {
+    std::vector<GuiEvent> out;
+    while (next < script.size() && script[next].first <= k) {
+      const GuiEvent& e = script[next++].second;
+      if (e.kind == GuiEvent::Command && e.command == "random")
+        random_until = k + std::max(1, std::atoi(e.argument.c_str()));
+      else
+        out.push_back(e);
+    }
+    if (k < random_until) {
+      auto r = random_events(rng, width, height, held);
+      out.insert(out.end(), r.begin(), r.end());
+    }
+    return out;
+  }
+};
+
+std::string numbered(const std::string& dir, const char* stem, int i) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "/%s_%06d.png", stem, i);
+  return dir + buf;
+}
+
+} // namespace
+
+int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int frames,
+                     const std::string& dir, int width, int height) {
+  ensure_output_dir(dir);
+  Font font = Font::load(find_asset("fonts/DejaVuSans.ttf"));
+  OffscreenRenderer r(width, height, font);
+  app.attach(r.backend());
+  ScriptPlayer player{script};
+  PngWriter writer;
+  int shots = 0;
+  for (int k = 0; k < frames; ++k) {
+    const DrawList& dl = app.frame(1.0 / 60.0, width, height, player.events(k, width, height));
+    const bool shot = app.take_screenshot_request() || k + 1 == frames;
+    const Image& img = r.render(dl);
+    if (shot) writer.write(numbered(dir, "gui", shots++), img);
+  }
+  const std::string err = writer.finish();
+  if (!err.empty()) throw std::runtime_error(err);
+  std::printf("%d frames, %d screenshots in %s/\n", frames, shots, dir.c_str());
+  return 0;
+}
+
+int run_gui_window(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int max_frames,
+                   const std::string& screenshot_path, const std::string& screenshot_dir) {
+  // init
+  if (!glfwInit()) {
+    std::fprintf(stderr, "ductile: no display: cannot open a window (try --headless-frames N --out DIR)\n");
+    return 1;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  GLFWwindow* window = glfwCreateWindow(1280, 800, "ductile", nullptr, nullptr);
+  if (!window) {
+    glfwTerminate();
+    std::fprintf(stderr, "ductile: cannot create an OpenGL 3.3 window\n");
+    return 1;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(1);
+  int rc = 0;
+  {
+    Font font = Font::load(find_asset("fonts/DejaVuSans.ttf"));
+    GlBackend backend(reinterpret_cast<GlLoader>(&glfwGetProcAddress), font);
+    app.attach(backend);
+    ImGui_ImplGlfw_InitForOpenGL(window, true);
+    ScriptPlayer player{script};
+    PngWriter writer(1);
+    int shots = 0;
+    double t_prev = glfwGetTime();
+    for (int k = 0; !glfwWindowShouldClose(window) && (max_frames <= 0 || k < max_frames); ++k) {
+      // poll
+      glfwPollEvents();
+      // new frame: the GLFW backend fills mouse, keys and sizes; our own keys come from its state
+      ImGui_ImplGlfw_NewFrame();
+      int fw, fh, ww, wh;
+      glfwGetFramebufferSize(window, &fw, &fh);
+      glfwGetWindowSize(window, &ww, &wh);
+      std::vector<GuiEvent> events = player.events(k, ww, wh);
+      static bool prev[512] = {};
+      for (int key : {GLFW_KEY_SPACE, GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_R, GLFW_KEY_S, GLFW_KEY_F1, GLFW_KEY_SLASH}) {
+        const bool now = glfwGetKey(window, key) == GLFW_PRESS;
+        if (now != prev[key]) events.push_back({now ? GuiEvent::KeyDown : GuiEvent::KeyUp, 0, 0, key});
+        prev[key] = now;
+      }
+      double mx, my;
+      glfwGetCursorPos(window, &mx, &my);
+      events.insert(events.begin(), {GuiEvent::MouseMove, static_cast<float>(mx), static_cast<float>(my)});
+      static bool button = false;
+      const bool b = glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+      if (b != button) events.push_back({b ? GuiEvent::MouseDown : GuiEvent::MouseUp});
+      button = b;
+      // the scroll callback accumulated the wheel; hand it over as one event
+      ImGuiIO& io = ImGui::GetIO();
+      if (io.MouseWheel != 0) {
+        events.push_back({GuiEvent::Wheel, 0, io.MouseWheel});
+        io.MouseWheel = 0;
+      }
+      const double now = glfwGetTime();
+      // ui and render
+      const DrawList& dl = app.frame(now - t_prev, ww, wh, events);
+      t_prev = now;
+      backend.render(dl, fw, fh);
+      if (app.take_screenshot_request() || (max_frames > 0 && k + 1 == max_frames && !screenshot_path.empty())) {
+        Image img;
+        img.width = fw;
+        img.height = fh;
+        img.rgba = backend.read_pixels(fw, fh);
+        const std::string path = !screenshot_path.empty() && k + 1 == max_frames
+                                     ? screenshot_path
+                                     : numbered(screenshot_dir.empty() ? "." : screenshot_dir, "screenshot", shots++);
+        writer.write(path, std::move(img));
+      }
+      // swap
+      glfwSwapBuffers(window);
+    }
+    const std::string err = writer.finish();
+    if (!err.empty()) {
+      std::fprintf(stderr, "ductile: %s\n", err.c_str());
+      rc = 1;
+    }
+    // shutdown
+    ImGui_ImplGlfw_Shutdown();
+  }
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return rc;
+}
+
+} // namespace ductile

@@ -1,0 +1,106 @@
+// ductile — the desktop GUI: explore goal shapes, jog the gripper, watch policies, see the plastic
+// state. The same UI loop runs in a GLFW window or headless on OSMesa with scripted input; both
+// draw through render/'s GL backend (Dear ImGui's output is converted into the draw list).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/agent.hpp"
+#include "core/env.hpp"
+#include "core/goal.hpp"
+#include "render/draw_list.hpp"
+#include "render/gl_backend.hpp"
+#include "render/scene.hpp"
+
+struct ImGuiContext;
+
+namespace ductile {
+
+/// One input event for the UI (from a script, the random tester, or tests).
+struct GuiEvent {
+  enum Kind { MouseMove, MouseDown, MouseUp, Wheel, KeyDown, KeyUp, Char, Command } kind = MouseMove;
+  float x = 0, y = 0; ///< MouseMove: px; Wheel: y = notches
+  int key = 0;        ///< GLFW key code for KeyDown / KeyUp, code point for Char
+  std::string command, argument; ///< Command: open PANEL, preview A,P,D, set_goal, load_goal PATH, ...
+};
+
+/// Parses a script: one event per line, "FRAME EVENT ARGS", '#' comments. Throws InputError.
+///   120 key_down right | 240 key_up right | 10 mouse 300 200 | 11 button_down | 12 button_up
+///   13 wheel 1 | 20 preview 0.02,8,3 | 21 set_goal | 22 load_goal PATH | 23 load_policy PATH
+///   24 run_policy | 25 screenshot | 26 reset | 27 random 1000 (random events for N frames)
+std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path);
+
+/// The application: state in plain fields, one frame() per displayed frame.
+class GuiApp {
+public:
+  /// `goal_file` and `policy_file` may be empty; errors in them are shown in the window.
+  GuiApp(const Config& cfg, const std::string& goal_file, const std::string& policy_file, const Font& font);
+  ~GuiApp();
+
+  /// Uploads the UI font atlas to the backend (once, with the context current).
+  void attach(GlBackend& backend);
+  /// Applies events, advances the simulation by dt * speed (real time), builds the UI and the
+  /// draw list for a width x height framebuffer.
+  const DrawList& frame(double dt, int width, int height, const std::vector<GuiEvent>& events);
+  /// Whether a screenshot was asked for (S key or button) since the last call.
+  bool take_screenshot_request();
+
+  // [SECTION] state (plain fields the widgets edit)
+  Config cfg;                           ///< the configuration of the live wire
+  Config edit;                          ///< the material panel's pending edit
+  std::unique_ptr<WireEnv> env;
+  Goal goal;                            ///< the current goal (curvature and wire for the ghost)
+  Goal preview;                         ///< the goal designer's preview
+  bool has_goal = false, has_preview = false;
+  SineSpec designer{0.02, 8.0, 3.0};
+  char goal_path[512] = "assets/goals/my_goal.json";
+  char policy_path[512] = "";
+  std::shared_ptr<Agent> policy;
+  bool policy_running = false;
+  bool playing = true;
+  float speed = 1.0f;          ///< simulation speed, x0.25 .. x8
+  float jog_fraction = 0.5f;   ///< jog speed as a fraction of gripper.max_speed
+  int jog_buttons = 0;         ///< -1 / +1 while a jog button is held
+  int jog_keys = 0;            ///< -1 / +1 while an arrow key is held
+  bool step_once = false;
+  bool show_help = false;
+  bool color_by_curvature = false;
+  int selected_joint = 0;      ///< joint of the moment-curvature trace
+  std::string error;           ///< the last error, shown in the window
+  SceneView view;
+  double last_action = 0;
+  StepResult last;
+  std::vector<double> distance_history;
+  std::vector<std::pair<float, float>> trace; ///< (curvature 1/m, moment N m) of selected_joint
+
+private:
+  void apply(const GuiEvent& e);
+  void advance(double dt);
+  void control_step(double action);
+  void build_ui(int width, int height);
+  void rebuild(const Config& c);
+  void set_error(const std::string& what) { error = what; }
+
+  const Font& font_;
+  DrawList list_;
+  ImGuiContext* imgui_ = nullptr;
+  uint32_t ui_texture_ = 0;
+  double accumulator_ = 0;
+  bool screenshot_ = false;
+  bool mouse_down_ = false, panning_ = false;
+  float mouse_x_ = 0, mouse_y_ = 0, wheel_ = 0;
+  float zoom_ = 1.0f;
+  Eigen::Vector2f pan_{0, 0};
+};
+
+/// Runs in a GLFW window until it is closed (or after `max_frames` if > 0). Returns an exit code.
+int run_gui_window(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int max_frames,
+                   const std::string& screenshot_path, const std::string& screenshot_dir);
+/// Runs `frames` frames at 60 Hz on OSMesa with scripted input; writes DIR/gui_000000.png at each
+/// screenshot event and at the last frame.
+int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int frames,
+                     const std::string& dir, int width, int height);
+
+} // namespace ductile
