@@ -4,6 +4,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -559,6 +560,7 @@ int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& s
   ScriptPlayer player{script};
   PngWriter writer;
   int shots = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < frames; ++k) {
     const DrawList& dl = app.frame(1.0 / 60.0, width, height, player.events(k, width, height));
     const bool shot = app.take_screenshot_request() || k + 1 == frames;
@@ -567,7 +569,9 @@ int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& s
   }
   const std::string err = writer.finish();
   if (!err.empty()) throw std::runtime_error(err);
-  std::printf("%d frames, %d screenshots in %s/\n", frames, shots, dir.c_str());
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%d frames of %dx%d in %.2f s (%.0f frames per second), %d screenshots in %s/\n", frames, width, height,
+              secs, frames / secs, shots, dir.c_str());
   return 0;
 }
 

@@ -9,7 +9,7 @@ mode=${1:-demo}
 jobs=$(nproc 2>/dev/null || echo 2)
 
 packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-dev libtomlplusplus-dev
-  nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev)
+  nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev libimgui-dev libglfw3-dev)
 
 install_missing() {
   local missing=()
@@ -35,13 +35,17 @@ install_missing
 case "$mode" in
   demo)
     build build
+    if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]; then
+      exec ./build/ductile gui --goal assets/goals/bend_20mm.json
+    fi
     out=out/demo
+    echo "no display: running the headless demo instead (output in $out/)"
     mkdir -p "$out"
     ./build/ductile verify
     ./build/ductile goal --sine 0.02,8,3 --out "$out/goal.json"
     ./build/ductile rollout --sine 0.02,8,3 --goal "$out/goal.json" --out "$out/rollout"
     ./build/ductile render --sine 0.02,8,3 --goal "$out/goal.json" --steps 100 --every 5 --out "$out/frames"
-    echo "demo output in $out/"
+    echo "demo: goal $out/goal.json, rollout $out/rollout/, frames $out/frames/"
     ;;
   test)
     start=$(date +%s)

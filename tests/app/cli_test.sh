@@ -178,6 +178,18 @@ expect 0 "figure3" "$bin" experiment --algos sac --aggregate "$tmp/agg"
 [ -s "$tmp/agg/figure3.png" ] && [ -s "$tmp/agg/summary.csv" ] || { echo "FAIL: aggregate"; fails=$((fails + 1)); }
 expect 2 "no finished trials|cannot open|sac" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
 
+# gui, headless
+printf '0 jog_speed 0.5\n2 key_down left\n60 key_up left\n70 preview 0.02,8,3\n71 set_goal\n75 screenshot\n' >"$tmp/gui.txt"
+expect 0 "frames per second" "$bin" gui --headless-frames 80 --size 640x400 --script "$tmp/gui.txt" --out "$tmp/gui"
+[ -s "$tmp/gui/gui_000001.png" ] || { echo "FAIL: gui screenshots"; fails=$((fails + 1)); }
+expect 2 "needs --out" "$bin" gui --headless-frames 5
+printf '0 dance\n' >"$tmp/badgui.txt"
+expect 2 "badgui.txt:1" "$bin" gui --headless-frames 5 --script "$tmp/badgui.txt" --out "$tmp/gui2"
+expect 2 "size" "$bin" gui --headless-frames 5 --size 0x0 --out "$tmp/gui2"
+expect 0 "" "$bin" gui --headless-frames 3 --goal "$tmp/none.json" --out "$tmp/gui3"
+grep -q "shown in the window" "$tmp/err" || { echo "FAIL: gui with a bad goal should report it and go on"; fails=$((fails + 1)); }
+DISPLAY= WAYLAND_DISPLAY= expect 1 "no display" env -u DISPLAY -u WAYLAND_DISPLAY "$bin" gui
+
 # shipped goals load with the default configuration
 for g in "$src"/assets/goals/*.json; do
   expect 0 "" "$bin" rollout --actions "$tmp/a.csv" --goal "$g" --out "$tmp/rg"
