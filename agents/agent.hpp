@@ -24,7 +24,9 @@ struct UpdateStats {
 
 class Agent {
 public:
-  Agent(int obs_dim, int act_dim) : obs_dim_(obs_dim), act_dim_(act_dim) {}
+  template <class C>
+  Agent(int obs_dim, int act_dim, const C& c)
+      : obs_dim_(obs_dim), act_dim_(act_dim), schedule_{c.discount, c.batch_size, c.min_steps_learn, c.updates_per_step} {}
   virtual ~Agent() = default;
   Agent(const Agent&) = delete; // optimisers point into the networks
   Agent& operator=(const Agent&) = delete;
@@ -44,13 +46,21 @@ public:
   /// The policy network's tensors only (what inference needs).
   virtual std::vector<nn::ParamRef> policy_tensors() = 0;
 
-  virtual int batch_size() const = 0;
-  virtual int min_steps_learn() const = 0;
-  virtual int updates_per_step() const = 0;
-  virtual double discount() const = 0;
+  /// When and how much the trainer updates the agent.
+  struct Schedule {
+    double discount = 0.99;     ///< gamma
+    int batch_size = 100;       ///< transitions per update
+    int min_steps_learn = 10000; ///< environment steps before the first update
+    int updates_per_step = 1;   ///< gradient updates per environment step
+  };
+  int batch_size() const { return schedule_.batch_size; }
+  int min_steps_learn() const { return schedule_.min_steps_learn; }
+  int updates_per_step() const { return schedule_.updates_per_step; }
+  double discount() const { return schedule_.discount; }
 
 protected:
   int obs_dim_, act_dim_;
+  Schedule schedule_;
 };
 
 struct DdpgConfig;
@@ -80,6 +90,9 @@ template <class F1, class F2> void run_in_parallel(F1&& first, F2&& second) {
   first();
   t.join();
 }
+
+/// One Adam step of a critic on the mean squared TD error to targets y (1 x B); returns the loss.
+float fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y);
 
 /// Counters stored in checkpoints as one-element tensors.
 struct Counter {

@@ -9,7 +9,7 @@ using nn::Activation;
 using nn::Mat;
 
 Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_),
       actor_t_(actor_), critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
       critic_t_(critic_), actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
@@ -31,12 +31,7 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   const Mat a2 = actor_t_.predict(b.next_obs);
   const Mat q2 = critic_t_.predict(concat_rows(b.next_obs, a2));
   const Eigen::RowVectorXf y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
-  critic_opt_.zero_grad();
-  const Mat& q = critic_.forward(concat_rows(b.obs, b.act));
-  const Eigen::RowVectorXf err = q.row(0) - y;
-  st.critic_loss = err.squaredNorm() / B;
-  critic_.backward(2.0f / B * err);
-  critic_opt_.step();
+  st.critic_loss = fit_critic(critic_, critic_opt_, concat_rows(b.obs, b.act), y);
   // actor: loss = -mean Q(s, mu(s)), the deterministic policy gradient, eq. (4) of the seed paper
   st.actor_loss = NAN;
   updates_.value += 1;

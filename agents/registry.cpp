@@ -52,6 +52,15 @@ std::unique_ptr<Agent> make_agent(const std::string& algo, const AgentConfigs& c
   throw ConfigError("unknown algorithm '" + algo + "' (ddpg, td3 or sac)");
 }
 
+float fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y) {
+  const float B = static_cast<float>(y.size());
+  opt.zero_grad();
+  const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
+  q.backward(2.0f / B * err);
+  opt.step();
+  return err.squaredNorm() / B;
+}
+
 void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::string& name) {
   for (size_t i = 0; i < opt.params().size(); ++i) {
     const auto& p = opt.params()[i];

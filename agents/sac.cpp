@@ -48,7 +48,7 @@ void squashed_gaussian_backward(const SquashedSample& s, const Mat& raw, const M
 }
 
 Sac::Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, 2 * act_dim, Activation::ReLU, Activation::Identity, init_rng_),
       q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
       q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
@@ -95,14 +95,7 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
                                                                   (qmin.array() - alpha * next.log_prob.array());
   const Mat x = concat_rows(b.obs, b.act);
   float loss[2] = {0, 0};
-  auto fit = [&](nn::MLP& q, nn::Adam& opt, float& l) {
-    opt.zero_grad();
-    const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
-    l = err.squaredNorm() / B;
-    q.backward(2.0f / B * err);
-    opt.step();
-  };
-  run_in_parallel([&] { fit(q1_, q1_opt_, loss[0]); }, [&] { fit(q2_, q2_opt_, loss[1]); });
+  run_in_parallel([&] { loss[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { loss[1] = fit_critic(q2_, q2_opt_, x, y); });
   st.critic_loss = loss[0] + loss[1];
   // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
   actor_opt_.zero_grad();

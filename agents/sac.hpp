@@ -47,10 +47,6 @@ public:
   UpdateStats update(const Batch& b, Rng& rng) override;
   std::vector<nn::ParamRef> tensors() override;
   std::vector<nn::ParamRef> policy_tensors() override { return actor_.params("actor"); }
-  int batch_size() const override { return c_.batch_size; }
-  int min_steps_learn() const override { return c_.min_steps_learn; }
-  int updates_per_step() const override { return c_.updates_per_step; }
-  double discount() const override { return c_.discount; }
 
   float alpha() const { return std::exp(log_alpha_); }
   float target_entropy() const { return target_entropy_; }

@@ -10,7 +10,7 @@ using nn::Activation;
 using nn::Mat;
 
 Td3::Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim), c_(c), init_rng_(seed),
+    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_), actor_t_(actor_),
       q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
       q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
@@ -47,14 +47,7 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
                                static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * qmin.array();
   const Mat x = concat_rows(b.obs, b.act);
   float loss[2] = {0, 0};
-  auto fit = [&](nn::MLP& q, nn::Adam& opt, float& l) {
-    opt.zero_grad();
-    const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
-    l = err.squaredNorm() / B;
-    q.backward(2.0f / B * err);
-    opt.step();
-  };
-  run_in_parallel([&] { fit(q1_, q1_opt_, loss[0]); }, [&] { fit(q2_, q2_opt_, loss[1]); });
+  run_in_parallel([&] { loss[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { loss[1] = fit_critic(q2_, q2_opt_, x, y); });
   st.critic_loss = loss[0] + loss[1];
   st.actor_loss = NAN;
   updates_.value += 1;

@@ -30,10 +30,6 @@ public:
   UpdateStats update(const Batch& b, Rng& rng) override;
   std::vector<nn::ParamRef> tensors() override;
   std::vector<nn::ParamRef> policy_tensors() override { return actor_.params("actor"); }
-  int batch_size() const override { return c_.batch_size; }
-  int min_steps_learn() const override { return c_.min_steps_learn; }
-  int updates_per_step() const override { return c_.updates_per_step; }
-  double discount() const override { return c_.discount; }
 
   /// Target action with clipped smoothing noise: clip(mu'(s') + clip(N(0, s), -c, c), -1, 1).
   nn::Mat target_action(const nn::Mat& next_obs, Rng& rng);
