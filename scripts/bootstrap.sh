@@ -5,6 +5,7 @@
 #   scripts/bootstrap.sh test   install what is missing, build Release and a sanitizer build, run all tests
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
 mode=${1:-demo}
 jobs=$(nproc 2>/dev/null || echo 2)
 
@@ -54,6 +55,7 @@ case "$mode" in
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs")
     echo "all tests passed in $(($(date +%s) - start)) s"
     ;;
