@@ -341,9 +341,8 @@ void register_experiment(CLI::App& app) {
           fs::create_directories(fs::path(c[9]).parent_path());
           const pid_t pid = ::fork();
           if (pid == 0) {
-            std::FILE* f = std::freopen(log.c_str(), "w", stderr);
-            (void)f;
-            std::freopen("/dev/null", "w", stdout);
+            // the child: its stderr (progress) goes to the trial's log
+            if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
             std::vector<char*> argv;
             for (const auto& s : c) argv.push_back(const_cast<char*>(s.c_str()));
             argv.push_back(nullptr);

@@ -80,7 +80,6 @@ Check check_buckling(const Config& cfg) {
   sc.end_mode = EndMode::Kinematic;
   WireSolver solver(WireModel::build(cfg, sc));
   WireState s = solver.initial_state();
-  const WireModel& m = solver.model();
   const double EA = cfg.material.youngs_modulus * round_section(cfg.wire.radius).area;
   // push far enough to compress the straight wire to 4 x P_cr and to buckle it
   const double push = 4.0 * c.theory * L / EA + 1e-4 * L;
@@ -92,7 +91,6 @@ Check check_buckling(const Config& cfg) {
     if (s.blown_up) break;
     peak = std::max(peak, solver.grip_load(s).force.x());
   }
-  (void)m;
   c.model = s.blown_up ? std::numeric_limits<double>::quiet_NaN() : peak;
   c.detail = "grip pushed in by " + std::to_string(push * 1e3) +
              " mm; peak axial force vs buckling load for grip stiffness " +
