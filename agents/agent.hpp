@@ -18,17 +18,19 @@ namespace ductile {
 /// Losses and diagnostics of one gradient update.
 struct UpdateStats {
   float critic_loss = 0;
-  float actor_loss = 0; ///< NaN when the actor was not updated this time
-  float alpha = 0;      ///< SAC's temperature (0 for the others)
+  float actor_loss = 0;  ///< NaN when the actor was not updated this time
+  float alpha = 0;       ///< SAC's temperature (0 for the others)
 };
 
 class Agent {
 public:
   template <class C>
   Agent(int obs_dim, int act_dim, const C& c)
-      : obs_dim_(obs_dim), act_dim_(act_dim), schedule_{c.discount, c.batch_size, c.min_steps_learn, c.updates_per_step} {}
+      : obs_dim_(obs_dim),
+        act_dim_(act_dim),
+        schedule_{c.discount, c.batch_size, c.min_steps_learn, c.updates_per_step} {}
   virtual ~Agent() = default;
-  Agent(const Agent&) = delete; // optimisers point into the networks
+  Agent(const Agent&) = delete;  // optimisers point into the networks
   Agent& operator=(const Agent&) = delete;
   virtual std::string algo() const = 0;
   int obs_dim() const { return obs_dim_; }
@@ -48,10 +50,10 @@ public:
 
   /// When and how much the trainer updates the agent.
   struct Schedule {
-    double discount = 0.99;     ///< gamma
-    int batch_size = 100;       ///< transitions per update
-    int min_steps_learn = 10000; ///< environment steps before the first update
-    int updates_per_step = 1;   ///< gradient updates per environment step
+    double discount = 0.99;       ///< gamma
+    int batch_size = 100;         ///< transitions per update
+    int min_steps_learn = 10000;  ///< environment steps before the first update
+    int updates_per_step = 1;     ///< gradient updates per environment step
   };
   int batch_size() const { return schedule_.batch_size; }
   int min_steps_learn() const { return schedule_.min_steps_learn; }
@@ -85,7 +87,8 @@ inline nn::Mat concat_rows(const Eigen::Ref<const nn::Mat>& a, const Eigen::Ref<
 
 /// Runs two independent jobs at once (the twin critics' updates): `second` on another thread.
 /// Each job touches only its own network, so the result does not depend on the scheduling.
-template <class F1, class F2> void run_in_parallel(F1&& first, F2&& second) {
+template <class F1, class F2>
+void run_in_parallel(F1&& first, F2&& second) {
   std::thread t(std::forward<F2>(second));
   first();
   t.join();
@@ -103,4 +106,4 @@ struct Counter {
 /// Adds an optimiser's moments and step count to a tensor list.
 void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::string& name);
 
-} // namespace ductile
+}  // namespace ductile

@@ -15,7 +15,7 @@ uint64_t fnv1a(const uint8_t* p, size_t n, uint64_t h = 1469598103934665603ULL) 
   return h;
 }
 size_t dtype_size(const std::string& d) { return d == "F64" ? 8 : d == "F32" ? 4 : d == "U8" ? 1 : 0; }
-} // namespace
+}  // namespace
 
 void save_checkpoint(const std::string& path, std::map<std::string, std::string> metadata,
                      const std::vector<nn::ParamRef>& tensors, const std::vector<RawTensor>& raw) {
@@ -26,7 +26,7 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
                  size_t bytes) {
     if (header.contains(name)) throw std::runtime_error("duplicate tensor name " + name);
     const size_t begin = data.size();
-    data.append(static_cast<const char*>(p), bytes); // x86-64 and ARM64 are little-endian
+    data.append(static_cast<const char*>(p), bytes);  // x86-64 and ARM64 are little-endian
     header[name] = {{"dtype", dtype}, {"shape", shape}, {"data_offsets", {begin, data.size()}}};
   };
   for (const auto& t : tensors) put(t.name, "F32", t.shape, t.value, static_cast<size_t>(t.size) * 4);
@@ -36,7 +36,7 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
   metadata["checksum"] = std::to_string(fnv1a(reinterpret_cast<const uint8_t*>(data.data()), data.size()));
   header["__metadata__"] = metadata;
   std::string h = header.dump();
-  while ((h.size() + 8) % 8) h += ' '; // align the data to 8 bytes
+  while ((h.size() + 8) % 8) h += ' ';  // align the data to 8 bytes
   std::string file(8, '\0');
   const uint64_t n = h.size();
   for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((n >> (8 * i)) & 0xff);
@@ -89,7 +89,8 @@ CheckpointData load_checkpoint(const std::string& path) {
     throw InputError(path + ": corrupted checkpoint (" + std::string(e.what()) + ")");
   }
   const uint64_t sum = fnv1a(reinterpret_cast<const uint8_t*>(file.data()) + base, data_size);
-  if (ck.metadata["checksum"] != std::to_string(sum)) throw InputError(path + ": corrupted checkpoint (checksum mismatch)");
+  if (ck.metadata["checksum"] != std::to_string(sum))
+    throw InputError(path + ": corrupted checkpoint (checksum mismatch)");
   return ck;
 }
 
@@ -103,4 +104,4 @@ void restore_tensors(const CheckpointData& ck, const std::vector<nn::ParamRef>& 
   }
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -15,7 +15,7 @@ namespace ductile {
 
 /// A tensor read from a checkpoint.
 struct StoredTensor {
-  std::string dtype; ///< "F32" or "F64"
+  std::string dtype;  ///< "F32" or "F64"
   std::vector<int64_t> shape;
   std::vector<uint8_t> bytes;
 };
@@ -27,7 +27,7 @@ struct CheckpointData {
 
 /// Extra tensors that are not ParamRefs (float64 state, replay buffers).
 struct RawTensor {
-  std::string name, dtype; ///< "F32", "F64" or "U8"
+  std::string name, dtype;  ///< "F32", "F64" or "U8"
   std::vector<int64_t> shape;
   const void* data;
   size_t bytes;
@@ -45,4 +45,4 @@ CheckpointData load_checkpoint(const std::string& path);
 /// mismatch.
 void restore_tensors(const CheckpointData& ck, const std::vector<nn::ParamRef>& tensors, const std::string& path);
 
-} // namespace ductile
+}  // namespace ductile

@@ -9,17 +9,22 @@ using nn::Activation;
 using nn::Mat;
 
 Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
+    : Agent(obs_dim, act_dim, c),
+      c_(c),
+      init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_),
-      actor_t_(actor_), critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
-      critic_t_(critic_), actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
+      actor_t_(actor_),
+      critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      critic_t_(critic_),
+      actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {}
 
 Eigen::VectorXf Ddpg::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
 
 Eigen::VectorXf Ddpg::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool, Rng& rng) {
   Eigen::VectorXf a = actor_.predict(obs);
-  for (int i = 0; i < a.size(); ++i) a[i] = std::clamp(a[i] + static_cast<float>(c_.action_std * rng.normal()), -1.0f, 1.0f);
+  for (int i = 0; i < a.size(); ++i)
+    a[i] = std::clamp(a[i] + static_cast<float>(c_.action_std * rng.normal()), -1.0f, 1.0f);
   return a;
 }
 
@@ -30,7 +35,8 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   // critic: y = r + gamma (1 - terminated) Q'(s', mu'(s')); loss = mean (Q(s, a) - y)^2
   const Mat a2 = actor_t_.predict(b.next_obs);
   const Mat q2 = critic_t_.predict(concat_rows(b.next_obs, a2));
-  const Eigen::RowVectorXf y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
+  const Eigen::RowVectorXf y =
+      b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
   st.critic_loss = fit_critic(critic_, critic_opt_, concat_rows(b.obs, b.act), y);
   // actor: loss = -mean Q(s, mu(s)), the deterministic policy gradient, eq. (4) of the seed paper
   st.actor_loss = NAN;
@@ -39,7 +45,7 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
     actor_opt_.zero_grad();
     const Mat& mu = actor_.forward(b.obs);
     st.actor_loss = -critic_.forward(concat_rows(b.obs, mu)).mean();
-    const Mat dx = critic_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false); // dL/d(s, a) only
+    const Mat dx = critic_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
     actor_opt_.step();
     // target averaging
@@ -60,4 +66,4 @@ std::vector<nn::ParamRef> Ddpg::tensors() {
   return t;
 }
 
-} // namespace ductile
+}  // namespace ductile

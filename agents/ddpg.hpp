@@ -6,16 +6,16 @@
 namespace ductile {
 
 struct DdpgConfig {
-  double discount = 0.99;      ///< gamma
-  int batch_size = 100;        ///< transitions per update
-  int min_steps_learn = 10000; ///< environment steps before the first update
-  int updates_per_step = 1;    ///< gradient updates per environment step
-  double tau = 0.01;           ///< target averaging: target <- tau online + (1 - tau) target
-  int policy_delay = 1;        ///< actor and target update interval, in updates
-  double actor_lr = 1e-3;      ///< Adam learning rate of the actor
-  double critic_lr = 1e-3;     ///< Adam learning rate of the critic
-  int hidden1 = 400, hidden2 = 300; ///< hidden layer sizes of actor and critic
-  double action_std = 0.1;     ///< std of the Gaussian exploration noise N(0, sigma)
+  double discount = 0.99;            ///< gamma
+  int batch_size = 100;              ///< transitions per update
+  int min_steps_learn = 10000;       ///< environment steps before the first update
+  int updates_per_step = 1;          ///< gradient updates per environment step
+  double tau = 0.01;                 ///< target averaging: target <- tau online + (1 - tau) target
+  int policy_delay = 1;              ///< actor and target update interval, in updates
+  double actor_lr = 1e-3;            ///< Adam learning rate of the actor
+  double critic_lr = 1e-3;           ///< Adam learning rate of the critic
+  int hidden1 = 400, hidden2 = 300;  ///< hidden layer sizes of actor and critic
+  double action_std = 0.1;           ///< std of the Gaussian exploration noise N(0, sigma)
 };
 
 class Ddpg : public Agent {
@@ -42,4 +42,4 @@ private:
   Counter updates_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -12,15 +12,19 @@ Linear::Linear(int in, int out, Rng& rng) : W(out, in), dL_dW(Mat::Zero(out, in)
 
 namespace {
 void activate(Mat& y, Activation a) {
-  if (a == Activation::ReLU) y = y.cwiseMax(0.0f);
-  else if (a == Activation::Tanh) y = y.array().tanh().matrix();
+  if (a == Activation::ReLU)
+    y = y.cwiseMax(0.0f);
+  else if (a == Activation::Tanh)
+    y = y.array().tanh().matrix();
 }
 // dL/d(pre-activation) from dL/d(post-activation) and the post-activation value
 void activate_backward(Mat& g, const Mat& y, Activation a) {
-  if (a == Activation::ReLU) g = (y.array() > 0.0f).select(g, 0.0f);
-  else if (a == Activation::Tanh) g = (g.array() * (1.0f - y.array().square())).matrix();
+  if (a == Activation::ReLU)
+    g = (y.array() > 0.0f).select(g, 0.0f);
+  else if (a == Activation::Tanh)
+    g = (g.array() * (1.0f - y.array().square())).matrix();
 }
-} // namespace
+}  // namespace
 
 MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng)
     : in_(in), out_(out), hidden_act_(hidden_act), out_act_(out_act) {
@@ -120,4 +124,4 @@ void Adam::zero_grad() {
   for (auto& p : params_) Eigen::Map<Vec>(p.grad, p.size).setZero();
 }
 
-} // namespace ductile::nn
+}  // namespace ductile::nn

@@ -28,8 +28,8 @@ struct ParamRef {
 
 /// Dense layer y = W x + b.
 struct Linear {
-  Mat W, dL_dW; ///< (out x in)
-  Vec b, dL_db; ///< (out)
+  Mat W, dL_dW;  ///< (out x in)
+  Vec b, dL_db;  ///< (out)
   /// PyTorch's default initialisation: W and b uniform in +/- 1 / sqrt(in).
   Linear(int in, int out, Rng& rng);
 };
@@ -60,8 +60,8 @@ private:
   int in_, out_;
   Activation hidden_act_, out_act_;
   std::vector<Linear> layers_;
-  std::vector<Mat> inputs_; ///< input of each layer (post-activation of the previous)
-  std::vector<Mat> outputs_; ///< post-activation output of each layer
+  std::vector<Mat> inputs_;   ///< input of each layer (post-activation of the previous)
+  std::vector<Mat> outputs_;  ///< post-activation output of each layer
 };
 
 /// Adam with PyTorch's defaults (beta1 0.9, beta2 0.999, eps 1e-8) and bias correction.
@@ -71,8 +71,8 @@ public:
   void step();
   void zero_grad();
   float lr;
-  float t = 0;      ///< steps taken (a float so that checkpoints store it as a tensor; exact to 2^24)
-  float t_grad = 0; ///< unused gradient slot of `t` for ParamRef
+  float t = 0;       ///< steps taken (a float so that checkpoints store it as a tensor; exact to 2^24)
+  float t_grad = 0;  ///< unused gradient slot of `t` for ParamRef
   std::vector<ParamRef>& params() { return params_; }
   std::vector<Vec>& m() { return m_; }
   std::vector<Vec>& v() { return v_; }
@@ -83,4 +83,4 @@ private:
   float b1_, b2_, eps_;
 };
 
-} // namespace ductile::nn
+}  // namespace ductile::nn

@@ -8,7 +8,7 @@ void bind(Settings& s, AgentConfigs& c) {
   const double big = 1e9;
   auto common = [&](const std::string& p, double& discount, int& batch, int& min_steps, int& ups, double& tau,
                     double& actor_lr, double& critic_lr, int& h1, int& h2) {
-    const auto key = [&](const char* k) { return p + "." + k; }; // Settings copies the key
+    const auto key = [&](const char* k) { return p + "." + k; };  // Settings copies the key
     s.add(key("discount").c_str(), discount, 0.0, 1.0, "-", "discount gamma");
     s.add(key("batch_size").c_str(), batch, 1, 100000, "-", "transitions per update");
     s.add(key("min_steps_learn").c_str(), min_steps, 0, big, "-", "environment steps before the first update");
@@ -70,4 +70,4 @@ void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::strin
   out.push_back({name + ".step", &opt.t, &opt.t_grad, 1, {1}});
 }
 
-} // namespace ductile
+}  // namespace ductile

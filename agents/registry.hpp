@@ -17,4 +17,4 @@ struct AgentConfigs {
 /// Registers the keys of every algorithm's configuration.
 void bind(Settings& s, AgentConfigs& c);
 
-} // namespace ductile
+}  // namespace ductile

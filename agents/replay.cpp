@@ -5,8 +5,13 @@
 namespace ductile {
 
 ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, int64_t capacity)
-    : capacity_(capacity), obs_(obs_dim, capacity), act_(act_dim, capacity), next_(obs_dim, capacity),
-      rew_(capacity), term_(capacity), trunc_(capacity) {
+    : capacity_(capacity),
+      obs_(obs_dim, capacity),
+      act_(act_dim, capacity),
+      next_(obs_dim, capacity),
+      rew_(capacity),
+      term_(capacity),
+      trunc_(capacity) {
   if (capacity <= 0) throw std::invalid_argument("replay capacity must be positive");
 }
 
@@ -39,4 +44,4 @@ void ReplayBuffer::sample(int n, Rng& rng, Batch& b) const {
   }
 }
 
-} // namespace ductile
+}  // namespace ductile

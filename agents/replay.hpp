@@ -11,7 +11,7 @@ namespace ductile {
 
 /// A sampled minibatch, one column per transition.
 struct Batch {
-  Eigen::MatrixXf obs, act, next_obs; ///< (dim x B)
+  Eigen::MatrixXf obs, act, next_obs;  ///< (dim x B)
   Eigen::VectorXf reward, terminated;  ///< (B), terminated in {0, 1}
 };
 
@@ -48,4 +48,4 @@ private:
   std::vector<uint8_t> term_, trunc_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -75,4 +75,4 @@ private:
   bool has_spare_ = false;
 };
 
-} // namespace ductile
+}  // namespace ductile

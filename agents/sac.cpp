@@ -14,7 +14,7 @@ namespace {
 constexpr float kHalfLog2Pi = 0.91893853320467274f;
 constexpr float kLog2 = 0.69314718055994531f;
 inline float softplus(float x) { return x > 20 ? x : std::log1p(std::exp(x)); }
-} // namespace
+}  // namespace
 
 SquashedSample squashed_gaussian(const Mat& mean, const Mat& raw, const Mat& eps, double lo, double hi) {
   SquashedSample s;
@@ -48,16 +48,21 @@ void squashed_gaussian_backward(const SquashedSample& s, const Mat& raw, const M
 }
 
 Sac::Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
+    : Agent(obs_dim, act_dim, c),
+      c_(c),
+      init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, 2 * act_dim, Activation::ReLU, Activation::Identity, init_rng_),
-      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
-      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
+      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      q1_t_(q1_),
+      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      q2_t_(q2_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
       q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)),
       log_alpha_(static_cast<float>(std::log(c.initial_alpha))),
       alpha_opt_({{"log_alpha", &log_alpha_, &log_alpha_grad_, 1, {1}}}, static_cast<float>(c.critic_lr)),
-      target_entropy_(std::isnan(c.target_entropy) ? -static_cast<float>(act_dim) : static_cast<float>(c.target_entropy)) {}
+      target_entropy_(std::isnan(c.target_entropy) ? -static_cast<float>(act_dim)
+                                                   : static_cast<float>(c.target_entropy)) {}
 
 Eigen::VectorXf Sac::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) {
   return actor_.predict(obs).topRows(act_dim_).array().tanh().matrix();
@@ -139,4 +144,4 @@ std::vector<nn::ParamRef> Sac::tensors() {
   return t;
 }
 
-} // namespace ductile
+}  // namespace ductile

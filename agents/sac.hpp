@@ -7,31 +7,32 @@
 namespace ductile {
 
 struct SacConfig {
-  double discount = 0.99;       ///< gamma
-  int batch_size = 256;         ///< transitions per update
-  int min_steps_learn = 10000;  ///< environment steps before the first update
-  int updates_per_step = 1;     ///< gradient updates per environment step
-  double tau = 0.005;           ///< target averaging of the critics
-  double actor_lr = 3e-4;       ///< Adam learning rate of the policy
-  double critic_lr = 3e-4;      ///< Adam learning rate of the critics and of log(alpha)
-  int hidden1 = 256, hidden2 = 256; ///< hidden layer sizes
-  double initial_alpha = 1.0;   ///< starting temperature
-  double target_entropy = NAN;  ///< NaN: -dim(A)
-  double log_std_min = -20.0;   ///< clamp of the policy's log std
+  double discount = 0.99;            ///< gamma
+  int batch_size = 256;              ///< transitions per update
+  int min_steps_learn = 10000;       ///< environment steps before the first update
+  int updates_per_step = 1;          ///< gradient updates per environment step
+  double tau = 0.005;                ///< target averaging of the critics
+  double actor_lr = 3e-4;            ///< Adam learning rate of the policy
+  double critic_lr = 3e-4;           ///< Adam learning rate of the critics and of log(alpha)
+  int hidden1 = 256, hidden2 = 256;  ///< hidden layer sizes
+  double initial_alpha = 1.0;        ///< starting temperature
+  double target_entropy = NAN;       ///< NaN: -dim(A)
+  double log_std_min = -20.0;        ///< clamp of the policy's log std
   double log_std_max = 2.0;
-  double pretrain_std = 0.75;   ///< std of the exploration before learning starts
+  double pretrain_std = 0.75;  ///< std of the exploration before learning starts
 };
 
 /// A tanh-squashed Gaussian sample a = tanh(mu + sigma eps) and its log-probability.
 struct SquashedSample {
-  nn::Mat action;        ///< (act x B)
-  Eigen::RowVectorXf log_prob; ///< (B)
-  nn::Mat u, sigma, eps; ///< pre-squash sample, std, noise
-  nn::Mat log_std;       ///< clamped log std
+  nn::Mat action;               ///< (act x B)
+  Eigen::RowVectorXf log_prob;  ///< (B)
+  nn::Mat u, sigma, eps;        ///< pre-squash sample, std, noise
+  nn::Mat log_std;              ///< clamped log std
 };
 /// Samples with given noise; the log-probability includes the tanh correction
 /// log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2 u)) (SAC paper, appendix C).
-SquashedSample squashed_gaussian(const nn::Mat& mean, const nn::Mat& log_std_raw, const nn::Mat& eps, double lo, double hi);
+SquashedSample squashed_gaussian(const nn::Mat& mean, const nn::Mat& log_std_raw, const nn::Mat& eps, double lo,
+                                 double hi);
 /// Gradients of a loss through the sample: given dL/da and dL/dlog_prob, returns dL/dmean and
 /// dL/dlog_std_raw (zero where the clamp is active).
 void squashed_gaussian_backward(const SquashedSample& s, const nn::Mat& log_std_raw, const nn::Mat& dL_da,
@@ -63,4 +64,4 @@ private:
   float target_entropy_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -10,10 +10,15 @@ using nn::Activation;
 using nn::Mat;
 
 Td3::Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed)
-    : Agent(obs_dim, act_dim, c), c_(c), init_rng_(seed),
-      actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_), actor_t_(actor_),
-      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q1_t_(q1_),
-      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_), q2_t_(q2_),
+    : Agent(obs_dim, act_dim, c),
+      c_(c),
+      init_rng_(seed),
+      actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_),
+      actor_t_(actor_),
+      q1_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      q1_t_(q1_),
+      q2_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      q2_t_(q2_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
       q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)) {}
@@ -43,8 +48,9 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a~')
   const Mat x2 = concat_rows(b.next_obs, target_action(b.next_obs, rng));
   const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
-  const Eigen::RowVectorXf y = b.reward.transpose().array() +
-                               static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * qmin.array();
+  const Eigen::RowVectorXf y = b.reward.transpose().array() + static_cast<float>(c_.discount) *
+                                                                  (1.0f - b.terminated.transpose().array()) *
+                                                                  qmin.array();
   const Mat x = concat_rows(b.obs, b.act);
   float loss[2] = {0, 0};
   run_in_parallel([&] { loss[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { loss[1] = fit_critic(q2_, q2_opt_, x, y); });
@@ -56,7 +62,7 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
     actor_opt_.zero_grad();
     const Mat& mu = actor_.forward(b.obs);
     st.actor_loss = -q1_.forward(concat_rows(b.obs, mu)).mean();
-    const Mat dx = q1_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false); // dL/d(s, a) only
+    const Mat dx = q1_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
     actor_opt_.step();
     const float tau = static_cast<float>(c_.tau);
@@ -69,8 +75,9 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
 
 std::vector<nn::ParamRef> Td3::tensors() {
   std::vector<nn::ParamRef> t;
-  const std::pair<nn::MLP*, const char*> nets[] = {{&actor_, "actor"}, {&actor_t_, "actor_target"}, {&q1_, "q1"},
-                                                   {&q1_t_, "q1_target"}, {&q2_, "q2"}, {&q2_t_, "q2_target"}};
+  const std::pair<nn::MLP*, const char*> nets[] = {{&actor_, "actor"}, {&actor_t_, "actor_target"},
+                                                   {&q1_, "q1"},       {&q1_t_, "q1_target"},
+                                                   {&q2_, "q2"},       {&q2_t_, "q2_target"}};
   for (const auto& [net, name] : nets)
     for (auto& p : net->params(name)) t.push_back(p);
   append_adam(t, actor_opt_, "adam.actor");
@@ -80,4 +87,4 @@ std::vector<nn::ParamRef> Td3::tensors() {
   return t;
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -6,19 +6,19 @@
 namespace ductile {
 
 struct Td3Config {
-  double discount = 0.99;        ///< gamma
-  int batch_size = 100;          ///< transitions per update
-  int min_steps_learn = 10000;   ///< environment steps before the first update
-  int updates_per_step = 1;      ///< gradient updates per environment step
-  double tau = 0.005;            ///< target averaging
-  int policy_delay = 2;          ///< actor and target update interval, in critic updates
-  double actor_lr = 1e-3;        ///< Adam learning rate of the actor
-  double critic_lr = 1e-3;       ///< Adam learning rate of both critics
-  int hidden1 = 400, hidden2 = 300; ///< hidden layer sizes
-  double action_std = 0.1;       ///< exploration noise std once learning has started
-  double pretrain_std = 0.5;     ///< exploration noise std before learning starts
-  double target_noise_std = 0.2; ///< target policy smoothing noise std
-  double target_noise_clip = 0.5; ///< target policy smoothing noise clip
+  double discount = 0.99;            ///< gamma
+  int batch_size = 100;              ///< transitions per update
+  int min_steps_learn = 10000;       ///< environment steps before the first update
+  int updates_per_step = 1;          ///< gradient updates per environment step
+  double tau = 0.005;                ///< target averaging
+  int policy_delay = 2;              ///< actor and target update interval, in critic updates
+  double actor_lr = 1e-3;            ///< Adam learning rate of the actor
+  double critic_lr = 1e-3;           ///< Adam learning rate of both critics
+  int hidden1 = 400, hidden2 = 300;  ///< hidden layer sizes
+  double action_std = 0.1;           ///< exploration noise std once learning has started
+  double pretrain_std = 0.5;         ///< exploration noise std before learning starts
+  double target_noise_std = 0.2;     ///< target policy smoothing noise std
+  double target_noise_clip = 0.5;    ///< target policy smoothing noise clip
 };
 
 class Td3 : public Agent {
@@ -45,4 +45,4 @@ private:
   Counter updates_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -41,7 +41,7 @@ void bind_run(Settings& s, RunSpec& r, RunStrings& rs) {
   s.add("run.seed", rs.seed, {}, "random seed");
   s.add("run.goal", rs.goal, {}, "goal file of the wire (empty: the straight wire)");
 }
-} // namespace
+}  // namespace
 
 void bind(Settings& s, RunSpec& r) {
   bind(s, r.wire);
@@ -164,7 +164,7 @@ bool all_finite(const std::vector<nn::ParamRef>& ts) {
 struct LoopState {
   int64_t step = 0, episode = 0, updates = 0;
   double best = -INFINITY;
-  std::vector<double> recent_returns; ///< training episode returns since the last evaluation
+  std::vector<double> recent_returns;  ///< training episode returns since the last evaluation
 };
 
 std::string join(const std::vector<double>& v) {
@@ -237,7 +237,8 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
   ep_return = std::stod(get("episode_return"));
   const auto es = ck.tensors.find("env.state");
   const auto eo = ck.tensors.find("env.observation");
-  if (es == ck.tensors.end() || eo == ck.tensors.end() || eo->second.bytes.size() != static_cast<size_t>(obs.size()) * 8)
+  if (es == ck.tensors.end() || eo == ck.tensors.end() ||
+      eo->second.bytes.size() != static_cast<size_t>(obs.size()) * 8)
     throw InputError(path + ": checkpoint lacks the environment state");
   std::vector<double> state(es->second.bytes.size() / 8);
   std::memcpy(state.data(), es->second.bytes.data(), es->second.bytes.size());
@@ -266,7 +267,7 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
   return out;
 }
 
-} // namespace
+}  // namespace
 
 // [SECTION] training
 
@@ -276,7 +277,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
   ensure_output_dir(opt.out_dir);
   const std::string dir = opt.out_dir;
   std::unique_ptr<Env> env = make_env(spec), eval_env = make_env(spec);
-  std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);
+  std::unique_ptr<Agent> agent =
+      make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);
   ReplayBuffer rb(env->observation_size(), env->action_size(), spec.train.replay_capacity);
   Rng rng(spec.seed ^ 0x5eedULL);
   LoopState ls;
@@ -324,7 +326,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
         ++updates_since;
       }
       if (!std::isfinite(last.critic_loss) || (!std::isnan(last.actor_loss) && !std::isfinite(last.actor_loss))) {
-        std::fprintf(stderr, "ductile: training stopped at step %lld: non-finite loss; the last good checkpoint is kept\n",
+        std::fprintf(stderr,
+                     "ductile: training stopped at step %lld: non-finite loss; the last good checkpoint is kept\n",
                      static_cast<long long>(ls.step));
         status = 1;
         break;
@@ -333,7 +336,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
     // evaluate
     if (ls.step % spec.train.eval_interval == 0 || ls.step == total) {
       if (!all_finite(agent->tensors())) {
-        std::fprintf(stderr, "ductile: training stopped at step %lld: non-finite parameter; the last good checkpoint is kept\n",
+        std::fprintf(stderr,
+                     "ductile: training stopped at step %lld: non-finite parameter; the last good checkpoint is kept\n",
                      static_cast<long long>(ls.step));
         status = 1;
         break;
@@ -393,8 +397,8 @@ std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, i
   };
   const int obs = std::stoi(get("obs_dim")), act = std::stoi(get("act_dim"));
   if (expect_obs >= 0 && obs != expect_obs)
-    throw InputError(path + ": checkpoint observation size " + std::to_string(obs) + " does not match the environment's " +
-                     std::to_string(expect_obs));
+    throw InputError(path + ": checkpoint observation size " + std::to_string(obs) +
+                     " does not match the environment's " + std::to_string(expect_obs));
   if (expect_act >= 0 && act != expect_act)
     throw InputError(path + ": checkpoint action size " + std::to_string(act) + " does not match the environment's " +
                      std::to_string(expect_act));
@@ -406,4 +410,4 @@ std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, i
   return agent;
 }
 
-} // namespace ductile
+}  // namespace ductile

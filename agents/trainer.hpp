@@ -14,24 +14,24 @@
 namespace ductile {
 
 struct TrainConfig {
-  int steps = 100000;              ///< environment steps to train for
-  int eval_interval = 10000;       ///< environment steps between evaluations
-  int eval_episodes = 0;           ///< evaluation episodes; 0: 1 if the environment is deterministic, else 10
-  int checkpoint_interval = 10000; ///< environment steps between resumable checkpoints
-  int replay_capacity = 1000000;   ///< transitions kept in the replay buffer
+  int steps = 100000;               ///< environment steps to train for
+  int eval_interval = 10000;        ///< environment steps between evaluations
+  int eval_episodes = 0;            ///< evaluation episodes; 0: 1 if the environment is deterministic, else 10
+  int checkpoint_interval = 10000;  ///< environment steps between resumable checkpoints
+  int replay_capacity = 1000000;    ///< transitions kept in the replay buffer
 };
 void bind(Settings& s, TrainConfig& c);
 
 /// Everything a run is made of: the environment's and the agents' configuration, resolved.
 struct RunSpec {
   std::string algo = "sac";
-  std::string env = "wire";       ///< "wire" or "pendulum"
+  std::string env = "wire";  ///< "wire" or "pendulum"
   uint64_t seed = 0;
-  Config wire;                    ///< the wire environment's configuration
+  Config wire;  ///< the wire environment's configuration
   AgentConfigs agents;
   TrainConfig train;
-  std::vector<double> goal;       ///< goal curvature for the wire (empty: straight)
-  std::string goal_path;          ///< where the goal came from (recorded only)
+  std::vector<double> goal;  ///< goal curvature for the wire (empty: straight)
+  std::string goal_path;     ///< where the goal came from (recorded only)
 };
 
 /// Binds every key of a run (wire, train, ddpg, td3, sac) into one table.
@@ -50,9 +50,9 @@ std::unique_ptr<Env> make_env(const RunSpec& r);
 struct EvalResult {
   std::vector<double> returns;
   double mean = 0, stdev = 0;
-  double final_distance = NAN; ///< wire: L at the end of the (first) episode
-  bool success = false;        ///< wire: L below the threshold from some step to the end
-  int success_step = -1;       ///< wire: first step of that final stretch
+  double final_distance = NAN;  ///< wire: L at the end of the (first) episode
+  bool success = false;         ///< wire: L below the threshold from some step to the end
+  int success_step = -1;        ///< wire: first step of that final stretch
 };
 
 /// Called for every step of an evaluation episode (for frame dumps): env, step index, eval index.
@@ -64,8 +64,8 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
 struct TrainOptions {
   std::string out_dir;
   bool resume = false;
-  bool progress_bar = false; ///< a terminal: redraw one line; else print a line per evaluation
-  EvalObserver on_eval_step; ///< optional
+  bool progress_bar = false;  ///< a terminal: redraw one line; else print a line per evaluation
+  EvalObserver on_eval_step;  ///< optional
 };
 
 /// Trains, writing RUN_DIR/config.toml, progress.csv, latest.safetensors (resumable),
@@ -76,6 +76,7 @@ int train(RunSpec spec, const TrainOptions& opt);
 /// Loads a policy checkpoint written by train() and the run spec it records.
 /// Throws InputError (corrupted, truncated, or sizes that do not match `expect_obs`/`expect_act`
 /// when those are >= 0, with both sizes named).
-std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, int expect_obs = -1, int expect_act = -1);
+std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, int expect_obs = -1,
+                                   int expect_act = -1);
 
-} // namespace ductile
+}  // namespace ductile

@@ -42,4 +42,4 @@ CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& 
   return app.add_subcommand(name, help);
 }
 
-} // namespace ductile::cli
+}  // namespace ductile::cli

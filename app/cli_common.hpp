@@ -28,12 +28,12 @@ CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& 
 /// Exit code of the subcommand that ran.
 int& exit_code();
 
-} // namespace ductile::cli
+}  // namespace ductile::cli
 
 namespace ductile {
 void register_sim_commands(CLI::App& app);
 void register_bench_commands(CLI::App& app);
-void register_render_commands(CLI::App& app); ///< after register_bench_commands
-void register_agent_commands(CLI::App& app);  ///< after register_bench_commands
+void register_render_commands(CLI::App& app);  ///< after register_bench_commands
+void register_agent_commands(CLI::App& app);   ///< after register_bench_commands
 void register_gui_commands(CLI::App& app);
-} // namespace ductile
+}  // namespace ductile

@@ -52,7 +52,8 @@ void register_train(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", "train DDPG, TD3 or SAC on the wire or on Pendulum");
   cmd->add_option("--algo", o->algo, "ddpg, td3 or sac")->check(CLI::IsMember(algorithm_names()));
   cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
-  cmd->add_option("--goal", o->goal, std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
+  cmd->add_option("--goal", o->goal,
+                  std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
   cmd->add_option("--config", o->config, "TOML file with any keys of `ductile train ... --print-config`");
@@ -280,7 +281,8 @@ void register_experiment(CLI::App& app) {
     bool print = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = app.add_subcommand("experiment", "several trials of several algorithms, then summary.csv and figure3.png");
+  auto* cmd =
+      app.add_subcommand("experiment", "several trials of several algorithms, then summary.csv and figure3.png");
   cmd->add_option("--algos", o->algos, "comma-separated algorithms (default ddpg,td3,sac)");
   cmd->add_option("--trials", o->trials, "trials (seeds 0 .. N-1) per algorithm")->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->steps, "environment steps per trial")->check(CLI::PositiveNumber);
@@ -313,8 +315,9 @@ void register_experiment(CLI::App& app) {
       std::vector<std::vector<std::string>> commands;
       for (const auto& a : algos)
         for (int t = 0; t < o->trials; ++t) {
-          std::vector<std::string> c = {self, "train", "--algo", a, "--env", o->env, "--seed", std::to_string(t),
-                                        "--out", o->out + "/" + a + "/seed_" + std::to_string(t)};
+          std::vector<std::string> c = {
+              self,   "train",  "--algo",          a,       "--env",
+              o->env, "--seed", std::to_string(t), "--out", o->out + "/" + a + "/seed_" + std::to_string(t)};
           if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
           if (!o->goal.empty()) c.insert(c.end(), {"--goal", o->goal});
           if (!o->config.empty()) c.insert(c.end(), {"--config", o->config});
@@ -448,7 +451,7 @@ void register_bench_agents(CLI::App& app) {
   });
 }
 
-} // namespace
+}  // namespace
 
 void register_agent_commands(CLI::App& app) {
   register_train(app);
@@ -457,4 +460,4 @@ void register_agent_commands(CLI::App& app) {
   register_bench_agents(app);
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -16,9 +16,7 @@ namespace ductile {
 namespace {
 
 using clock_type = std::chrono::steady_clock;
-double seconds_since(clock_type::time_point t) {
-  return std::chrono::duration<double>(clock_type::now() - t).count();
-}
+double seconds_since(clock_type::time_point t) { return std::chrono::duration<double>(clock_type::now() - t).count(); }
 
 // [SECTION] bench sim
 struct SimFigures {
@@ -155,7 +153,7 @@ Formulation measure_formulation(const Config& base, int n, int velocity_iteratio
       prev = b;
     }
     const auto t0 = clock_type::now();
-    const int steps = 100; // 2 s
+    const int steps = 100;  // 2 s
     for (int s = 0; s < steps; ++s)
       for (int k = 0; k < 10; ++k) {
         prev->ApplyForce(b2Vec2(0, static_cast<float>(-P * Box2DScale::force)),
@@ -201,13 +199,16 @@ void register_bench_formulations(CLI::App* bench) {
       const Config base = o->cfg.resolve();
       nlohmann::json j = nlohmann::json::array();
       if (!o->json)
-        std::printf("%9s %22s %14s %22s %14s\n", "segments", "box2d defl / exact", "box2d ms/step",
-                    "wire defl / exact", "wire ms/step");
+        std::printf("%9s %22s %14s %22s %14s\n", "segments", "box2d defl / exact", "box2d ms/step", "wire defl / exact",
+                    "wire ms/step");
       for (int n : {2, 5, 10, 20, 100}) {
         const Formulation f = measure_formulation(base, n, o->iterations);
         if (o->json)
-          j.push_back({{"segments", n}, {"box2d_ratio", f.box2d_ratio}, {"box2d_ms_per_step", f.box2d_ms},
-                       {"wire_ratio", f.wire_ratio}, {"wire_ms_per_step", f.wire_ms}});
+          j.push_back({{"segments", n},
+                       {"box2d_ratio", f.box2d_ratio},
+                       {"box2d_ms_per_step", f.box2d_ms},
+                       {"wire_ratio", f.wire_ratio},
+                       {"wire_ms_per_step", f.wire_ms}});
         else
           std::printf("%9d %22.4g %14.3f %22.6f %14.3f\n", n, f.box2d_ratio, f.box2d_ms, f.wire_ratio, f.wire_ms);
       }
@@ -217,7 +218,7 @@ void register_bench_formulations(CLI::App* bench) {
   });
 }
 
-} // namespace
+}  // namespace
 
 void register_bench_commands(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "benchmarks (print figures)");
@@ -226,4 +227,4 @@ void register_bench_commands(CLI::App& app) {
   register_bench_formulations(bench);
 }
 
-} // namespace ductile
+}  // namespace ductile

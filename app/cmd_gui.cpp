@@ -21,7 +21,8 @@ void register_gui_commands(CLI::App& app) {
   cmd->add_option("--goal", o->goal, "goal file to start with");
   cmd->add_option("--policy", o->policy, "checkpoint for the policy panel");
   o->cfg.add_to(cmd);
-  cmd->add_option("--headless-frames", o->headless_frames, "run N frames on OSMesa without a window")->check(CLI::PositiveNumber);
+  cmd->add_option("--headless-frames", o->headless_frames, "run N frames on OSMesa without a window")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "screenshot directory (headless: required)");
   cmd->add_option("--script", o->script, "scripted input events (see docs/gui.md)");
   cmd->add_option("--size", o->size, "headless frame size WIDTHxHEIGHT (default 1280x800)");
@@ -50,4 +51,4 @@ void register_gui_commands(CLI::App& app) {
   });
 }
 
-} // namespace ductile
+}  // namespace ductile

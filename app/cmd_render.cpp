@@ -117,7 +117,7 @@ void register_bench_render(CLI::App& app) {
         build_frame(dl, frame_from_env(env, goal.wire, history, nullptr, a[0]));
         return &renderer.render(dl);
       };
-      frame(); // warm up
+      frame();  // warm up
       auto t0 = clk::now();
       for (int i = 0; i < o->frames; ++i) frame();
       const double fps = o->frames / std::chrono::duration<double>(clk::now() - t0).count();
@@ -134,7 +134,8 @@ void register_bench_render(CLI::App& app) {
       }
       std::filesystem::remove_all(dir);
       if (o->json)
-        std::printf("%s\n", nlohmann::json({{"frames_per_s", fps}, {"frames_per_s_with_png", fps_png}}).dump(2).c_str());
+        std::printf("%s\n",
+                    nlohmann::json({{"frames_per_s", fps}, {"frames_per_s_with_png", fps_png}}).dump(2).c_str());
       else
         std::printf("640x480 offscreen (%s)\n  frames per second: %.0f\n  with PNG encoding (worker thread): %.0f\n",
                     renderer.description().c_str(), fps, fps_png);
@@ -143,7 +144,7 @@ void register_bench_render(CLI::App& app) {
   });
 }
 
-} // namespace
+}  // namespace
 
 std::pair<int, int> parse_size(const std::string& s) {
   int w = 0, h = 0;
@@ -193,4 +194,4 @@ void register_render_commands(CLI::App& app) {
   register_bench_render(app);
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -36,8 +36,7 @@ void register_curvature(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       const Eigen::MatrixXd p = read_numeric_csv(o->file, 2, 3);
-      if (p.rows() < 3)
-        throw InputError(o->file + ": needs at least 3 points, got " + std::to_string(p.rows()));
+      if (p.rows() < 3) throw InputError(o->file + ": needs at least 3 points, got " + std::to_string(p.rows()));
       CurvatureOptions opt;
       opt.is_signed = o->is_signed;
       opt.l = o->l;
@@ -75,9 +74,8 @@ void register_goal(CLI::App& app) {
       const Goal g = make_sine_goal(cfg, s);
       save_goal(g, o->out);
       std::vector<double> straight(g.curvature.size(), 0.0);
-      std::printf("wrote %s: %zu curvature values, L(straight, goal) = %.4f, %zu control steps\n",
-                  o->out.c_str(), g.curvature.size(), curvature_distance(straight, g.curvature),
-                  g.actions.size());
+      std::printf("wrote %s: %zu curvature values, L(straight, goal) = %.4f, %zu control steps\n", o->out.c_str(),
+                  g.curvature.size(), curvature_distance(straight, g.curvature), g.actions.size());
       return 0;
     });
   });
@@ -156,7 +154,8 @@ void register_verify(CLI::App& app) {
           j["checks"].push_back({{"name", c.name},
                                  {"model", std::isfinite(c.model) ? nlohmann::json(c.model) : nlohmann::json()},
                                  {"theory", c.theory},
-                                 {"relative_error", std::isfinite(c.relative_error) ? nlohmann::json(c.relative_error) : nlohmann::json()},
+                                 {"relative_error", std::isfinite(c.relative_error) ? nlohmann::json(c.relative_error)
+                                                                                    : nlohmann::json()},
                                  {"tolerance", c.tolerance},
                                  {"pass", c.pass},
                                  {"unit", c.unit}});
@@ -173,7 +172,7 @@ void register_verify(CLI::App& app) {
   });
 }
 
-} // namespace
+}  // namespace
 
 void register_sim_commands(CLI::App& app) {
   register_curvature(app);
@@ -183,4 +182,4 @@ void register_sim_commands(CLI::App& app) {
   register_verify(app);
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -20,8 +20,7 @@ Font load_font(const std::string& given);
 class FrameDumper {
 public:
   /// Throws InputError for a bad directory or font.
-  FrameDumper(const std::string& dir, int width, int height, const std::string& font_path,
-              Eigen::MatrixXd goal_wire);
+  FrameDumper(const std::string& dir, int width, int height, const std::string& font_path, Eigen::MatrixXd goal_wire);
   /// Draws the environment's current state.
   void frame(const WireEnv& env, const StepResult* last, double action);
   /// Records L for the distance panel (call once per step).
@@ -41,4 +40,4 @@ private:
   std::unique_ptr<PngWriter> writer_;
 };
 
-} // namespace ductile
+}  // namespace ductile

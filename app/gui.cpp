@@ -20,7 +20,7 @@
 namespace ductile {
 
 namespace {
-constexpr float kSidePanel = 400.0f; // px, width of the panel column on the right
+constexpr float kSidePanel = 400.0f;  // px, width of the panel column on the right
 
 int key_code(const std::string& name) {
   if (name == "space") return GLFW_KEY_SPACE;
@@ -32,7 +32,7 @@ int key_code(const std::string& name) {
   if (name == "?") return GLFW_KEY_SLASH;
   return -1;
 }
-} // namespace
+}  // namespace
 
 // [SECTION] scripts
 
@@ -91,7 +91,7 @@ GuiApp::GuiApp(const Config& c, const std::string& goal_file, const std::string&
   imgui_ = ImGui::CreateContext();
   ImGui::SetCurrentContext(imgui_);
   ImGuiIO& io = ImGui::GetIO();
-  io.IniFilename = nullptr; // no imgui.ini next to the user's files
+  io.IniFilename = nullptr;  // no imgui.ini next to the user's files
   io.KeyMap[ImGuiKey_Tab] = GLFW_KEY_TAB;
   io.KeyMap[ImGuiKey_LeftArrow] = GLFW_KEY_LEFT;
   io.KeyMap[ImGuiKey_RightArrow] = GLFW_KEY_RIGHT;
@@ -163,7 +163,8 @@ void GuiApp::control_step(double action) {
   distance_history.push_back(last.info.distance);
   const int j = std::clamp(selected_joint, 0, env->model().n);
   const double th = env->solver().joint_angle(env->state(), j);
-  trace.emplace_back(static_cast<float>(th / env->model().l), static_cast<float>(env->solver().joint_moment(env->state(), j)));
+  trace.emplace_back(static_cast<float>(th / env->model().l),
+                     static_cast<float>(env->solver().joint_moment(env->state(), j)));
   if (trace.size() > 4000) trace.erase(trace.begin(), trace.begin() + 1000);
   if (last.truncated && !last.info.blowup) env->reset(0), distance_history.clear();
   if (last.info.blowup) set_error("the simulation blew up; press R to reset");
@@ -177,10 +178,12 @@ void GuiApp::advance(double dt) {
     step_once = false;
   }
   int steps = 0;
-  while (accumulator_ >= tc && steps < 400) { // at most 16 s of simulation per frame
+  while (accumulator_ >= tc && steps < 400) {  // at most 16 s of simulation per frame
     double a = 0;
-    if (policy && policy_running) a = policy->act_deterministic(env->observation().cast<float>())[0];
-    else a = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
+    if (policy && policy_running)
+      a = policy->act_deterministic(env->observation().cast<float>())[0];
+    else
+      a = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
     control_step(a);
     accumulator_ -= tc;
     ++steps;
@@ -191,74 +194,74 @@ void GuiApp::advance(double dt) {
 void GuiApp::apply(const GuiEvent& e) {
   ImGuiIO& io = ImGui::GetIO();
   switch (e.kind) {
-  case GuiEvent::MouseMove:
-    if (panning_) pan_ += Eigen::Vector2f(e.x - mouse_x_, e.y - mouse_y_);
-    mouse_x_ = e.x;
-    mouse_y_ = e.y;
-    io.MousePos = ImVec2(e.x, e.y);
-    break;
-  case GuiEvent::MouseDown:
-    io.MouseDown[0] = true;
-    panning_ = !io.WantCaptureMouse && mouse_x_ < io.DisplaySize.x - kSidePanel;
-    break;
-  case GuiEvent::MouseUp:
-    io.MouseDown[0] = false;
-    panning_ = false;
-    break;
-  case GuiEvent::Wheel:
-    io.MouseWheel += e.y;
-    if (!io.WantCaptureMouse) zoom_ = std::clamp(zoom_ * std::pow(1.15f, e.y), 0.2f, 20.0f);
-    break;
-  case GuiEvent::KeyDown:
-  case GuiEvent::KeyUp: {
-    const bool down = e.kind == GuiEvent::KeyDown;
-    if (e.key >= 0 && e.key < 512) io.KeysDown[e.key] = down;
-    if (io.WantTextInput) break; // typing into a field
-    if (e.key == GLFW_KEY_LEFT) jog_keys = down ? -1 : (jog_keys < 0 ? 0 : jog_keys);
-    if (e.key == GLFW_KEY_RIGHT) jog_keys = down ? +1 : (jog_keys > 0 ? 0 : jog_keys);
-    if (!down) break;
-    if (e.key == GLFW_KEY_SPACE) playing = !playing;
-    if (e.key == GLFW_KEY_R) rebuild(cfg);
-    if (e.key == GLFW_KEY_S) screenshot_ = true;
-    if (e.key == GLFW_KEY_F1 || e.key == GLFW_KEY_SLASH) show_help = !show_help;
-    break;
-  }
-  case GuiEvent::Char:
-    io.AddInputCharacter(static_cast<unsigned>(e.key));
-    break;
-  case GuiEvent::Command:
-    try {
-      if (e.command == "preview") {
-        designer = parse_sine(e.argument);
-        preview = make_sine_goal(cfg, designer);
-        has_preview = true;
-      } else if (e.command == "set_goal" && has_preview) {
-        goal = preview;
-        has_goal = true;
-        env->set_goal(goal.curvature);
-      } else if (e.command == "load_goal") {
-        goal = load_goal(e.argument, cfg);
-        has_goal = true;
-        env->set_goal(goal.curvature);
-        error.clear();
-      } else if (e.command == "save_goal" && has_goal) {
-        save_goal(goal, e.argument);
-      } else if (e.command == "load_policy") {
-        policy = load_policy(e.argument, nullptr, env->observation_size(), env->action_size());
-        error.clear();
-      } else if (e.command == "run_policy") {
-        policy_running = policy != nullptr;
-      } else if (e.command == "screenshot") {
-        screenshot_ = true;
-      } else if (e.command == "reset") {
-        rebuild(cfg);
-      } else if (e.command == "jog_speed") {
-        jog_fraction = std::clamp(std::stof(e.argument), 0.0f, 1.0f);
-      }
-    } catch (const std::exception& ex) {
-      set_error(ex.what());
+    case GuiEvent::MouseMove:
+      if (panning_) pan_ += Eigen::Vector2f(e.x - mouse_x_, e.y - mouse_y_);
+      mouse_x_ = e.x;
+      mouse_y_ = e.y;
+      io.MousePos = ImVec2(e.x, e.y);
+      break;
+    case GuiEvent::MouseDown:
+      io.MouseDown[0] = true;
+      panning_ = !io.WantCaptureMouse && mouse_x_ < io.DisplaySize.x - kSidePanel;
+      break;
+    case GuiEvent::MouseUp:
+      io.MouseDown[0] = false;
+      panning_ = false;
+      break;
+    case GuiEvent::Wheel:
+      io.MouseWheel += e.y;
+      if (!io.WantCaptureMouse) zoom_ = std::clamp(zoom_ * std::pow(1.15f, e.y), 0.2f, 20.0f);
+      break;
+    case GuiEvent::KeyDown:
+    case GuiEvent::KeyUp: {
+      const bool down = e.kind == GuiEvent::KeyDown;
+      if (e.key >= 0 && e.key < 512) io.KeysDown[e.key] = down;
+      if (io.WantTextInput) break;  // typing into a field
+      if (e.key == GLFW_KEY_LEFT) jog_keys = down ? -1 : (jog_keys < 0 ? 0 : jog_keys);
+      if (e.key == GLFW_KEY_RIGHT) jog_keys = down ? +1 : (jog_keys > 0 ? 0 : jog_keys);
+      if (!down) break;
+      if (e.key == GLFW_KEY_SPACE) playing = !playing;
+      if (e.key == GLFW_KEY_R) rebuild(cfg);
+      if (e.key == GLFW_KEY_S) screenshot_ = true;
+      if (e.key == GLFW_KEY_F1 || e.key == GLFW_KEY_SLASH) show_help = !show_help;
+      break;
     }
-    break;
+    case GuiEvent::Char:
+      io.AddInputCharacter(static_cast<unsigned>(e.key));
+      break;
+    case GuiEvent::Command:
+      try {
+        if (e.command == "preview") {
+          designer = parse_sine(e.argument);
+          preview = make_sine_goal(cfg, designer);
+          has_preview = true;
+        } else if (e.command == "set_goal" && has_preview) {
+          goal = preview;
+          has_goal = true;
+          env->set_goal(goal.curvature);
+        } else if (e.command == "load_goal") {
+          goal = load_goal(e.argument, cfg);
+          has_goal = true;
+          env->set_goal(goal.curvature);
+          error.clear();
+        } else if (e.command == "save_goal" && has_goal) {
+          save_goal(goal, e.argument);
+        } else if (e.command == "load_policy") {
+          policy = load_policy(e.argument, nullptr, env->observation_size(), env->action_size());
+          error.clear();
+        } else if (e.command == "run_policy") {
+          policy_running = policy != nullptr;
+        } else if (e.command == "screenshot") {
+          screenshot_ = true;
+        } else if (e.command == "reset") {
+          rebuild(cfg);
+        } else if (e.command == "jog_speed") {
+          jog_fraction = std::clamp(std::stof(e.argument), 0.0f, 1.0f);
+        }
+      } catch (const std::exception& ex) {
+        set_error(ex.what());
+      }
+      break;
   }
 }
 
@@ -284,8 +287,9 @@ void GuiApp::build_ui(int width, int height) {
     if (ImGui::Button("Screenshot")) screenshot_ = true;
     ImGui::SliderFloat("speed", &speed, 0.25f, 8.0f, "x%.2f", ImGuiSliderFlags_Logarithmic);
     ImGui::Checkbox("colour by curvature", &color_by_curvature);
-    ImGui::Text("t %.2f s  step %d  L %.4f  reward %+.3f  return %.2f", env->steps() * cfg.sim.dt * cfg.sim.action_repeat,
-                env->steps(), env->distance(), last.reward, env->episode_return());
+    ImGui::Text("t %.2f s  step %d  L %.4f  reward %+.3f  return %.2f",
+                env->steps() * cfg.sim.dt * cfg.sim.action_repeat, env->steps(), env->distance(), last.reward,
+                env->episode_return());
   }
   // jog
   if (ImGui::CollapsingHeader("Jog", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -364,7 +368,8 @@ void GuiApp::build_ui(int width, int height) {
   }
   // material and simulation
   if (ImGui::CollapsingHeader("Material and simulation")) {
-    float sy = static_cast<float>(edit.material.yield_stress / 1e6), h = static_cast<float>(edit.material.hardening_modulus / 1e6),
+    float sy = static_cast<float>(edit.material.yield_stress / 1e6),
+          h = static_cast<float>(edit.material.hardening_modulus / 1e6),
           e = static_cast<float>(edit.material.youngs_modulus / 1e9), g = static_cast<float>(edit.grip.stiffness * 1e3),
           spm = static_cast<float>(edit.wire.segments_per_metre);
     ImGui::SliderFloat("yield stress (MPa)", &sy, 5.0f, 300.0f, "%.1f", ImGuiSliderFlags_Logarithmic);
@@ -417,8 +422,9 @@ void GuiApp::build_ui(int width, int height) {
   if (show_help) {
     ImGui::SetNextWindowPos(ImVec2(40, 60), ImGuiCond_Always);
     ImGui::Begin("Help", &show_help, ImGuiWindowFlags_AlwaysAutoResize);
-    ImGui::Text("space     play / pause\nleft/right  jog the gripper in / out\nR         reset\nS         screenshot\n"
-                "F1 or ?   this help\nmouse wheel  zoom the scene, drag  pan");
+    ImGui::Text(
+        "space     play / pause\nleft/right  jog the gripper in / out\nR         reset\nS         screenshot\n"
+        "F1 or ?   this help\nmouse wheel  zoom the scene, drag  pan");
     ImGui::End();
   }
 }
@@ -454,7 +460,8 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
   for (int j = 0; j <= env->model().n; ++j) {
     const double my = env->model().law(j).m_y + env->model().law(j).k_h * env->state().plastic[j].alpha;
     if (my > 0 && std::abs(env->solver().joint_moment(env->state(), j)) >= 0.999 * my)
-      list_.circle_filled(view.to_px(env->state().x[2 * j], env->state().x[2 * j + 1]), 4.0f, Color{230, 30, 30, 255}, 10);
+      list_.circle_filled(view.to_px(env->state().x[2 * j], env->state().x[2 * j + 1]), 4.0f, Color{230, 30, 30, 255},
+                          10);
   }
   draw_curvature_panel(list_, f, {0, view.max.y()}, {0.5f * scene_w, static_cast<float>(height)});
   draw_distance_panel(list_, f, {0.5f * scene_w, view.max.y()}, {scene_w, static_cast<float>(height)});
@@ -466,15 +473,17 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
     verts.resize(cl->VtxBuffer.Size);
     for (int i = 0; i < cl->VtxBuffer.Size; ++i) {
       const ImDrawVert& v = cl->VtxBuffer[i];
-      verts[i] = {v.pos.x, v.pos.y, v.uv.x, v.uv.y, v.col}; // ImU32 is r | g << 8 | b << 16 | a << 24 as well
+      verts[i] = {v.pos.x, v.pos.y, v.uv.x, v.uv.y, v.col};  // ImU32 is r | g << 8 | b << 16 | a << 24 as well
     }
     const uint32_t base = list_.add_raw_vertices(verts.data(), verts.size());
     for (const ImDrawCmd& c : cl->CmdBuffer) {
       if (c.UserCallback) continue;
       idx.resize(c.ElemCount);
-      for (unsigned i = 0; i < c.ElemCount; ++i) idx[i] = c.VtxOffset + cl->IdxBuffer[static_cast<int>(c.IdxOffset + i)];
+      for (unsigned i = 0; i < c.ElemCount; ++i)
+        idx[i] = c.VtxOffset + cl->IdxBuffer[static_cast<int>(c.IdxOffset + i)];
       const float clip[4] = {c.ClipRect.x, c.ClipRect.y, c.ClipRect.z, c.ClipRect.w};
-      list_.add_raw_command(idx.data(), idx.size(), base, static_cast<uint32_t>(reinterpret_cast<intptr_t>(c.TextureId)), clip);
+      list_.add_raw_command(idx.data(), idx.size(), base,
+                            static_cast<uint32_t>(reinterpret_cast<intptr_t>(c.TextureId)), clip);
     }
   }
   return list_;
@@ -492,27 +501,29 @@ std::vector<GuiEvent> random_events(Rng& rng, int width, int height, std::vector
   for (int i = 0; i < n; ++i) {
     GuiEvent e;
     switch (rng.below(6)) {
-    case 0:
-    case 1:
-      e.kind = GuiEvent::MouseMove;
-      e.x = static_cast<float>(rng.uniform(0, width));
-      e.y = static_cast<float>(rng.uniform(0, height));
-      break;
-    case 2: e.kind = rng.below(2) ? GuiEvent::MouseDown : GuiEvent::MouseUp; break;
-    case 3:
-      e.kind = GuiEvent::Wheel;
-      e.y = static_cast<float>(rng.uniform(-2, 2));
-      break;
-    case 4:
-      e.kind = GuiEvent::KeyDown;
-      e.key = keys[rng.below(6)];
-      held_keys.push_back(e.key);
-      break;
-    default:
-      if (held_keys.empty()) continue;
-      e.kind = GuiEvent::KeyUp;
-      e.key = held_keys.back();
-      held_keys.pop_back();
+      case 0:
+      case 1:
+        e.kind = GuiEvent::MouseMove;
+        e.x = static_cast<float>(rng.uniform(0, width));
+        e.y = static_cast<float>(rng.uniform(0, height));
+        break;
+      case 2:
+        e.kind = rng.below(2) ? GuiEvent::MouseDown : GuiEvent::MouseUp;
+        break;
+      case 3:
+        e.kind = GuiEvent::Wheel;
+        e.y = static_cast<float>(rng.uniform(-2, 2));
+        break;
+      case 4:
+        e.kind = GuiEvent::KeyDown;
+        e.key = keys[rng.below(6)];
+        held_keys.push_back(e.key);
+        break;
+      default:
+        if (held_keys.empty()) continue;
+        e.kind = GuiEvent::KeyUp;
+        e.key = held_keys.back();
+        held_keys.pop_back();
     }
     ev.push_back(e);
   }
@@ -549,7 +560,7 @@ std::string numbered(const std::string& dir, const char* stem, int i) {
   return dir + buf;
 }
 
-} // namespace
+}  // namespace
 
 int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int frames,
                      const std::string& dir, int width, int height) {
@@ -613,7 +624,8 @@ int run_gui_window(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& scr
       glfwGetWindowSize(window, &ww, &wh);
       std::vector<GuiEvent> events = player.events(k, ww, wh);
       static bool prev[512] = {};
-      for (int key : {GLFW_KEY_SPACE, GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_R, GLFW_KEY_S, GLFW_KEY_F1, GLFW_KEY_SLASH}) {
+      for (int key :
+           {GLFW_KEY_SPACE, GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_R, GLFW_KEY_S, GLFW_KEY_F1, GLFW_KEY_SLASH}) {
         const bool now = glfwGetKey(window, key) == GLFW_PRESS;
         if (now != prev[key]) events.push_back({now ? GuiEvent::KeyDown : GuiEvent::KeyUp, 0, 0, key});
         prev[key] = now;
@@ -662,4 +674,4 @@ int run_gui_window(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& scr
   return rc;
 }
 
-} // namespace ductile
+}  // namespace ductile

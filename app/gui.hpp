@@ -21,9 +21,9 @@ namespace ductile {
 /// One input event for the UI (from a script, the random tester, or tests).
 struct GuiEvent {
   enum Kind { MouseMove, MouseDown, MouseUp, Wheel, KeyDown, KeyUp, Char, Command } kind = MouseMove;
-  float x = 0, y = 0; ///< MouseMove: px; Wheel: y = notches
-  int key = 0;        ///< GLFW key code for KeyDown / KeyUp, code point for Char
-  std::string command, argument; ///< Command: open PANEL, preview A,P,D, set_goal, load_goal PATH, ...
+  float x = 0, y = 0;             ///< MouseMove: px; Wheel: y = notches
+  int key = 0;                    ///< GLFW key code for KeyDown / KeyUp, code point for Char
+  std::string command, argument;  ///< Command: open PANEL, preview A,P,D, set_goal, load_goal PATH, ...
 };
 
 /// Parses a script: one event per line, "FRAME EVENT ARGS", '#' comments. Throws InputError.
@@ -48,11 +48,11 @@ public:
   bool take_screenshot_request();
 
   // [SECTION] state (plain fields the widgets edit)
-  Config cfg;                           ///< the configuration of the live wire
-  Config edit;                          ///< the material panel's pending edit
+  Config cfg;   ///< the configuration of the live wire
+  Config edit;  ///< the material panel's pending edit
   std::unique_ptr<WireEnv> env;
-  Goal goal;                            ///< the current goal (curvature and wire for the ghost)
-  Goal preview;                         ///< the goal designer's preview
+  Goal goal;     ///< the current goal (curvature and wire for the ghost)
+  Goal preview;  ///< the goal designer's preview
   bool has_goal = false, has_preview = false;
   SineSpec designer{0.02, 8.0, 3.0};
   char goal_path[512] = "assets/goals/my_goal.json";
@@ -60,20 +60,20 @@ public:
   std::shared_ptr<Agent> policy;
   bool policy_running = false;
   bool playing = true;
-  float speed = 1.0f;          ///< simulation speed, x0.25 .. x8
-  float jog_fraction = 0.5f;   ///< jog speed as a fraction of gripper.max_speed
-  int jog_buttons = 0;         ///< -1 / +1 while a jog button is held
-  int jog_keys = 0;            ///< -1 / +1 while an arrow key is held
+  float speed = 1.0f;         ///< simulation speed, x0.25 .. x8
+  float jog_fraction = 0.5f;  ///< jog speed as a fraction of gripper.max_speed
+  int jog_buttons = 0;        ///< -1 / +1 while a jog button is held
+  int jog_keys = 0;           ///< -1 / +1 while an arrow key is held
   bool step_once = false;
   bool show_help = false;
   bool color_by_curvature = false;
-  int selected_joint = 0;      ///< joint of the moment-curvature trace
-  std::string error;           ///< the last error, shown in the window
+  int selected_joint = 0;  ///< joint of the moment-curvature trace
+  std::string error;       ///< the last error, shown in the window
   SceneView view;
   double last_action = 0;
   StepResult last;
   std::vector<double> distance_history;
-  std::vector<std::pair<float, float>> trace; ///< (curvature 1/m, moment N m) of selected_joint
+  std::vector<std::pair<float, float>> trace;  ///< (curvature 1/m, moment N m) of selected_joint
 
 private:
   void apply(const GuiEvent& e);
@@ -103,4 +103,4 @@ int run_gui_window(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& scr
 int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& script, int frames,
                      const std::string& dir, int width, int height);
 
-} // namespace ductile
+}  // namespace ductile

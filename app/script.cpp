@@ -59,7 +59,7 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
     ++sum.steps;
     traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);
     for (int i = nk; i < nk + 6; ++i)
-      traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]); // tau in N m
+      traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]);  // tau in N m
     traj << "," << num(r.info.distance) << "," << num(r.reward);
     for (int i = 0; i < nk; ++i) traj << "," << num(r.observation[i]);
     traj << "\n";
@@ -96,4 +96,4 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
   return sum;
 }
 
-} // namespace ductile
+}  // namespace ductile

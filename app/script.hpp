@@ -33,7 +33,7 @@ struct EpisodeSummary {
   int steps = 0;
   double episode_return = 0, final_distance = 0, max_plastic_rotation = 0;
   bool truncated = false, blowup = false;
-  int success_step = -1; ///< first step from which L stayed below the threshold (-1: never)
+  int success_step = -1;  ///< first step from which L stayed below the threshold (-1: never)
 };
 
 /// Runs `steps` control steps from the environment's current state and writes
@@ -42,4 +42,4 @@ struct EpisodeSummary {
 EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int steps, const std::string& dir,
                               const std::function<void(const StepResult&, double)>& on_step = {});
 
-} // namespace ductile
+}  // namespace ductile

@@ -79,4 +79,4 @@ private:
   std::vector<double> a_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -19,7 +19,7 @@ Box2DChain::Box2DChain(const WireModel& m) : length_(m.cfg.wire.length) {
   b2MassData md;
   md.mass = static_cast<float>(m.cfg.gripper.mass * Box2DScale::mass);
   md.center.SetZero();
-  md.I = md.mass; // a nominal 1 cm radius of gyration; the grip does not rotate
+  md.I = md.mass;  // a nominal 1 cm radius of gyration; the grip does not rotate
   grip_b_->SetMassData(&md);
   grip_b_->SetFixedRotation(true);
 
@@ -78,4 +78,4 @@ void Box2DChain::sync(const WireState& s, double motor_speed) {
   axis_->SetMotorSpeed(static_cast<float>(motor_speed * Ls));
 }
 
-} // namespace ductile
+}  // namespace ductile

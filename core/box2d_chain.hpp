@@ -58,4 +58,4 @@ private:
   double length_ = 0;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -12,48 +12,40 @@
 namespace ductile {
 namespace {
 
-
 // the one table of keys: (key, reference, min, max, unit, doc)
-template <class C, class F> void for_each_field(C& c, F&& f) {
+template <class C, class F>
+void for_each_field(C& c, F&& f) {
   f("wire.length", c.wire.length, 1e-3, 10.0, "m", "distance between the grips when straight");
   f("wire.radius", c.wire.radius, 1e-5, 0.05, "m", "radius of the circular cross-section");
-  f("wire.segments_per_metre", c.wire.segments_per_metre, 10.0, 1e5, "1/m",
-    "rigid segments per metre of wire");
+  f("wire.segments_per_metre", c.wire.segments_per_metre, 10.0, 1e5, "1/m", "rigid segments per metre of wire");
   f("material.youngs_modulus", c.material.youngs_modulus, 1e5, 1e13, "Pa", "Young's modulus E");
   f("material.yield_stress", c.material.yield_stress, 1e3, 1e11, "Pa", "yield stress sigma_y");
   f("material.hardening_modulus", c.material.hardening_modulus, 0.0, 1e13, "Pa",
     "linear plastic hardening modulus H (0: perfect plasticity)");
   f("material.density", c.material.density, 1.0, 1e5, "kg/m^3", "density");
-  f("material.damping", c.material.damping, 0.0, 1.0, "s",
-    "Kelvin-Voigt retardation time of the bending joints");
+  f("material.damping", c.material.damping, 0.0, 1.0, "s", "Kelvin-Voigt retardation time of the bending joints");
   f("grip.stiffness", c.grip.stiffness, 0.0, 1e6, "N m/rad", "rotational stiffness of each grip");
   f("grip.damping", c.grip.damping, 0.0, 1e3, "N m s/rad", "rotational damping of each grip");
   f("gripper.max_force", c.gripper.max_force, 1e-6, 1e4, "N", "motor force limit");
   f("gripper.max_speed", c.gripper.max_speed, 1e-6, 10.0, "m/s", "target speed at |action| = 1");
   f("gripper.mass", c.gripper.mass, 1e-6, 1e3, "kg", "moving mass of the gripper");
-  f("gripper.travel_min", c.gripper.travel_min, 0.0, 10.0, "m",
-    "nearest allowed distance between the grips");
-  f("gripper.travel_max", c.gripper.travel_max, 0.0, 10.0, "m",
-    "farthest allowed distance between the grips");
+  f("gripper.travel_min", c.gripper.travel_min, 0.0, 10.0, "m", "nearest allowed distance between the grips");
+  f("gripper.travel_max", c.gripper.travel_max, 0.0, 10.0, "m", "farthest allowed distance between the grips");
   f("sim.dt", c.sim.dt, 1e-5, 1.0, "s", "simulation step");
   f("sim.substeps", c.sim.substeps, 1, 1000, "-", "implicit solves per simulation step");
   f("sim.action_repeat", c.sim.action_repeat, 1, 1000, "-", "simulation steps per control step");
   f("sim.gravity", c.sim.gravity, 0.0, 1000.0, "m/s^2", "gravity along -y");
-  f("sim.inertia_scale", c.sim.inertia_scale, 1e-3, 1e9, "-",
-    "multiplies the inertia of the wire, not its weight");
+  f("sim.inertia_scale", c.sim.inertia_scale, 1e-3, 1e9, "-", "multiplies the inertia of the wire, not its weight");
   f("sim.max_iterations", c.sim.max_iterations, 1, 10000, "-", "Newton iterations per substep");
   f("sim.tolerance", c.sim.tolerance, 1e-14, 1.0, "N", "force residual of a converged substep");
   f("task.tracked_points", c.task.tracked_points, 3, 10000, "-", "points tracked along the wire");
-  f("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m",
-    "curvature is observed as kappa * curvature_scale");
-  f("task.signed_curvature", c.task.signed_curvature, 0, 1, "-",
-    "observe the signed planar curvature");
+  f("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m", "curvature is observed as kappa * curvature_scale");
+  f("task.signed_curvature", c.task.signed_curvature, 0, 1, "-", "observe the signed planar curvature");
   f("task.threshold", c.task.threshold, 0.0, 1e6, "-", "goal distance threshold of eq. (5)");
   f("task.reward_max", c.task.reward_max, -1e6, 1e6, "-", "r_max of eq. (5)");
   f("task.reward_clip", c.task.reward_clip, 0.0, 1e6, "-", "rewards are clipped to +/- this");
   f("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
-  f("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m",
-    "gripper torque is observed as tau / torque_scale");
+  f("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m", "gripper torque is observed as tau / torque_scale");
 }
 
 const char* type_name(const double&) { return "float"; }
@@ -72,16 +64,14 @@ void assign(double& ref, const toml::node& n, const std::string& key, double lo,
   else
     throw ConfigError(key + ": expected a number");
   if (!std::isfinite(v)) throw ConfigError(key + ": value must be finite");
-  if (v < lo || v > hi)
-    throw ConfigError(key + ": " + format_number(v) + " is out of range " + range_text(lo, hi));
+  if (v < lo || v > hi) throw ConfigError(key + ": " + format_number(v) + " is out of range " + range_text(lo, hi));
   ref = v;
 }
 void assign(int& ref, const toml::node& n, const std::string& key, double lo, double hi) {
   auto i = n.as_integer();
   if (!i) throw ConfigError(key + ": expected an integer");
   const auto v = i->get();
-  if (v < lo || v > hi)
-    throw ConfigError(key + ": " + std::to_string(v) + " is out of range " + range_text(lo, hi));
+  if (v < lo || v > hi) throw ConfigError(key + ": " + std::to_string(v) + " is out of range " + range_text(lo, hi));
   ref = static_cast<int>(v);
 }
 void assign(bool& ref, const toml::node& n, const std::string& key, double, double) {
@@ -90,7 +80,7 @@ void assign(bool& ref, const toml::node& n, const std::string& key, double, doub
   ref = b->get();
 }
 
-} // namespace
+}  // namespace
 
 // [SECTION] Settings
 
@@ -100,12 +90,19 @@ std::string format_number(double v) {
   return std::string(buf, r.ptr);
 }
 
-template <class T> void Settings::add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc) {
+template <class T>
+void Settings::add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc) {
   entries_.push_back({{key, type_name(ref), unit, lo, hi, doc}, &ref});
 }
-void Settings::add(const char* k, double& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
-void Settings::add(const char* k, int& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
-void Settings::add(const char* k, bool& r, double lo, double hi, const char* u, const char* d) { add_entry(k, r, lo, hi, u, d); }
+void Settings::add(const char* k, double& r, double lo, double hi, const char* u, const char* d) {
+  add_entry(k, r, lo, hi, u, d);
+}
+void Settings::add(const char* k, int& r, double lo, double hi, const char* u, const char* d) {
+  add_entry(k, r, lo, hi, u, d);
+}
+void Settings::add(const char* k, bool& r, double lo, double hi, const char* u, const char* d) {
+  add_entry(k, r, lo, hi, u, d);
+}
 void Settings::add(const char* k, std::string& r, std::vector<std::string> allowed, const char* d) {
   entries_.push_back({{k, "string", "-", 0, 0, d}, &r, std::move(allowed)});
 }
@@ -169,7 +166,7 @@ void Settings::apply_override(const std::string& assignment) {
   if (eq == std::string::npos || eq == 0) throw ConfigError("--set expects key=value, got '" + assignment + "'");
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
-  find(key); // unknown keys first
+  find(key);  // unknown keys first
   toml::table t;
   try {
     t = toml::parse("v = " + value);
@@ -185,7 +182,8 @@ void Settings::check_ranges() const {
     const double v = value(e.info.key);
     if (!std::isfinite(v)) throw ConfigError(e.info.key + ": value must be finite");
     if (v < e.info.min || v > e.info.max)
-      throw ConfigError(e.info.key + ": " + format_number(v) + " is out of range " + range_text(e.info.min, e.info.max));
+      throw ConfigError(e.info.key + ": " + format_number(v) + " is out of range " +
+                        range_text(e.info.min, e.info.max));
   }
 }
 
@@ -291,8 +289,8 @@ void validate(const Config& c) {
                       " must be below gripper.travel_max = " + format_number(c.gripper.travel_max));
   if (c.gripper.travel_max < c.wire.length || c.gripper.travel_min > c.wire.length)
     throw ConfigError("gripper.travel_min/travel_max: [" + format_number(c.gripper.travel_min) + ", " +
-                      format_number(c.gripper.travel_max) + "] must contain wire.length = " +
-                      format_number(c.wire.length));
+                      format_number(c.gripper.travel_max) +
+                      "] must contain wire.length = " + format_number(c.wire.length));
 }
 
 std::string to_toml(const Config& cfg) {
@@ -332,4 +330,4 @@ Config resolve_config(const std::string& file, const std::vector<std::string>& o
   return cfg;
 }
 
-} // namespace ductile
+}  // namespace ductile

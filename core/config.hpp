@@ -13,44 +13,44 @@ namespace ductile {
 
 /// Geometry of the wire. See docs/physics.md for why the radius is 0.4 mm and not the paper's 1 mm.
 struct WireDef {
-  double length = 0.10;               ///< m, distance between the grips when straight
-  double radius = 0.4e-3;             ///< m, radius of the circular cross-section
-  double segments_per_metre = 1000.0; ///< 1/m, rigid segments per metre (paper: 1000)
+  double length = 0.10;                ///< m, distance between the grips when straight
+  double radius = 0.4e-3;              ///< m, radius of the circular cross-section
+  double segments_per_metre = 1000.0;  ///< 1/m, rigid segments per metre (paper: 1000)
 };
 
 /// Elastoplastic material of the wire (annealed aluminium by default).
 struct MaterialDef {
-  double youngs_modulus = 69e9;   ///< Pa
-  double yield_stress = 35e6;     ///< Pa, annealed 1100-O aluminium
-  double hardening_modulus = 0.0; ///< Pa, linear plastic hardening H (0: perfect plasticity)
-  double density = 2700.0;        ///< kg/m^3
-  double damping = 1e-5;          ///< s, Kelvin-Voigt retardation time of the bending joints
+  double youngs_modulus = 69e9;    ///< Pa
+  double yield_stress = 35e6;      ///< Pa, annealed 1100-O aluminium
+  double hardening_modulus = 0.0;  ///< Pa, linear plastic hardening H (0: perfect plasticity)
+  double density = 2700.0;         ///< kg/m^3
+  double damping = 1e-5;           ///< s, Kelvin-Voigt retardation time of the bending joints
 };
 
 /// Rotational compliance of the two hinge grips.
 struct GripDef {
-  double stiffness = 5e-3; ///< N m/rad, rotational stiffness of each grip (0: free hinge)
-  double damping = 1e-5;   ///< N m s/rad, rotational damping of each grip
+  double stiffness = 5e-3;  ///< N m/rad, rotational stiffness of each grip (0: free hinge)
+  double damping = 1e-5;    ///< N m s/rad, rotational damping of each grip
 };
 
 /// The controlled gripper: a velocity motor on a prismatic axis aligned with the straight wire.
 struct GripperDef {
-  double max_force = 2.5;     ///< N, motor force limit (paper: 2.5)
-  double max_speed = 0.02;    ///< m/s, target speed at |action| = 1
-  double mass = 0.1;          ///< kg, moving mass of the gripper
-  double travel_min = 0.05;   ///< m, nearest allowed distance between the grips
-  double travel_max = 0.1005; ///< m, farthest allowed distance between the grips
+  double max_force = 2.5;      ///< N, motor force limit (paper: 2.5)
+  double max_speed = 0.02;     ///< m/s, target speed at |action| = 1
+  double mass = 0.1;           ///< kg, moving mass of the gripper
+  double travel_min = 0.05;    ///< m, nearest allowed distance between the grips
+  double travel_max = 0.1005;  ///< m, farthest allowed distance between the grips
 };
 
 /// Time integration.
 struct SimDef {
-  double dt = 0.02;           ///< s, simulation step (paper: 0.02)
-  int substeps = 1;           ///< implicit solves per simulation step (each may split itself)
-  int action_repeat = 2;      ///< simulation steps per control step (paper: 2, i.e. 25 Hz)
-  double gravity = 9.81;      ///< m/s^2, along -y in the plane of the wire
-  double inertia_scale = 1.0; ///< multiplies the inertia of the wire (not its weight)
-  int max_iterations = 40;    ///< Newton iterations per substep before giving up
-  double tolerance = 1e-9;    ///< N, force residual at which a substep has converged
+  double dt = 0.02;            ///< s, simulation step (paper: 0.02)
+  int substeps = 1;            ///< implicit solves per simulation step (each may split itself)
+  int action_repeat = 2;       ///< simulation steps per control step (paper: 2, i.e. 25 Hz)
+  double gravity = 9.81;       ///< m/s^2, along -y in the plane of the wire
+  double inertia_scale = 1.0;  ///< multiplies the inertia of the wire (not its weight)
+  int max_iterations = 40;     ///< Newton iterations per substep before giving up
+  double tolerance = 1e-9;     ///< N, force residual at which a substep has converged
 };
 
 /// The shape-control task.
@@ -82,9 +82,9 @@ struct ConfigError : std::runtime_error {
 
 /// Description of one configuration key.
 struct FieldInfo {
-  std::string key;  ///< "section.name"
-  std::string type; ///< "float", "integer" or "boolean"
-  std::string unit; ///< SI unit or "-"
+  std::string key;   ///< "section.name"
+  std::string type;  ///< "float", "integer" or "boolean"
+  std::string unit;  ///< SI unit or "-"
   double min = 0, max = 0;
   std::string doc;
 };
@@ -118,9 +118,10 @@ private:
     std::variant<double*, int*, bool*, std::string*> ref;
     std::vector<std::string> allowed;
   };
-  template <class T> void add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc);
+  template <class T>
+  void add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc);
   const Entry& find(const std::string& key) const;
-  void set(const std::string& key, const void* toml_node); // a toml::node, kept out of this header
+  void set(const std::string& key, const void* toml_node);  // a toml::node, kept out of this header
   std::vector<Entry> entries_;
 };
 
@@ -146,10 +147,9 @@ std::string to_toml(const Config& cfg);
 /// Value of one key as a double (booleans 0/1). Throws ConfigError for an unknown key.
 double get_value(const Config& cfg, const std::string& key);
 /// Keys whose values differ between a and b (restricted to keys starting with one of `prefixes`).
-std::vector<std::string> differing_keys(const Config& a, const Config& b,
-                                        const std::vector<std::string>& prefixes);
+std::vector<std::string> differing_keys(const Config& a, const Config& b, const std::vector<std::string>& prefixes);
 
 /// Convenience for the command line: defaults, then the file (if any), then overrides; validated.
 Config resolve_config(const std::string& file, const std::vector<std::string>& overrides);
 
-} // namespace ductile
+}  // namespace ductile

@@ -7,8 +7,7 @@
 
 namespace ductile {
 
-std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& q,
-                                       const CurvatureOptions& opt) {
+std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& q, const CurvatureOptions& opt) {
   const Eigen::Index n = q.rows();
   if (n < 3) throw std::invalid_argument("curvature needs at least 3 points, got " + std::to_string(n));
   if (q.cols() != 2 && q.cols() != 3)
@@ -19,20 +18,19 @@ std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& 
   std::vector<double> kappa(static_cast<size_t>(n - 2));
   for (Eigen::Index a = 0; a + 2 < n; ++a) {
     Eigen::Vector3d t1 = Eigen::Vector3d::Zero(), t2 = Eigen::Vector3d::Zero();
-    t1.head(q.cols()) = (q.row(a + 1) - q.row(a)).transpose(); // eq. (2)
+    t1.head(q.cols()) = (q.row(a + 1) - q.row(a)).transpose();  // eq. (2)
     t2.head(q.cols()) = (q.row(a + 2) - q.row(a + 1)).transpose();
     const double n1 = t1.norm(), n2 = t2.norm();
     if (!(n1 > 0) || !(n2 > 0))
-      throw std::invalid_argument("points " + std::to_string(a + 1) + " and " +
-                                  std::to_string(a + 2) + " coincide");
+      throw std::invalid_argument("points " + std::to_string(a + 1) + " and " + std::to_string(a + 2) + " coincide");
     const Eigen::Vector3d cr = t1.cross(t2);
-    const double theta = std::atan2(cr.norm(), t1.dot(t2)); // eq. (3), accurate near 0 and pi
+    const double theta = std::atan2(cr.norm(), t1.dot(t2));  // eq. (3), accurate near 0 and pi
     const double l = opt.l > 0 ? opt.l : 0.5 * (n1 + n2);
-    double k = 2.0 / l * std::tan(0.5 * theta); // eq. (1)
+    double k = 2.0 / l * std::tan(0.5 * theta);  // eq. (1)
     if (opt.is_signed && cr.z() < 0) k = -k;
     kappa[static_cast<size_t>(a)] = k;
   }
   return kappa;
 }
 
-} // namespace ductile
+}  // namespace ductile

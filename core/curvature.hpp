@@ -15,8 +15,8 @@ namespace ductile {
 
 /// Options of the curvature measure.
 struct CurvatureOptions {
-  bool is_signed = false; ///< planar only: sign of the z component of T_ij x T_jk
-  double l = 0;           ///< m, segment length of eq. (1); 0: mean length of the two tangents
+  bool is_signed = false;  ///< planar only: sign of the z component of T_ij x T_jk
+  double l = 0;            ///< m, segment length of eq. (1); 0: mean length of the two tangents
 };
 
 /// Curvature at each inner point of `points` (n_points x 2 or n_points x 3, n_points >= 3).
@@ -25,4 +25,4 @@ struct CurvatureOptions {
 std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& points,
                                        const CurvatureOptions& opt = {});
 
-} // namespace ductile
+}  // namespace ductile

@@ -39,7 +39,7 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
   const TaskDef& t = m.cfg.task;
   CurvatureOptions opt;
   opt.is_signed = t.signed_curvature;
-  opt.l = m.cfg.wire.length / (t.tracked_points - 1); // l of eq. (1): the tracker's spacing
+  opt.l = m.cfg.wire.length / (t.tracked_points - 1);  // l of eq. (1): the tracker's spacing
   std::vector<double> k = discrete_curvature(tracked_points(m, s, t.tracked_points), opt);
   for (double& v : k) v *= t.curvature_scale;
   return k;
@@ -48,8 +48,8 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
 WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
     : solver_(WireModel::build(cfg)), n_kappa_(cfg.task.tracked_points - 2) {
   if (cfg.task.tracked_points > solver_.model().n + 1)
-    throw ConfigError("task.tracked_points: " + std::to_string(cfg.task.tracked_points) +
-                      " exceeds the wire's " + std::to_string(solver_.model().n + 1) + " nodes");
+    throw ConfigError("task.tracked_points: " + std::to_string(cfg.task.tracked_points) + " exceeds the wire's " +
+                      std::to_string(solver_.model().n + 1) + " nodes");
   set_goal(std::move(goal));
   initial_ = solver_.initial_state();
   chain_ = std::make_unique<Box2DChain>(solver_.model());
@@ -59,8 +59,8 @@ WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
 void WireEnv::set_goal(std::vector<double> goal) {
   if (goal.empty()) goal.assign(n_kappa_, 0.0);
   if (static_cast<int>(goal.size()) != n_kappa_)
-    throw std::invalid_argument("goal has " + std::to_string(goal.size()) +
-                                " curvature values, the task observes " + std::to_string(n_kappa_));
+    throw std::invalid_argument("goal has " + std::to_string(goal.size()) + " curvature values, the task observes " +
+                                std::to_string(n_kappa_));
   goal_ = std::move(goal);
 }
 
@@ -69,8 +69,7 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
   const GripLoad load = solver_.grip_load(state_);
   Eigen::VectorXd o(observation_size());
   for (int i = 0; i < n_kappa_; ++i) o[i] = kappa[i];
-  o.tail<6>() << load.force.x(), load.force.y(), 0.0, 0.0, 0.0,
-      load.torque / config().task.torque_scale;
+  o.tail<6>() << load.force.x(), load.force.y(), 0.0, 0.0, 0.0, load.torque / config().task.torque_scale;
   if (kappa_out) *kappa_out = kappa;
   return o;
 }
@@ -171,4 +170,4 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   return r;
 }
 
-} // namespace ductile
+}  // namespace ductile

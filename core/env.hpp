@@ -20,20 +20,20 @@ namespace ductile {
 
 /// Per-step diagnostics.
 struct StepInfo {
-  double distance = 0;             ///< L, distance to the goal curvature
-  double gripper_position = 0;     ///< m, distance between the grips along the axis
-  double max_plastic_rotation = 0; ///< rad, largest |rest angle|
-  double motor_force = 0;          ///< N, force of the motor on the grip
-  bool blowup = false;             ///< the simulation diverged (the episode is truncated)
-  int solver_iterations = 0;       ///< Newton iterations of the last substep
+  double distance = 0;              ///< L, distance to the goal curvature
+  double gripper_position = 0;      ///< m, distance between the grips along the axis
+  double max_plastic_rotation = 0;  ///< rad, largest |rest angle|
+  double motor_force = 0;           ///< N, force of the motor on the grip
+  bool blowup = false;              ///< the simulation diverged (the episode is truncated)
+  int solver_iterations = 0;        ///< Newton iterations of the last substep
 };
 
 /// Result of one control step.
 struct StepResult {
   Eigen::VectorXd observation;
   double reward = 0;
-  bool terminated = false; ///< the MDP ended (never, for the wire: infinite horizon)
-  bool truncated = false;  ///< the time limit was reached or the simulation blew up
+  bool terminated = false;  ///< the MDP ended (never, for the wire: infinite horizon)
+  bool truncated = false;   ///< the time limit was reached or the simulation blew up
   StepInfo info;
 };
 
@@ -126,4 +126,4 @@ private:
   Timing timing_;
 };
 
-} // namespace ductile
+}  // namespace ductile

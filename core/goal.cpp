@@ -63,8 +63,7 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s) {
   }
   g.curvature = observed_curvature(env.model(), env.state());
   g.points = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
-  g.wire = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(
-      env.state().x.data(), n + 1, 2);
+  g.wire = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(env.state().x.data(), n + 1, 2);
   return g;
 }
 
@@ -89,13 +88,20 @@ Eigen::MatrixXd points_from(const json& a, const std::string& what) {
 }
 
 // keys that change the shape a trajectory produces or how it is observed
-const std::vector<std::string> kShapeKeys = {"wire.",  "material.", "grip.", "gripper.",
-                                              "sim.dt", "sim.substeps", "sim.action_repeat",
-                                              "sim.gravity", "sim.inertia_scale",
-                                              "task.tracked_points", "task.curvature_scale",
-                                              "task.signed_curvature"};
+const std::vector<std::string> kShapeKeys = {"wire.",
+                                             "material.",
+                                             "grip.",
+                                             "gripper.",
+                                             "sim.dt",
+                                             "sim.substeps",
+                                             "sim.action_repeat",
+                                             "sim.gravity",
+                                             "sim.inertia_scale",
+                                             "task.tracked_points",
+                                             "task.curvature_scale",
+                                             "task.signed_curvature"};
 
-} // namespace
+}  // namespace
 
 void save_goal(const Goal& g, const std::string& path) {
   json j;
@@ -145,8 +151,7 @@ Goal load_goal(const std::string& path, const Config& current) {
       throw InputError(path + ": missing \"config\" (the configuration the goal was made with)");
     Config made;
     for (const auto& [key, value] : j["config"].items()) {
-      if (!value.is_number() && !value.is_boolean())
-        throw InputError(path + ": config." + key + " is not a number");
+      if (!value.is_number() && !value.is_boolean()) throw InputError(path + ": config." + key + " is not a number");
       std::ostringstream os;
       os.precision(17);
       const auto& fields = config_fields();
@@ -170,9 +175,8 @@ Goal load_goal(const std::string& path, const Config& current) {
     }
     if (static_cast<int>(g.curvature.size()) != current.task.tracked_points - 2)
       throw InputError(path + ": goal has " + std::to_string(g.curvature.size()) +
-                       " curvature values, task.tracked_points = " +
-                       std::to_string(current.task.tracked_points) + " needs " +
-                       std::to_string(current.task.tracked_points - 2));
+                       " curvature values, task.tracked_points = " + std::to_string(current.task.tracked_points) +
+                       " needs " + std::to_string(current.task.tracked_points - 2));
     return g;
   } catch (const json::exception& e) {
     throw InputError(path + ": malformed goal file (" + std::string(e.what()) + ")");
@@ -181,4 +185,4 @@ Goal load_goal(const std::string& path, const Config& current) {
   }
 }
 
-} // namespace ductile
+}  // namespace ductile

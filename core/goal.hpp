@@ -15,19 +15,19 @@ namespace ductile {
 
 /// Parameters of the sinusoidal grip trajectory.
 struct SineSpec {
-  double amplitude = 0.02; ///< m, A
-  double period = 8.0;     ///< s, P
-  double duration = 3.0;   ///< s, D (rounded to whole control steps)
+  double amplitude = 0.02;  ///< m, A
+  double period = 8.0;      ///< s, P
+  double duration = 3.0;    ///< s, D (rounded to whole control steps)
 };
 
 /// A goal shape and how it was made.
 struct Goal {
-  std::vector<double> curvature; ///< observed curvature of the tracked points (task units)
-  Eigen::MatrixXd points;        ///< m, tracked points of the goal shape (tracked_points x 2)
-  Eigen::MatrixXd wire;          ///< m, all nodes of the goal shape ((n + 1) x 2)
+  std::vector<double> curvature;  ///< observed curvature of the tracked points (task units)
+  Eigen::MatrixXd points;         ///< m, tracked points of the goal shape (tracked_points x 2)
+  Eigen::MatrixXd wire;           ///< m, all nodes of the goal shape ((n + 1) x 2)
   SineSpec sine;
-  std::vector<double> actions; ///< the control actions that produced it
-  Config config;               ///< the configuration it was made with
+  std::vector<double> actions;  ///< the control actions that produced it
+  Config config;                ///< the configuration it was made with
 };
 
 /// Parses "A,P,D". Throws InputError.
@@ -46,4 +46,4 @@ void save_goal(const Goal& g, const std::string& path);
 /// differs from `current` in anything that changes the shape, naming the differing keys.
 Goal load_goal(const std::string& path, const Config& current);
 
-} // namespace ductile
+}  // namespace ductile

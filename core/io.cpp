@@ -44,8 +44,7 @@ void ensure_output_dir(const std::string& dir) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (dir.empty()) throw InputError("output directory is empty");
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw InputError(dir + ": exists and is not a directory");
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw InputError(dir + ": exists and is not a directory");
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir + ": cannot create output directory (" + ec.message() + ")");
   if (::access(dir.c_str(), W_OK) != 0) throw InputError(dir + ": output directory is not writable");
@@ -81,7 +80,7 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
       row.push_back(v);
     }
     if (!numeric) {
-      if (rows.empty() && cols < 0) { // a header line
+      if (rows.empty() && cols < 0) {  // a header line
         cols = 0;
         continue;
       }
@@ -93,9 +92,8 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
                                              : std::to_string(min_cols) + " to " + std::to_string(max_cols)) +
                        " columns, got " + std::to_string(row.size()));
     if (!rows.empty() && row.size() != rows.front().size())
-      throw InputError(path + ":" + std::to_string(lineno) + ": row has " +
-                       std::to_string(row.size()) + " columns, earlier rows have " +
-                       std::to_string(rows.front().size()));
+      throw InputError(path + ":" + std::to_string(lineno) + ": row has " + std::to_string(row.size()) +
+                       " columns, earlier rows have " + std::to_string(rows.front().size()));
     rows.push_back(std::move(row));
   }
   if (rows.empty()) throw InputError(path + ": no data rows");
@@ -111,4 +109,4 @@ std::string num(double v) {
   return buf;
 }
 
-} // namespace ductile
+}  // namespace ductile

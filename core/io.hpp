@@ -28,4 +28,4 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
 /// Formats a double with enough digits to round-trip.
 std::string num(double v);
 
-} // namespace ductile
+}  // namespace ductile

@@ -28,35 +28,33 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// Cross-section of a solid round wire.
 struct Section {
-  double area = 0;           ///< m^2, pi r^2
-  double second_moment = 0;  ///< m^4, I = pi r^4 / 4
-  double plastic_modulus = 0; ///< m^3, Z_p = 4 r^3 / 3
+  double area = 0;             ///< m^2, pi r^2
+  double second_moment = 0;    ///< m^4, I = pi r^4 / 4
+  double plastic_modulus = 0;  ///< m^3, Z_p = 4 r^3 / 3
 };
 
-inline Section round_section(double r) {
-  return {kPi * r * r, kPi * r * r * r * r / 4.0, 4.0 * r * r * r / 3.0};
-}
+inline Section round_section(double r) { return {kPi * r * r, kPi * r * r * r * r / 4.0, 4.0 * r * r * r / 3.0}; }
 
 /// Constants of one elastoplastic joint.
 struct JointLaw {
-  double k = 0;   ///< N m/rad, elastic stiffness
-  double m_y = 0; ///< N m, initial yield moment
-  double k_h = 0; ///< N m/rad, isotropic hardening per radian of plastic rotation
-  double c = 0;   ///< N m s/rad, viscous damping
+  double k = 0;    ///< N m/rad, elastic stiffness
+  double m_y = 0;  ///< N m, initial yield moment
+  double k_h = 0;  ///< N m/rad, isotropic hardening per radian of plastic rotation
+  double c = 0;    ///< N m s/rad, viscous damping
 };
 
 /// Plastic state of one joint.
 struct JointPlastic {
-  double rest = 0;  ///< rad, rest angle theta_bar (the permanent bend)
-  double alpha = 0; ///< rad, accumulated plastic rotation (drives hardening)
+  double rest = 0;   ///< rad, rest angle theta_bar (the permanent bend)
+  double alpha = 0;  ///< rad, accumulated plastic rotation (drives hardening)
 };
 
 /// Incremental response of a joint at trial angle theta.
 struct JointResponse {
-  double energy = 0;  ///< J, incremental potential psi(theta)
-  double moment = 0;  ///< N m, psi'(theta)
-  double tangent = 0; ///< N m/rad, psi''(theta)
-  double dgamma = 0;  ///< rad, plastic increment (>= 0) the step would take
+  double energy = 0;   ///< J, incremental potential psi(theta)
+  double moment = 0;   ///< N m, psi'(theta)
+  double tangent = 0;  ///< N m/rad, psi''(theta)
+  double dgamma = 0;   ///< rad, plastic increment (>= 0) the step would take
 };
 
 /// Inner joint of a wire, per unit of segment length `l_joint` (l, or l/2 at a grip).
@@ -114,4 +112,4 @@ inline void commit_joint(const JointLaw& law, JointPlastic& st, double theta) {
   }
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -10,7 +10,7 @@ namespace ductile {
 
 namespace {
 double angle_normalize(double x) { return std::fmod(std::fmod(x + kPi, 2 * kPi) + 2 * kPi, 2 * kPi) - kPi; }
-} // namespace
+}  // namespace
 
 Eigen::VectorXd PendulumEnv::observe() const {
   Eigen::VectorXd o(3);
@@ -44,4 +44,4 @@ StepResult PendulumEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   return r;
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -41,4 +41,4 @@ private:
   int steps_ = 0;
 };
 
-} // namespace ductile
+}  // namespace ductile

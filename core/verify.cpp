@@ -32,12 +32,12 @@ bool settle(WireSolver& solver, WireState& s, double command, int substeps = 4) 
 WireScene cantilever(const Config&) {
   WireScene sc;
   sc.end_mode = EndMode::Free;
-  sc.grip_a_stiffness = std::numeric_limits<double>::infinity(); // clamped
+  sc.grip_a_stiffness = std::numeric_limits<double>::infinity();  // clamped
   sc.gravity = false;
   return sc;
 }
 
-} // namespace
+}  // namespace
 
 double buckling_load(double EI, double L, double k) {
   if (k <= 0) return kPi * kPi * EI / (L * L);
@@ -58,7 +58,7 @@ Check check_cantilever_elastic(const Config& cfg) {
   c.tolerance = 0.10;
   const double L = cfg.wire.length, EI = bending_stiffness(cfg);
   const double my = cfg.material.yield_stress * round_section(cfg.wire.radius).plastic_modulus;
-  const double P = 0.02 * my / L; // 2 % of the load that yields the root
+  const double P = 0.02 * my / L;  // 2 % of the load that yields the root
   WireScene sc = cantilever(cfg);
   sc.tip_load = {0.0, -P};
   WireSolver solver(WireModel::build(cfg, sc));
@@ -93,8 +93,8 @@ Check check_buckling(const Config& cfg) {
   }
   c.model = s.blown_up ? std::numeric_limits<double>::quiet_NaN() : peak;
   c.detail = "grip pushed in by " + std::to_string(push * 1e3) +
-             " mm; peak axial force vs buckling load for grip stiffness " +
-             std::to_string(cfg.grip.stiffness) + " N m/rad";
+             " mm; peak axial force vs buckling load for grip stiffness " + std::to_string(cfg.grip.stiffness) +
+             " N m/rad";
   return finish(c);
 }
 
@@ -102,7 +102,7 @@ Check check_limit_load(const Config& cfg) {
   Check c{"plastic limit load of a cantilever", "N"};
   c.tolerance = 0.10;
   Config pc = cfg;
-  pc.material.hardening_modulus = 0; // the theory assumes perfect plasticity
+  pc.material.hardening_modulus = 0;  // the theory assumes perfect plasticity
   const double L = pc.wire.length, EI = bending_stiffness(pc);
   const double my = pc.material.yield_stress * round_section(pc.wire.radius).plastic_modulus;
   c.theory = my / L;
@@ -128,8 +128,9 @@ Check check_limit_load(const Config& cfg) {
     prev_tip = tip;
     prev_P = P;
   }
-  c.detail = "clamped-free, tip load ramped in 0.25 % steps of M_y / L until the tip compliance jumps "
-             "tenfold; no gravity, no hardening";
+  c.detail =
+      "clamped-free, tip load ramped in 0.25 % steps of M_y / L until the tip compliance jumps "
+      "tenfold; no gravity, no hardening";
   return finish(c);
 }
 
@@ -137,7 +138,7 @@ Check check_circle_curvature(const Config& cfg) {
   Check c{"curvature of points on a circle", "1/m"};
   c.tolerance = 1e-9;
   const int N = cfg.task.tracked_points;
-  const int sides = 2 * (N - 1); // the points span half a circle
+  const int sides = 2 * (N - 1);  // the points span half a circle
   const double R = cfg.wire.length / kPi;
   Eigen::MatrixXd q(N, 2);
   for (int i = 0; i < N; ++i) {
@@ -151,14 +152,13 @@ Check check_circle_curvature(const Config& cfg) {
   for (double v : k)
     if (std::abs(v - c.theory) >= std::abs(worst - c.theory)) worst = v;
   c.model = worst;
-  c.detail = std::to_string(N) + " vertices of a regular " + std::to_string(sides) +
-             "-gon of radius " + std::to_string(R) + " m; worst point";
+  c.detail = std::to_string(N) + " vertices of a regular " + std::to_string(sides) + "-gon of radius " +
+             std::to_string(R) + " m; worst point";
   return finish(c);
 }
 
 std::vector<Check> run_checks(const Config& cfg) {
-  return {check_cantilever_elastic(cfg), check_buckling(cfg), check_limit_load(cfg),
-          check_circle_curvature(cfg)};
+  return {check_cantilever_elastic(cfg), check_buckling(cfg), check_limit_load(cfg), check_circle_curvature(cfg)};
 }
 
-} // namespace ductile
+}  // namespace ductile

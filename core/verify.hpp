@@ -17,7 +17,7 @@ struct Check {
   double relative_error = 0;
   double tolerance = 0;
   bool pass = false;
-  std::string detail; ///< how the value was measured
+  std::string detail;  ///< how the value was measured
 };
 
 /// Buckling load of a column of length L and bending stiffness EI between two hinges of
@@ -37,4 +37,4 @@ Check check_circle_curvature(const Config& cfg);
 /// All checks above.
 std::vector<Check> run_checks(const Config& cfg);
 
-} // namespace ductile
+}  // namespace ductile

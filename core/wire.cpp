@@ -11,10 +11,10 @@ namespace {
 using Eigen::Matrix2d;
 using Eigen::Vector2d;
 
-constexpr int kBand = 5;             // node i couples with i +/- 2: 2 * 2 + 1 scalar offsets
-constexpr double kMotorSmoothing = 1e-7; // m, width of the Huber kink of the motor potential
-constexpr double kMaxStretch = 0.05; // relative segment stretch treated as a blow-up
-constexpr double kStepTolerance = 1e-12; // m, Newton step at which a substep has converged
+constexpr int kBand = 5;                  // node i couples with i +/- 2: 2 * 2 + 1 scalar offsets
+constexpr double kMotorSmoothing = 1e-7;  // m, width of the Huber kink of the motor potential
+constexpr double kMaxStretch = 0.05;      // relative segment stretch treated as a blow-up
+constexpr double kStepTolerance = 1e-12;  // m, Newton step at which a substep has converged
 
 // angle phi(v) = atan2(v_y, v_x): gradient and Hessian with respect to v
 inline void phi_derivatives(const Vector2d& v, Vector2d& g, Matrix2d& H) {
@@ -34,8 +34,7 @@ inline Vector2d node(const Eigen::VectorXd& x, int i) { return Vector2d(x[2 * i]
 
 // adds t g g^T + m Htheta for a term whose angle depends on `k` consecutive nodes
 template <int K>
-void add_angle_term(BandMatrix& H, int start_dof, double t, double m,
-                    const Eigen::Matrix<double, 2 * K, 1>& g,
+void add_angle_term(BandMatrix& H, int start_dof, double t, double m, const Eigen::Matrix<double, 2 * K, 1>& g,
                     const Eigen::Matrix<double, 2 * K, 2 * K>& Ht) {
   Eigen::Matrix<double, 2 * K, 2 * K, Eigen::RowMajor> blk = t * g * g.transpose() + m * Ht;
   H.add_block(start_dof, 2 * K, blk.data());
@@ -49,7 +48,7 @@ inline double huber(double s, double eps) {
 inline double huber_d1(double s, double eps) { return std::clamp(s / eps, -1.0, 1.0); }
 inline double huber_d2(double s, double eps) { return std::abs(s) > eps ? 0.0 : 1.0 / eps; }
 
-} // namespace
+}  // namespace
 
 WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   validate(cfg);
@@ -164,8 +163,8 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
       const Vector2d f = m_.k_axial * dl * u;
       g_.segment<2>(2 * sidx) -= f;
       g_.segment<2>(2 * sidx + 2) += f;
-      const Matrix2d K = m_.k_axial * (u * u.transpose() +
-                                       (1.0 - m_.l / L) * (Matrix2d::Identity() - u * u.transpose()));
+      const Matrix2d K =
+          m_.k_axial * (u * u.transpose() + (1.0 - m_.l / L) * (Matrix2d::Identity() - u * u.transpose()));
       Eigen::Matrix<double, 4, 4, Eigen::RowMajor> blk;
       blk << K, -K, -K, K;
       H_.add_block(2 * sidx, 4, blk.data());
@@ -258,9 +257,8 @@ void WireSolver::begin_substep(const WireState& s, double h, double command) {
   pred_ = s.x + h * s.v;
 }
 
-double WireSolver::incremental_potential(const WireState& s, double h, double command,
-                                         const Eigen::VectorXd& x, Eigen::VectorXd* grad,
-                                         Eigen::MatrixXd* hess) {
+double WireSolver::incremental_potential(const WireState& s, double h, double command, const Eigen::VectorXd& x,
+                                         Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
   begin_substep(s, h, command);
   std::fill(fixed_.begin(), fixed_.end(), 0);
   const double E = evaluate(x, grad || hess);
@@ -275,9 +273,7 @@ double WireSolver::incremental_potential(const WireState& s, double h, double co
   return E;
 }
 
-SolveStats WireSolver::substep(WireState& s, double h, double command) {
-  return solve_adaptive(s, h, command, 0);
-}
+SolveStats WireSolver::substep(WireState& s, double h, double command) { return solve_adaptive(s, h, command, 0); }
 
 // a substep that does not converge is retried as two half substeps (e.g. through a buckling
 // bifurcation); only a failure at the finest level is a blow-up
@@ -303,7 +299,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   const int N = m_.num_dofs();
   const Config& c = m_.cfg;
   const EndMode mode = m_.scene.end_mode;
-  const int gx = 2 * n; // dof of the moving grip along its axis
+  const int gx = 2 * n;  // dof of the moving grip along its axis
   begin_substep(s, h, command);
 
   // fixed degrees of freedom and the starting guess
@@ -320,7 +316,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
       fixed_[gx] = 1;
       x[gx] = command;
     } else {
-      x[gx] = pred_[gx]; // the inertial predictor; the motor potential pulls it to the target
+      x[gx] = pred_[gx];  // the inertial predictor; the motor potential pulls it to the target
     }
   }
   auto apply_limit = [&]() {
@@ -407,7 +403,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
       }
       alpha *= 0.5;
     }
-    if (!accepted) break; // no further decrease possible at this precision
+    if (!accepted) break;  // no further decrease possible at this precision
     x = trial_;
     apply_limit();
     // a full Newton step below a picometre: converged to the precision of the coordinates
@@ -424,7 +420,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   }
   if (!ok || !st.converged) {
     st.converged = false;
-    if (last_try) s.blown_up = true; // otherwise the caller retries with smaller substeps
+    if (last_try) s.blown_up = true;  // otherwise the caller retries with smaller substeps
     return st;
   }
   s.v = (x - s.x) / h;
@@ -458,17 +454,17 @@ GripLoad WireSolver::grip_load(const WireState& s) const {
   // segment n-1 pulls on node n
   const Vector2d e = node(s.x, n) - node(s.x, n - 1);
   const double L = e.norm();
-  Vector2d f_node = -m_.k_axial * (L - m_.l) * e / L; // force of the wire on node n
+  Vector2d f_node = -m_.k_axial * (L - m_.l) * e / L;  // force of the wire on node n
   // bending moments of joints n-1 and n act on node n through the angle gradients
   Vector2d ga, gb;
   Matrix2d Ha, Hb;
   if (n >= 2) {
     phi_derivatives(e, gb, Hb);
-    f_node -= joint_moment(s, n - 1) * gb; // d theta_{n-1} / d p_n = g_phi(b)
+    f_node -= joint_moment(s, n - 1) * gb;  // d theta_{n-1} / d p_n = g_phi(b)
   }
   if (m_.has_joint_b) {
     phi_derivatives(e, ga, Ha);
-    f_node -= joint_moment(s, n) * (-ga); // theta_n = -phi(e)
+    f_node -= joint_moment(s, n) * (-ga);  // theta_n = -phi(e)
     out.torque = -joint_moment(s, n);
   }
   out.force = f_node;
@@ -476,4 +472,4 @@ GripLoad WireSolver::grip_load(const WireState& s) const {
   return out;
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -26,30 +26,30 @@ namespace ductile {
 
 /// How the moving end of the wire is held.
 enum class EndMode {
-  Motor,     ///< gripped; the grip slides on the x axis, driven by the velocity motor
-  Kinematic, ///< gripped; the grip's x position is prescribed (verification, goal replay)
-  Free,      ///< not held; an optional point load acts on the end (cantilever checks)
+  Motor,      ///< gripped; the grip slides on the x axis, driven by the velocity motor
+  Kinematic,  ///< gripped; the grip's x position is prescribed (verification, goal replay)
+  Free,       ///< not held; an optional point load acts on the end (cantilever checks)
 };
 
 /// Boundary conditions of a scene built on a configuration.
 struct WireScene {
   EndMode end_mode = EndMode::Motor;
-  double grip_a_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
-  double grip_b_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
-  bool gravity = true;                   ///< apply sim.gravity
-  Eigen::Vector2d tip_load{0.0, 0.0};    ///< N, point load on the free end
+  double grip_a_stiffness = -1;        ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  double grip_b_stiffness = -1;        ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  bool gravity = true;                 ///< apply sim.gravity
+  Eigen::Vector2d tip_load{0.0, 0.0};  ///< N, point load on the free end
 };
 
 /// Immutable description of one wire built from a Config and a scene.
 struct WireModel {
   Config cfg;
   WireScene scene;
-  int n = 0;                  ///< number of segments
-  double l = 0;               ///< m, segment length
-  double k_axial = 0;         ///< N/m, E A / l of one segment
-  std::vector<double> mass;   ///< kg, lumped mass per node (n + 1)
-  JointLaw inner;             ///< law of inner joints 1 .. n-1
-  JointLaw grip_a, grip_b;    ///< laws of the grip joints 0 and n
+  int n = 0;                 ///< number of segments
+  double l = 0;              ///< m, segment length
+  double k_axial = 0;        ///< N/m, E A / l of one segment
+  std::vector<double> mass;  ///< kg, lumped mass per node (n + 1)
+  JointLaw inner;            ///< law of inner joints 1 .. n-1
+  JointLaw grip_a, grip_b;   ///< laws of the grip joints 0 and n
   bool has_joint_a = true, has_joint_b = true;
 
   /// Builds the model. Throws ConfigError for an invalid configuration.
@@ -61,28 +61,28 @@ struct WireModel {
 
 /// Everything that changes during a simulation. Copying it is an exact snapshot.
 struct WireState {
-  Eigen::VectorXd x;                 ///< m, node positions (x0, y0, x1, y1, ...), 2 (n + 1)
-  Eigen::VectorXd v;                 ///< m/s, node velocities, same layout
-  std::vector<JointPlastic> plastic; ///< plastic state per joint (0 .. n; 0 and n are the grips)
-  double time = 0;                   ///< s
-  int64_t substeps = 0;              ///< substeps taken
-  int at_limit = 0;                  ///< -1 / +1 if the grip rests on its lower / upper travel limit
-  double motor_force = 0;            ///< N, force of the motor on the grip in the last substep
-  bool blown_up = false;             ///< a substep diverged; the state is no longer valid
+  Eigen::VectorXd x;                  ///< m, node positions (x0, y0, x1, y1, ...), 2 (n + 1)
+  Eigen::VectorXd v;                  ///< m/s, node velocities, same layout
+  std::vector<JointPlastic> plastic;  ///< plastic state per joint (0 .. n; 0 and n are the grips)
+  double time = 0;                    ///< s
+  int64_t substeps = 0;               ///< substeps taken
+  int at_limit = 0;                   ///< -1 / +1 if the grip rests on its lower / upper travel limit
+  double motor_force = 0;             ///< N, force of the motor on the grip in the last substep
+  bool blown_up = false;              ///< a substep diverged; the state is no longer valid
 };
 
 /// Diagnostics of the last substep.
 struct SolveStats {
   int iterations = 0;
-  double residual = 0; ///< N, max norm of the free force residual at exit
+  double residual = 0;  ///< N, max norm of the free force residual at exit
   bool converged = false;
 };
 
 /// Forces the wire exerts on the moving grip.
 struct GripLoad {
-  Eigen::Vector2d force{0, 0}; ///< N, in the plane
-  double torque = 0;           ///< N m, about the z axis
-  double motor_force = 0;      ///< N, force the motor (or the prescription) applies along x
+  Eigen::Vector2d force{0, 0};  ///< N, in the plane
+  double torque = 0;            ///< N m, about the z axis
+  double motor_force = 0;       ///< N, force the motor (or the prescription) applies along x
 };
 
 /// The solver. Holds scratch memory only; all state is in WireState.
@@ -133,4 +133,4 @@ private:
   BandMatrix H_, Hbase_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -56,7 +56,7 @@ void DrawList::polyline(const std::vector<Vector2f>& p, float width, Color c, co
       continue;
     }
     m /= ml;
-    const float cosang = std::max(0.25f, m.dot(nb)); // limit the mitre to 4 x the half width
+    const float cosang = std::max(0.25f, m.dot(nb));  // limit the mitre to 4 x the half width
     off[i] = m * (hw / cosang);
   }
   for (size_t i = 0; i + 1 < n; ++i) {
@@ -65,9 +65,7 @@ void DrawList::polyline(const std::vector<Vector2f>& p, float width, Color c, co
   }
 }
 
-void DrawList::rect_filled(Vector2f a, Vector2f b, Color c) {
-  quad(a, {b.x(), a.y()}, b, {a.x(), b.y()}, c, c, c, c);
-}
+void DrawList::rect_filled(Vector2f a, Vector2f b, Color c) { quad(a, {b.x(), a.y()}, b, {a.x(), b.y()}, c, c, c, c); }
 
 void DrawList::rect(Vector2f a, Vector2f b, float w, Color c) {
   polyline({a, {b.x(), a.y()}, b, {a.x(), b.y()}, a, {b.x(), a.y()}}, w, c);
@@ -160,4 +158,4 @@ std::vector<DrawCommand> DrawList::commands() const {
   return out;
 }
 
-} // namespace ductile
+}  // namespace ductile

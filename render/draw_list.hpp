@@ -32,9 +32,9 @@ struct DrawVertex {
 
 /// A run of indices drawn with one texture and one clip rectangle.
 struct DrawCommand {
-  uint32_t texture = 0;                 ///< 0: the font atlas; others registered with the backend
+  uint32_t texture = 0;  ///< 0: the font atlas; others registered with the backend
   uint32_t first_index = 0, count = 0;
-  float clip[4] = {0, 0, 1e9f, 1e9f};   ///< px: x0, y0, x1, y1
+  float clip[4] = {0, 0, 1e9f, 1e9f};  ///< px: x0, y0, x1, y1
 };
 
 /// Horizontal text alignment relative to the given position.
@@ -88,10 +88,10 @@ private:
 
   int width_, height_;
   const Font* font_;
-  float wu_ = 0, wv_ = 0; // white texel
+  float wu_ = 0, wv_ = 0;  // white texel
   std::vector<DrawVertex> vtx_;
   std::vector<uint32_t> idx_;
-  std::vector<DrawCommand> raw_; ///< commands made by append_raw (the rest is texture 0, unclipped)
+  std::vector<DrawCommand> raw_;  ///< commands made by append_raw (the rest is texture 0, unclipped)
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -37,9 +37,15 @@ Font Font::load(const std::string& path, float pixel_height) {
   f.ascent_ = ascent * stbtt_ScaleForPixelHeight(&info, pixel_height);
   for (int i = 0; i < 96; ++i) {
     const stbtt_bakedchar& b = baked[i];
-    f.glyphs_[i] = {b.xoff, b.yoff, b.xoff + (b.x1 - b.x0), b.yoff + (b.y1 - b.y0),
-                    b.x0 / static_cast<float>(f.w_), b.y0 / static_cast<float>(f.h_),
-                    b.x1 / static_cast<float>(f.w_), b.y1 / static_cast<float>(f.h_), b.xadvance};
+    f.glyphs_[i] = {b.xoff,
+                    b.yoff,
+                    b.xoff + (b.x1 - b.x0),
+                    b.yoff + (b.y1 - b.y0),
+                    b.x0 / static_cast<float>(f.w_),
+                    b.y0 / static_cast<float>(f.h_),
+                    b.x1 / static_cast<float>(f.w_),
+                    b.y1 / static_cast<float>(f.h_),
+                    b.xadvance};
   }
   return f;
 }
@@ -70,4 +76,4 @@ std::string find_asset(const std::string& relative) {
   return "";
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -15,16 +15,16 @@ public:
   static Font load(const std::string& path, float pixel_height = 16.0f);
 
   struct Glyph {
-    float x0, y0, x1, y1; ///< px, quad relative to the pen position on the baseline
-    float u0, v0, u1, v1; ///< atlas coordinates
-    float advance;        ///< px
+    float x0, y0, x1, y1;  ///< px, quad relative to the pen position on the baseline
+    float u0, v0, u1, v1;  ///< atlas coordinates
+    float advance;         ///< px
   };
   const Glyph& glyph(char c) const;
   float pixel_height() const { return height_; }
   float ascent() const { return ascent_; }
   int atlas_width() const { return w_; }
   int atlas_height() const { return h_; }
-  const std::vector<unsigned char>& atlas() const { return atlas_; } ///< w x h alpha, row-major
+  const std::vector<unsigned char>& atlas() const { return atlas_; }  ///< w x h alpha, row-major
   float white_u() const { return white_u_; }
   float white_v() const { return white_v_; }
 
@@ -39,4 +39,4 @@ private:
 /// Returns an empty string if none exists.
 std::string find_asset(const std::string& relative);
 
-} // namespace ductile
+}  // namespace ductile

@@ -10,33 +10,42 @@
 namespace ductile {
 
 // the GL 3.3 core entry points the backend uses
-#define DUCTILE_GL_FUNCTIONS(X)                                                                                        \
-  X(PFNGLVIEWPORTPROC, Viewport) X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLCLEARPROC, Clear)                          \
-  X(PFNGLENABLEPROC, Enable) X(PFNGLDISABLEPROC, Disable) X(PFNGLBLENDFUNCSEPARATEPROC, BlendFuncSeparate)            \
-  X(PFNGLBLENDEQUATIONPROC, BlendEquation) X(PFNGLCREATESHADERPROC, CreateShader)                                     \
-  X(PFNGLSHADERSOURCEPROC, ShaderSource) X(PFNGLCOMPILESHADERPROC, CompileShader)                                     \
-  X(PFNGLGETSHADERIVPROC, GetShaderiv) X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                                 \
-  X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)                                     \
-  X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                                         \
-  X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader)                             \
-  X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(PFNGLUSEPROGRAMPROC, UseProgram)                                         \
-  X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation) X(PFNGLUNIFORM2FPROC, Uniform2f)                                 \
-  X(PFNGLUNIFORM1IPROC, Uniform1i) X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                       \
-  X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                     \
-  X(PFNGLGENBUFFERSPROC, GenBuffers) X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData)            \
-  X(PFNGLDELETEBUFFERSPROC, DeleteBuffers) X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                       \
-  X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray) X(PFNGLGENTEXTURESPROC, GenTextures)                   \
-  X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D) X(PFNGLTEXPARAMETERIPROC, TexParameteri)    \
-  X(PFNGLDELETETEXTURESPROC, DeleteTextures) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                 \
-  X(PFNGLPIXELSTOREIPROC, PixelStorei) X(PFNGLDRAWELEMENTSPROC, DrawElements) X(PFNGLFINISHPROC, Finish)              \
-  X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETERRORPROC, GetError) X(PFNGLSCISSORPROC, Scissor) X(PFNGLREADPIXELSPROC, ReadPixels)
+#define DUCTILE_GL_FUNCTIONS(X)                                                                                       \
+  X(PFNGLVIEWPORTPROC, Viewport)                                                                                      \
+  X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLCLEARPROC, Clear) X(PFNGLENABLEPROC, Enable) X(PFNGLDISABLEPROC, Disable) \
+      X(PFNGLBLENDFUNCSEPARATEPROC, BlendFuncSeparate) X(PFNGLBLENDEQUATIONPROC, BlendEquation)                       \
+          X(PFNGLCREATESHADERPROC, CreateShader) X(PFNGLSHADERSOURCEPROC, ShaderSource)                               \
+              X(PFNGLCOMPILESHADERPROC, CompileShader) X(PFNGLGETSHADERIVPROC, GetShaderiv) X(                        \
+                  PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(PFNGLCREATEPROGRAMPROC, CreateProgram)               \
+                  X(PFNGLATTACHSHADERPROC, AttachShader) X(PFNGLLINKPROGRAMPROC, LinkProgram) X(                      \
+                      PFNGLGETPROGRAMIVPROC, GetProgramiv) X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)           \
+                      X(PFNGLDELETESHADERPROC, DeleteShader) X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(              \
+                          PFNGLUSEPROGRAMPROC, UseProgram) X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)         \
+                          X(PFNGLUNIFORM2FPROC, Uniform2f) X(PFNGLUNIFORM1IPROC, Uniform1i) X(                        \
+                              PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) \
+                              X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays) X(PFNGLGENBUFFERSPROC, GenBuffers)   \
+                                  X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData) X(            \
+                                      PFNGLDELETEBUFFERSPROC, DeleteBuffers) X(PFNGLVERTEXATTRIBPOINTERPROC,          \
+                                                                               VertexAttribPointer)                   \
+                                      X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray) X(                 \
+                                          PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLBINDTEXTUREPROC, BindTexture)     \
+                                          X(PFNGLTEXIMAGE2DPROC, TexImage2D) X(PFNGLTEXPARAMETERIPROC, TexParameteri) \
+                                              X(PFNGLDELETETEXTURESPROC, DeleteTextures)                              \
+                                                  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                            \
+                                                      X(PFNGLPIXELSTOREIPROC, PixelStorei)                            \
+                                                          X(PFNGLDRAWELEMENTSPROC, DrawElements)                      \
+                                                              X(PFNGLFINISHPROC, Finish)                              \
+                                                                  X(PFNGLGETSTRINGPROC, GetString)                    \
+                                                                      X(PFNGLGETERRORPROC, GetError)                  \
+                                                                          X(PFNGLSCISSORPROC, Scissor)                \
+                                                                              X(PFNGLREADPIXELSPROC, ReadPixels)
 
 struct GlBackend::Impl {
 #define DUCTILE_DECLARE(type, name) type name = nullptr;
   DUCTILE_GL_FUNCTIONS(DUCTILE_DECLARE)
 #undef DUCTILE_DECLARE
   GLuint program = 0, vao = 0, vbo = 0, ibo = 0, texture = 0;
-  std::vector<GLuint> extra_textures; ///< ids 1, 2, ... of DrawCommand::texture
+  std::vector<GLuint> extra_textures;  ///< ids 1, 2, ... of DrawCommand::texture
   GLint u_size = -1, u_atlas = -1;
 };
 
@@ -77,7 +86,7 @@ GLuint upload_alpha(GlBackend::Impl& g, int w, int h, const unsigned char* texel
   return t;
 }
 
-} // namespace
+}  // namespace
 
 uint32_t GlBackend::add_alpha_texture(int w, int h, const unsigned char* texels) {
   impl_->extra_textures.push_back(upload_alpha(*impl_, w, h, texels));
@@ -86,8 +95,8 @@ uint32_t GlBackend::add_alpha_texture(int w, int h, const unsigned char* texels)
 
 GlBackend::GlBackend(GlLoader loader, const Font& font) : impl_(std::make_unique<Impl>()) {
   Impl& g = *impl_;
-#define DUCTILE_LOAD(type, name)                                                                                       \
-  g.name = reinterpret_cast<type>(loader("gl" #name));                                                                 \
+#define DUCTILE_LOAD(type, name)                       \
+  g.name = reinterpret_cast<type>(loader("gl" #name)); \
   if (!g.name) throw std::runtime_error("OpenGL function gl" #name " is not available");
   DUCTILE_GL_FUNCTIONS(DUCTILE_LOAD)
 #undef DUCTILE_LOAD
@@ -140,7 +149,8 @@ GlBackend::~GlBackend() {
   Impl& g = *impl_;
   if (g.DeleteTextures) {
     g.DeleteTextures(1, &g.texture);
-    if (!g.extra_textures.empty()) g.DeleteTextures(static_cast<GLsizei>(g.extra_textures.size()), g.extra_textures.data());
+    if (!g.extra_textures.empty())
+      g.DeleteTextures(static_cast<GLsizei>(g.extra_textures.size()), g.extra_textures.data());
   }
   if (g.DeleteBuffers) {
     g.DeleteBuffers(1, &g.vbo);
@@ -177,12 +187,14 @@ void GlBackend::render(const DrawList& list, int w, int h) {
   g.Enable(GL_SCISSOR_TEST);
   for (const DrawCommand& c : list.commands()) {
     if (c.count == 0) continue;
-    const GLuint tex = c.texture == 0 || c.texture > g.extra_textures.size() ? g.texture : g.extra_textures[c.texture - 1];
+    const GLuint tex =
+        c.texture == 0 || c.texture > g.extra_textures.size() ? g.texture : g.extra_textures[c.texture - 1];
     g.BindTexture(GL_TEXTURE_2D, tex);
     // scissor in framebuffer pixels, origin bottom left
     const float sx = static_cast<float>(w) / list.width(), sy = static_cast<float>(h) / list.height();
     const int x0 = std::max(0, static_cast<int>(c.clip[0] * sx)), y0 = std::max(0, static_cast<int>(c.clip[1] * sy));
-    const int x1 = std::min(w, static_cast<int>(c.clip[2] * sx + 0.999f)), y1 = std::min(h, static_cast<int>(c.clip[3] * sy + 0.999f));
+    const int x1 = std::min(w, static_cast<int>(c.clip[2] * sx + 0.999f)),
+              y1 = std::min(h, static_cast<int>(c.clip[3] * sy + 0.999f));
     if (x1 <= x0 || y1 <= y0) continue;
     g.Scissor(x0, h - y1, x1 - x0, y1 - y0);
     g.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(c.count), GL_UNSIGNED_INT,
@@ -198,15 +210,15 @@ std::vector<unsigned char> GlBackend::read_pixels(int w, int h) {
   std::vector<unsigned char> px(static_cast<size_t>(w) * h * 4), out(px.size());
   impl_->PixelStorei(GL_PACK_ALIGNMENT, 1);
   impl_->ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
-  for (int y = 0; y < h; ++y) std::copy_n(&px[static_cast<size_t>(h - 1 - y) * w * 4], w * 4, &out[static_cast<size_t>(y) * w * 4]);
+  for (int y = 0; y < h; ++y)
+    std::copy_n(&px[static_cast<size_t>(h - 1 - y) * w * 4], w * 4, &out[static_cast<size_t>(y) * w * 4]);
   return out;
 }
 
 std::string GlBackend::description() const {
   const auto* v = impl_->GetString(GL_VERSION);
   const auto* r = impl_->GetString(GL_RENDERER);
-  return std::string(v ? reinterpret_cast<const char*>(v) : "?") + " / " +
-         (r ? reinterpret_cast<const char*>(r) : "?");
+  return std::string(v ? reinterpret_cast<const char*>(v) : "?") + " / " + (r ? reinterpret_cast<const char*>(r) : "?");
 }
 
-} // namespace ductile
+}  // namespace ductile

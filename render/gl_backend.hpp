@@ -33,10 +33,10 @@ public:
   /// GL_VERSION and GL_RENDERER of the context.
   std::string description() const;
 
-  struct Impl; ///< the loaded entry points and GL objects (gl_backend.cpp)
+  struct Impl;  ///< the loaded entry points and GL objects (gl_backend.cpp)
 
 private:
   std::unique_ptr<Impl> impl_;
 };
 
-} // namespace ductile
+}  // namespace ductile

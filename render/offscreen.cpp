@@ -13,7 +13,7 @@ namespace ductile {
 
 namespace {
 void* osmesa_lookup(const char* name) { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); }
-} // namespace
+}  // namespace
 
 int max_offscreen_size() { return 8192; }
 
@@ -22,9 +22,19 @@ OffscreenRenderer::OffscreenRenderer(int width, int height, const Font& font) {
     throw std::invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
                                 " is outside 1x1 .. " + std::to_string(max_offscreen_size()) + "x" +
                                 std::to_string(max_offscreen_size()));
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
-                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                         OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         0,
+                         OSMESA_STENCIL_BITS,
+                         0,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         3,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         3,
+                         0};
   OSMesaContext ctx = OSMesaCreateContextAttribs(attribs, nullptr);
   if (!ctx) throw std::runtime_error("OSMesa could not create an OpenGL 3.3 core context");
   ctx_ = ctx;
@@ -35,7 +45,7 @@ OffscreenRenderer::OffscreenRenderer(int width, int height, const Font& font) {
     OSMesaDestroyContext(ctx);
     throw std::runtime_error("OSMesa could not make its context current");
   }
-  OSMesaPixelStore(OSMESA_Y_UP, 0); // rows top to bottom, as PNG wants them
+  OSMesaPixelStore(OSMESA_Y_UP, 0);  // rows top to bottom, as PNG wants them
   backend_ = std::make_unique<GlBackend>(&osmesa_lookup, font);
 }
 
@@ -121,4 +131,4 @@ void PngWriter::run() {
   }
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -19,7 +19,7 @@ namespace ductile {
 /// An RGBA image, rows top to bottom.
 struct Image {
   int width = 0, height = 0;
-  std::vector<uint8_t> rgba; ///< width * height * 4
+  std::vector<uint8_t> rgba;  ///< width * height * 4
   const uint8_t* pixel(int x, int y) const { return &rgba[(static_cast<size_t>(y) * width + x) * 4]; }
 };
 
@@ -57,7 +57,7 @@ class PngWriter {
 public:
   /// `threads` encoders (0: one per core); at most `max_queue` images wait.
   explicit PngWriter(unsigned threads = 0, size_t max_queue = 8);
-  ~PngWriter(); ///< waits for the queue
+  ~PngWriter();  ///< waits for the queue
   /// Queues an image; blocks while the queue is full.
   void write(const std::string& path, Image img);
   /// Waits until every queued image is written; returns the first error ("" if none).
@@ -74,4 +74,4 @@ private:
   std::vector<std::thread> workers_;
 };
 
-} // namespace ductile
+}  // namespace ductile

@@ -14,7 +14,8 @@ const Color kAxis{60, 60, 60, 255}, kGrid{225, 225, 225, 255}, kText{30, 30, 30,
 
 Vector2f PlotArea::to_px(double x, double y) const {
   const double fx = (x - x0) / (x1 - x0), fy = (y - y0) / (y1 - y0);
-  return {static_cast<float>(min.x() + fx * (max.x() - min.x())), static_cast<float>(max.y() - fy * (max.y() - min.y()))};
+  return {static_cast<float>(min.x() + fx * (max.x() - min.x())),
+          static_cast<float>(max.y() - fy * (max.y() - min.y()))};
 }
 
 std::vector<double> nice_ticks(double lo, double hi, int target) {
@@ -122,7 +123,8 @@ PlotArea draw_plot(DrawList& dl, const PlotSpec& spec, Vector2f min, Vector2f ma
   for (const auto& h : spec.hlines) {
     if (h.y < y0 || h.y > y1) continue;
     const Vector2f p = a.to_px(x0, h.y);
-    for (float x = a.min.x(); x < a.max.x(); x += 10) dl.line({x, p.y()}, {std::min(x + 6, a.max.x()), p.y()}, 1.5f, h.color);
+    for (float x = a.min.x(); x < a.max.x(); x += 10)
+      dl.line({x, p.y()}, {std::min(x + 6, a.max.x()), p.y()}, 1.5f, h.color);
     if (!h.label.empty()) dl.text({a.max.x() - 4, p.y() - th - 1}, h.label, h.color, s, Align::Right);
   }
   // axes box, title, labels
@@ -158,4 +160,4 @@ PlotArea draw_plot(DrawList& dl, const PlotSpec& spec, Vector2f min, Vector2f ma
   return a;
 }
 
-} // namespace ductile
+}  // namespace ductile

@@ -26,7 +26,8 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
   const int n = m.n;
   const double L = m.cfg.wire.length;
   // prismatic axis with travel limits
-  const Vector2f a0 = v.to_px(m.cfg.gripper.travel_min - 0.03 * L, 0), a1 = v.to_px(m.cfg.gripper.travel_max + 0.03 * L, 0);
+  const Vector2f a0 = v.to_px(m.cfg.gripper.travel_min - 0.03 * L, 0),
+                 a1 = v.to_px(m.cfg.gripper.travel_max + 0.03 * L, 0);
   dl.line(a0, a1, 1.5f, t.axis);
   for (double lim : {m.cfg.gripper.travel_min, m.cfg.gripper.travel_max}) {
     const Vector2f p = v.to_px(lim, 0);
@@ -69,7 +70,8 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
   for (int end = 0; end < 2; ++end) {
     const Vector2f p = pts[end ? n : 0];
     const float dir = end ? 1.0f : -1.0f;
-    dl.rect_filled({std::min(p.x(), p.x() + dir * 26), p.y() - 9}, {std::max(p.x(), p.x() + dir * 26), p.y() + 9}, t.gripper);
+    dl.rect_filled({std::min(p.x(), p.x() + dir * 26), p.y() - 9}, {std::max(p.x(), p.x() + dir * 26), p.y() + 9},
+                   t.gripper);
     dl.circle_filled(p, 4.5f, Color{245, 245, 245, 255}, 16);
   }
   // scale bar: 10 mm
@@ -127,13 +129,14 @@ PlotArea draw_distance_panel(DrawList& dl, const FrameContent& f, Vector2f min, 
 
 std::string hud_text(const FrameContent& f) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "t %.2f s   step %ld   action %+.2f   force %.3f N   L %.4f   reward %+.3f   return %.2f",
-                f.time, f.step, f.action, f.force, f.distance, f.reward, f.episode_return);
+  std::snprintf(buf, sizeof buf,
+                "t %.2f s   step %ld   action %+.2f   force %.3f N   L %.4f   reward %+.3f   return %.2f", f.time,
+                f.step, f.action, f.force, f.distance, f.reward, f.episode_return);
   return buf;
 }
 
-FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire,
-                            const std::vector<double>& history, const StepResult* last, double action) {
+FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire, const std::vector<double>& history,
+                            const StepResult* last, double action) {
   FrameContent f;
   f.model = &env.model();
   f.state = &env.state();
@@ -170,4 +173,4 @@ SceneView build_frame(DrawList& dl, const FrameContent& f, const Theme& t) {
   return v;
 }
 
-} // namespace ductile
+}  // namespace ductile

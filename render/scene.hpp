@@ -19,27 +19,27 @@ namespace ductile {
 /// Colours of the scene.
 struct Theme {
   Color background{250, 250, 248, 255};
-  Color wire{40, 70, 160, 255};       ///< elastic wire
-  Color plastic{220, 50, 30, 255};    ///< fully coloured at `plastic_full` rad
-  Color goal{120, 200, 120, 255};     ///< goal ghost
-  Color preview{230, 170, 60, 255};   ///< a second ghost (goal designer preview)
+  Color wire{40, 70, 160, 255};      ///< elastic wire
+  Color plastic{220, 50, 30, 255};   ///< fully coloured at `plastic_full` rad
+  Color goal{120, 200, 120, 255};    ///< goal ghost
+  Color preview{230, 170, 60, 255};  ///< a second ghost (goal designer preview)
   Color gripper{90, 90, 90, 255};
   Color axis{150, 150, 150, 255};
   Color limit{200, 80, 80, 255};
   Color text{25, 25, 25, 255};
-  float plastic_full = 0.2f;     ///< rad of plastic rotation shown as fully `plastic`
-  float curvature_full = 100.0f; ///< 1/m shown as fully `plastic` when colouring by curvature
+  float plastic_full = 0.2f;      ///< rad of plastic rotation shown as fully `plastic`
+  float curvature_full = 100.0f;  ///< 1/m shown as fully `plastic` when colouring by curvature
 };
 
 /// Everything a frame shows.
 struct FrameContent {
   const WireModel* model = nullptr;
   const WireState* state = nullptr;
-  Eigen::MatrixXd goal_wire;    ///< m, goal node positions ((n+1) x 2), empty: none
-  Eigen::MatrixXd preview_wire; ///< m, optional second ghost
-  std::vector<double> kappa, goal_kappa; ///< observed curvature, current and goal
-  std::vector<double> distance_history;  ///< L per control step so far
-  double control_dt = 0.04;              ///< s per control step (x axis of the L plot)
+  Eigen::MatrixXd goal_wire;              ///< m, goal node positions ((n+1) x 2), empty: none
+  Eigen::MatrixXd preview_wire;           ///< m, optional second ghost
+  std::vector<double> kappa, goal_kappa;  ///< observed curvature, current and goal
+  std::vector<double> distance_history;   ///< L per control step so far
+  double control_dt = 0.04;               ///< s per control step (x axis of the L plot)
   double threshold = 0.06;
   bool color_by_curvature = false;
   // heads-up line
@@ -49,14 +49,15 @@ struct FrameContent {
 
 /// Maps world metres to pixels in a rectangle: fits the scene's extent, then zoom and pan.
 struct SceneView {
-  Eigen::Vector2f min{0, 0}, max{0, 0}; ///< px, the viewport
-  float zoom = 1.0f;                    ///< 1 fits the wire's working area
-  Eigen::Vector2f pan{0, 0};            ///< px
-  float pixels_per_metre = 0;           ///< set by fit()
-  Eigen::Vector2f origin{0, 0};         ///< px position of the world origin (the fixed grip)
+  Eigen::Vector2f min{0, 0}, max{0, 0};  ///< px, the viewport
+  float zoom = 1.0f;                     ///< 1 fits the wire's working area
+  Eigen::Vector2f pan{0, 0};             ///< px
+  float pixels_per_metre = 0;            ///< set by fit()
+  Eigen::Vector2f origin{0, 0};          ///< px position of the world origin (the fixed grip)
   void fit(const WireModel& m);
   Eigen::Vector2f to_px(double x, double y) const {
-    return {origin.x() + static_cast<float>(x) * pixels_per_metre, origin.y() - static_cast<float>(y) * pixels_per_metre};
+    return {origin.x() + static_cast<float>(x) * pixels_per_metre,
+            origin.y() - static_cast<float>(y) * pixels_per_metre};
   }
 };
 
@@ -78,4 +79,4 @@ FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire
 /// Returns the scene view it used.
 SceneView build_frame(DrawList& dl, const FrameContent& f, const Theme& theme = {});
 
-} // namespace ductile
+}  // namespace ductile

@@ -53,7 +53,7 @@ double learn_target_task(const std::string& algo, int steps) {
   return err / 21;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Learning, DdpgSolvesTheOneStepTask) { EXPECT_LT(learn_target_task("ddpg", 2500), 0.08); }
 TEST(Learning, Td3SolvesTheOneStepTask) { EXPECT_LT(learn_target_task("td3", 2500), 0.08); }
@@ -91,7 +91,7 @@ TEST(Td3, TargetSmoothingNoiseIsClippedAndActionsBounded) {
   for (Eigen::Index i = 0; i < a.size(); ++i) {
     ASSERT_LE(std::abs(a(i)), 1.0f);
     const float noise = a(i) - mu(i);
-    if (std::abs(mu(i)) < 0.3f) { // far from the action bounds: the noise itself
+    if (std::abs(mu(i)) < 0.3f) {  // far from the action bounds: the noise itself
       EXPECT_LE(std::abs(noise), 0.5f + 1e-6f);
       sum += noise;
       sq += noise * noise;
@@ -100,7 +100,7 @@ TEST(Td3, TargetSmoothingNoiseIsClippedAndActionsBounded) {
   }
   ASSERT_GT(n, 1000);
   EXPECT_NEAR(sum / n, 0.0, 0.02);
-  EXPECT_NEAR(std::sqrt(sq / n), 0.19, 0.02); // std 0.2 slightly reduced by the clip at 2.5 sigma
+  EXPECT_NEAR(std::sqrt(sq / n), 0.19, 0.02);  // std 0.2 slightly reduced by the clip at 2.5 sigma
 }
 
 TEST(Td3, ActorAndTargetsUpdateEverySecondCriticUpdate) {
@@ -129,7 +129,7 @@ TEST(Sac, LogProbabilityMatchesTheChangeOfVariables) {
   // log pi(a) = log N(u; mu, sigma) - log(1 - tanh(u)^2), checked against the direct formula
   Mat mean(2, 3), raw(2, 3), eps(2, 3);
   mean << 0.3f, -1.2f, 2.0f, 0.0f, 0.5f, -0.7f;
-  raw << -0.5f, 0.2f, 1.0f, -1.5f, 0.0f, 3.0f; // the last is clamped to 2
+  raw << -0.5f, 0.2f, 1.0f, -1.5f, 0.0f, 3.0f;  // the last is clamped to 2
   eps << 0.1f, -1.0f, 0.7f, 2.0f, -0.3f, 0.4f;
   const SquashedSample s = squashed_gaussian(mean, raw, eps, -20, 2);
   for (int b = 0; b < 3; ++b) {
@@ -137,7 +137,8 @@ TEST(Sac, LogProbabilityMatchesTheChangeOfVariables) {
     for (int i = 0; i < 2; ++i) {
       const double ls = std::min(2.0, static_cast<double>(raw(i, b))), sd = std::exp(ls);
       const double u = mean(i, b) + sd * eps(i, b);
-      lp += -0.5 * std::pow((u - mean(i, b)) / sd, 2) - ls - 0.5 * std::log(2 * kPi) - std::log(1 - std::pow(std::tanh(u), 2));
+      lp += -0.5 * std::pow((u - mean(i, b)) / sd, 2) - ls - 0.5 * std::log(2 * kPi) -
+            std::log(1 - std::pow(std::tanh(u), 2));
       EXPECT_NEAR(s.action(i, b), std::tanh(u), 1e-6);
     }
     EXPECT_NEAR(s.log_prob[b], lp, 1e-4) << b;

@@ -21,7 +21,7 @@ std::string slurp(const std::string& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 void spit(const std::string& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
-} // namespace
+}  // namespace
 
 TEST(Checkpoint, RoundTripRestoresEveryTensorExactly) {
   AgentConfigs c;
@@ -76,7 +76,7 @@ TEST(Checkpoint, TruncatedAndCorruptedFilesAreRefused) {
   flipped[f.size() - 2] ^= 0x40;
   EXPECT_TRUE(refused(flipped, "checksum"));
   std::string header = f;
-  header[8] = '#'; // the header's opening brace
+  header[8] = '#';  // the header's opening brace
   EXPECT_TRUE(refused(header, "corrupted"));
   EXPECT_TRUE(refused(f + "xx", "corrupted"));
 }

@@ -28,7 +28,7 @@ Mat numeric_gradient(const std::function<double()>& loss, float* x, Eigen::Index
 // a smooth scalar loss of the network output: sum of w .* y
 double weighted_sum(const Mat& y, const Mat& w) { return (y.cast<double>().array() * w.cast<double>().array()).sum(); }
 
-} // namespace
+}  // namespace
 
 TEST(NN, PyTorchDefaultInitialisationBounds) {
   Rng rng(1);
@@ -36,7 +36,7 @@ TEST(NN, PyTorchDefaultInitialisationBounds) {
   const float bound = 1.0f / 8.0f;
   EXPECT_LE(l.W.cwiseAbs().maxCoeff(), bound);
   EXPECT_LE(l.b.cwiseAbs().maxCoeff(), bound);
-  EXPECT_GT(l.W.cwiseAbs().maxCoeff(), 0.9f * bound); // spread over the whole interval
+  EXPECT_GT(l.W.cwiseAbs().maxCoeff(), 0.9f * bound);  // spread over the whole interval
 }
 
 class GradientCheck : public ::testing::TestWithParam<std::tuple<Activation, Activation>> {};
@@ -96,7 +96,8 @@ TEST(NN, AdamStepMatchesHandComputedValues) {
 
 TEST(NN, SoftUpdateIsPolyakAveraging) {
   Rng rng(5);
-  MLP a(2, {3}, 1, Activation::ReLU, Activation::Identity, rng), b(2, {3}, 1, Activation::ReLU, Activation::Identity, rng);
+  MLP a(2, {3}, 1, Activation::ReLU, Activation::Identity, rng),
+      b(2, {3}, 1, Activation::ReLU, Activation::Identity, rng);
   const Mat before = b.layers()[0].W;
   b.soft_update_from(a, 0.25f);
   EXPECT_TRUE(b.layers()[0].W.isApprox(0.25f * a.layers()[0].W + 0.75f * before));

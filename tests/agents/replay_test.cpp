@@ -38,7 +38,7 @@ TEST(Replay, SamplesOnlyStoredTransitionsUniformly) {
       const int r = static_cast<int>(b.reward[i]);
       ASSERT_GE(r, 0);
       ASSERT_LT(r, 10);
-      EXPECT_EQ(b.obs(0, i), static_cast<float>(r)); // columns stay together
+      EXPECT_EQ(b.obs(0, i), static_cast<float>(r));  // columns stay together
       EXPECT_EQ(b.next_obs(0, i), static_cast<float>(r + 1));
       ++counts[r];
     }

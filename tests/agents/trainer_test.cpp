@@ -53,7 +53,7 @@ std::string deterministic_columns(const std::string& path) {
   return out;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Trainer, WritesConfigProgressAndCheckpoints) {
   const std::string d = dir("files");
@@ -68,7 +68,7 @@ TEST(Trainer, WritesConfigProgressAndCheckpoints) {
   EXPECT_EQ(back.seed, 4u);
   EXPECT_EQ(back.agents.td3.hidden1, 16);
   const std::string progress = deterministic_columns(d + "/progress.csv");
-  EXPECT_EQ(std::count(progress.begin(), progress.end(), '\n'), 3); // header + 2 evaluations
+  EXPECT_EQ(std::count(progress.begin(), progress.end(), '\n'), 3);  // header + 2 evaluations
   RunSpec spec;
   auto agent = load_policy(d + "/final.safetensors", &spec, 3, 1);
   EXPECT_EQ(agent->algo(), "td3");
@@ -95,11 +95,13 @@ TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   whole.out_dir = dir("whole");
   part.out_dir = dir("part");
   ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), whole), 0);
-  ASSERT_EQ(train(small_pendulum_run("ddpg", 700), part), 0); // stops mid-episode with a checkpoint
+  ASSERT_EQ(train(small_pendulum_run("ddpg", 700), part), 0);  // stops mid-episode with a checkpoint
   part.resume = true;
   ASSERT_EQ(train(small_pendulum_run("ddpg", 1200), part), 0);
-  EXPECT_EQ(deterministic_columns(whole.out_dir + "/progress.csv"), deterministic_columns(part.out_dir + "/progress.csv"));
-  auto x = load_policy(whole.out_dir + "/final.safetensors", nullptr), y = load_policy(part.out_dir + "/final.safetensors", nullptr);
+  EXPECT_EQ(deterministic_columns(whole.out_dir + "/progress.csv"),
+            deterministic_columns(part.out_dir + "/progress.csv"));
+  auto x = load_policy(whole.out_dir + "/final.safetensors", nullptr),
+       y = load_policy(part.out_dir + "/final.safetensors", nullptr);
   const Eigen::VectorXf o = Eigen::VectorXf::Constant(3, 0.2f);
   EXPECT_EQ(x->act_deterministic(o), y->act_deterministic(o));
 }

@@ -27,7 +27,8 @@ struct Harness {
   Harness() { app.attach(renderer.backend()); }
   const Image& run(int frames, const std::vector<GuiEvent>& first = {}) {
     const Image* img = nullptr;
-    for (int k = 0; k < frames; ++k) img = &renderer.render(app.frame(1.0 / 60.0, W, H, k == 0 ? first : std::vector<GuiEvent>{}));
+    for (int k = 0; k < frames; ++k)
+      img = &renderer.render(app.frame(1.0 / 60.0, W, H, k == 0 ? first : std::vector<GuiEvent>{}));
     return *img;
   }
 };
@@ -43,7 +44,7 @@ GuiEvent command(const std::string& c, const std::string& arg = "") {
 
 int distance(const uint8_t* p, Color c) { return std::abs(p[0] - c.r) + std::abs(p[1] - c.g) + std::abs(p[2] - c.b); }
 
-} // namespace
+}  // namespace
 
 TEST(Gui, ScreenshotShowsSceneAndPanels) {
   Harness h;
@@ -63,7 +64,7 @@ TEST(Gui, ScriptedJogMovesTheGripperByTheExpectedDistance) {
   h.app.jog_fraction = 0.5f;
   const double x0 = h.app.env->state().x[2 * h.app.env->model().n];
   h.run(1, {key(GLFW_KEY_LEFT, true)});
-  h.run(119);                            // two seconds at 60 frames per second in all
+  h.run(119);  // two seconds at 60 frames per second in all
   h.run(1, {key(GLFW_KEY_LEFT, false)});
   h.run(30);
   const double moved = x0 - h.app.env->state().x[2 * h.app.env->model().n];

@@ -10,7 +10,7 @@ TEST(Box2DChain, BuildsOneBodyPerSegmentWithRevoluteJointsAndAMotorisedAxis) {
   const WireModel m = WireModel::build(c);
   Box2DChain chain(m);
   EXPECT_EQ(chain.num_segments(), m.n);
-  EXPECT_EQ(chain.world().GetJointCount(), m.n + 2); // n + 1 revolute joints and the prismatic axis
+  EXPECT_EQ(chain.world().GetJointCount(), m.n + 2);  // n + 1 revolute joints and the prismatic axis
   EXPECT_TRUE(chain.axis()->IsMotorEnabled());
   EXPECT_NEAR(chain.axis()->GetMaxMotorForce(), c.gripper.max_force * Box2DScale::force, 1e-3);
   EXPECT_TRUE(chain.axis()->IsLimitEnabled());

@@ -13,13 +13,13 @@ std::string error_of(const std::function<void()>& f) {
   }
   return "";
 }
-} // namespace
+}  // namespace
 
 TEST(Config, DefaultsAreValidAndRoundTripThroughToml) {
   Config c;
   EXPECT_NO_THROW(validate(c));
   Config d;
-  d.wire.radius = 1.0; // overwritten by the TOML below
+  d.wire.radius = 1.0;  // overwritten by the TOML below
   apply_toml(d, to_toml(c), "printed");
   EXPECT_TRUE(differing_keys(c, d, {}).empty());
 }
@@ -29,7 +29,7 @@ TEST(Config, OverridesSetTypedValues) {
   apply_override(c, "material.yield_stress=50e6");
   apply_override(c, "sim.substeps=3");
   apply_override(c, "task.signed_curvature=true");
-  apply_override(c, "wire.length=1"); // an integer literal is fine for a float key
+  apply_override(c, "wire.length=1");  // an integer literal is fine for a float key
   EXPECT_DOUBLE_EQ(c.material.yield_stress, 50e6);
   EXPECT_EQ(c.sim.substeps, 3);
   EXPECT_TRUE(c.task.signed_curvature);
@@ -59,15 +59,15 @@ TEST(Config, CrossFieldConstraints) {
   EXPECT_NE(error_of([&] { validate(c); }).find("travel_min"), std::string::npos);
   Config d;
   d.wire.segments_per_metre = 10;
-  d.wire.length = 0.1; // one segment
+  d.wire.length = 0.1;  // one segment
   EXPECT_NE(error_of([&] { validate(d); }).find("segments"), std::string::npos);
 }
 
 TEST(Config, EveryKeyTheTaskNeedsExists) {
   const Config c;
-  for (const char* k : {"wire.length", "wire.radius", "wire.segments_per_metre", "material.youngs_modulus",
-                        "material.yield_stress", "material.hardening_modulus", "material.density",
-                        "grip.stiffness", "grip.damping", "gripper.max_force", "gripper.max_speed", "sim.dt",
-                        "sim.substeps", "task.tracked_points", "task.threshold", "task.episode_steps"})
+  for (const char* k :
+       {"wire.length", "wire.radius", "wire.segments_per_metre", "material.youngs_modulus", "material.yield_stress",
+        "material.hardening_modulus", "material.density", "grip.stiffness", "grip.damping", "gripper.max_force",
+        "gripper.max_speed", "sim.dt", "sim.substeps", "task.tracked_points", "task.threshold", "task.episode_steps"})
     EXPECT_NO_THROW(get_value(c, k)) << k;
 }

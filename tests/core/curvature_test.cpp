@@ -17,7 +17,7 @@ Eigen::MatrixXd polygon(double R, int sides, int count, int dims = 2) {
   }
   return q;
 }
-} // namespace
+}  // namespace
 
 TEST(Curvature, CircleMatchesPolygonFormulaForSeveralRadii) {
   for (double R : {0.01, 0.05, 1.0, 30.0})

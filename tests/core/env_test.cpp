@@ -11,13 +11,13 @@ using namespace ductile;
 
 TEST(Reward, EveryBranchOfEquationFive) {
   TaskDef t;
-  EXPECT_DOUBLE_EQ(shape_reward(0.5, 0.3, t), -0.5);          // L >= threshold: -L
-  EXPECT_DOUBLE_EQ(shape_reward(0.06, 0.0, t), -0.06);        // the threshold itself counts as not reached
-  EXPECT_DOUBLE_EQ(shape_reward(0.059, 0.25, t), 1.5 - 0.25); // below: r_max - |a|
+  EXPECT_DOUBLE_EQ(shape_reward(0.5, 0.3, t), -0.5);           // L >= threshold: -L
+  EXPECT_DOUBLE_EQ(shape_reward(0.06, 0.0, t), -0.06);         // the threshold itself counts as not reached
+  EXPECT_DOUBLE_EQ(shape_reward(0.059, 0.25, t), 1.5 - 0.25);  // below: r_max - |a|
   EXPECT_DOUBLE_EQ(shape_reward(0.0, -0.75, t), 1.5 - 0.75);
-  EXPECT_DOUBLE_EQ(shape_reward(7.0, 0.0, t), -1.5);          // clipped below
+  EXPECT_DOUBLE_EQ(shape_reward(7.0, 0.0, t), -1.5);  // clipped below
   t.reward_max = 3.0;
-  EXPECT_DOUBLE_EQ(shape_reward(0.0, 0.0, t), 1.5); // clipped above
+  EXPECT_DOUBLE_EQ(shape_reward(0.0, 0.0, t), 1.5);  // clipped above
 }
 
 TEST(Env, ObservationLayoutAndStraightWire) {
@@ -26,8 +26,8 @@ TEST(Env, ObservationLayoutAndStraightWire) {
   const Eigen::VectorXd o = env.reset(0);
   ASSERT_EQ(env.observation_size(), c.task.tracked_points - 2 + 6);
   ASSERT_EQ(o.size(), env.observation_size());
-  for (int i = 0; i < c.task.tracked_points - 2; ++i) EXPECT_LT(std::abs(o[i]), 1e-3); // sag only
-  EXPECT_EQ(o[o.size() - 4], 0.0); // F_z
+  for (int i = 0; i < c.task.tracked_points - 2; ++i) EXPECT_LT(std::abs(o[i]), 1e-3);  // sag only
+  EXPECT_EQ(o[o.size() - 4], 0.0);                                                      // F_z
   EXPECT_TRUE(o.allFinite());
 }
 

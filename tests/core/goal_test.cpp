@@ -17,7 +17,7 @@ std::string temp_path(const std::string& name) {
   return (dir / name).string();
 }
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
-} // namespace
+}  // namespace
 
 TEST(Goal, SineGoalIsPlasticAndOfOrderOneAwayFromStraight) {
   const Config c;
@@ -63,8 +63,7 @@ TEST(Goal, IncompatibleConfigurationIsRefusedNamingTheKey) {
 TEST(Goal, MalformedFilesAreRefused) {
   const Config c;
   const std::string p = temp_path("bad.json");
-  for (const char* text : {"", "{", "[]", R"({"format": "other"})",
-                           R"({"format": "ductile-goal", "version": 2})",
+  for (const char* text : {"", "{", "[]", R"({"format": "other"})", R"({"format": "ductile-goal", "version": 2})",
                            R"({"format": "ductile-goal", "version": 1, "curvature": "x"})",
                            R"({"format": "ductile-goal", "version": 1, "curvature": [1, 2]})"}) {
     write(p, text);

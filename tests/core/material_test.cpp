@@ -6,7 +6,7 @@ using namespace ductile;
 
 namespace {
 JointLaw law(double kh = 0.0) { return {2.0, 0.5, kh, 0.0}; }
-} // namespace
+}  // namespace
 
 TEST(Material, SectionFormulas) {
   const Section s = round_section(1e-3);

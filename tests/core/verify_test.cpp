@@ -8,8 +8,8 @@ using namespace ductile;
 
 TEST(Verify, BucklingLoadLimits) {
   const double EI = 2.0, L = 1.5;
-  EXPECT_NEAR(buckling_load(EI, L, 0.0), kPi * kPi * EI / (L * L), 1e-12);       // pinned-pinned
-  EXPECT_NEAR(buckling_load(EI, L, 1e9), 4 * kPi * kPi * EI / (L * L), 1e-4);    // clamped-clamped
+  EXPECT_NEAR(buckling_load(EI, L, 0.0), kPi * kPi * EI / (L * L), 1e-12);     // pinned-pinned
+  EXPECT_NEAR(buckling_load(EI, L, 1e9), 4 * kPi * kPi * EI / (L * L), 1e-4);  // clamped-clamped
   const double mid = buckling_load(EI, L, 2.0);
   EXPECT_GT(mid, kPi * kPi * EI / (L * L));
   EXPECT_LT(mid, 4 * kPi * kPi * EI / (L * L));
@@ -25,7 +25,7 @@ TEST(Verify, AllChecksPassAtTheDefaults) {
 TEST(Verify, ChecksHoldForAnotherMaterialAndRadius) {
   Config c;
   apply_override(c, "wire.radius=0.6e-3");
-  apply_override(c, "material.youngs_modulus=110e9"); // copper
+  apply_override(c, "material.youngs_modulus=110e9");  // copper
   apply_override(c, "material.yield_stress=70e6");
   apply_override(c, "material.density=8960");
   for (const Check& k : run_checks(c)) EXPECT_TRUE(k.pass) << k.name << ": " << k.relative_error;

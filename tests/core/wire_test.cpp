@@ -19,9 +19,7 @@ void drive(WireSolver& s, WireState& st, double speed, double seconds) {
   for (int k = 0; k < steps; ++k) s.step(st, speed);
 }
 
-double shape_difference(const WireState& a, const WireState& b) {
-  return (a.x - b.x).lpNorm<Eigen::Infinity>();
-}
+double shape_difference(const WireState& a, const WireState& b) { return (a.x - b.x).lpNorm<Eigen::Infinity>(); }
 
 double total_plastic_rotation(const WireState& s) {
   double sum = 0;
@@ -49,7 +47,7 @@ uint64_t hash_state(const WireState& s) {
   return h;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Wire, ModelDerivesJointConstantsFromTheSection) {
   const Config c;
@@ -65,12 +63,12 @@ TEST(Wire, ModelDerivesJointConstantsFromTheSection) {
 
 TEST(Wire, GradientAndHessianMatchFiniteDifferences) {
   Config c;
-  c.wire.segments_per_metre = 100; // 10 segments keep the dense check small
+  c.wire.segments_per_metre = 100;  // 10 segments keep the dense check small
   for (double kh : {0.0, 1e9}) {
     c.material.hardening_modulus = kh;
     WireSolver solver(WireModel::build(c));
     WireState s = solver.initial_state();
-    drive(solver, s, -0.02, 0.2); // a buckled, partly plastic state with nonzero velocity
+    drive(solver, s, -0.02, 0.2);  // a buckled, partly plastic state with nonzero velocity
     std::mt19937 rng(3);
     std::normal_distribution<double> n01;
     Eigen::VectorXd x = s.x;
@@ -84,7 +82,8 @@ TEST(Wire, GradientAndHessianMatchFiniteDifferences) {
       xp[i] += eps;
       xm[i] -= eps;
       const double fd = (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) -
-                         solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) / (2 * eps);
+                         solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
+                        (2 * eps);
       EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << "gradient dof " << i;
       const Eigen::VectorXd col = (gp - gm) / (2 * eps);
       for (int j = 0; j < x.size(); ++j)
@@ -113,10 +112,10 @@ TEST(Wire, PlasticFigureOneShapeDependsOnThePathAndStays) {
   sc.end_mode = EndMode::Kinematic;
   WireSolver s(WireModel::build(c, sc));
   WireState st = s.initial_state();
-  move_to(s, st, 0.09); // on the way in
+  move_to(s, st, 0.09);  // on the way in
   const WireState on_way_in = st;
   move_to(s, st, 0.08);
-  move_to(s, st, 0.09); // back at the same grip position
+  move_to(s, st, 0.09);  // back at the same grip position
   ASSERT_DOUBLE_EQ(st.x[2 * s.model().n], on_way_in.x[2 * s.model().n]);
   const WireModel& m = s.model();
   const double L = curvature_distance(observed_curvature(m, st), observed_curvature(m, on_way_in));
@@ -285,5 +284,5 @@ TEST(Wire, FreeCantileverMatchesDiscreteBeamExactly) {
     const double d = c.wire.length - j * s.model().l;
     exact += P * d * d / (j == 0 ? s.model().grip_a.k : s.model().inner.k);
   }
-  EXPECT_NEAR(-st.x[2 * s.model().n + 1] / exact, 1.0, 2e-3); // geometric nonlinearity only
+  EXPECT_NEAR(-st.x[2 * s.model().n + 1] / exact, 1.0, 2e-3);  // geometric nonlinearity only
 }

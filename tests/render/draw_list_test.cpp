@@ -26,7 +26,7 @@ TEST(DrawList, FilledRectangleCoversExactlyItsPixels) {
   EXPECT_TRUE(is_color(img, 29, 19, red, 0));
   EXPECT_TRUE(is_color(img, 30, 20, dl.background, 0));
   EXPECT_TRUE(is_color(img, 9, 8, dl.background, 0));
-  EXPECT_TRUE(is_color(img, 20, 7, dl.background, 0)); // y grows downwards from the top row
+  EXPECT_TRUE(is_color(img, 20, 7, dl.background, 0));  // y grows downwards from the top row
 }
 
 TEST(DrawList, TextAppearsWhereItWasPlaced) {
@@ -42,7 +42,8 @@ TEST(DrawList, TextAppearsWhereItWasPlaced) {
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) {
       const bool dark = img.pixel(x, y)[0] < 128;
-      const bool in = x >= pos.x() - 1 && x <= pos.x() + size.x() + 1 && y >= pos.y() - 1 && y <= pos.y() + size.y() + 1;
+      const bool in =
+          x >= pos.x() - 1 && x <= pos.x() + size.x() + 1 && y >= pos.y() - 1 && y <= pos.y() + size.y() + 1;
       (in ? inside : outside) += dark;
     }
   EXPECT_GT(inside, 60);

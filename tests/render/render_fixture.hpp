@@ -20,6 +20,8 @@ inline int color_distance(const Image& img, int x, int y, Color c) {
   return std::abs(p[0] - c.r) + std::abs(p[1] - c.g) + std::abs(p[2] - c.b);
 }
 
-inline bool is_color(const Image& img, int x, int y, Color c, int tol = 12) { return color_distance(img, x, y, c) <= tol; }
+inline bool is_color(const Image& img, int x, int y, Color c, int tol = 12) {
+  return color_distance(img, x, y, c) <= tol;
+}
 
-} // namespace ductile::test
+}  // namespace ductile::test

@@ -33,7 +33,7 @@ Rendered render_known_state(int w = 640, int h = 480) {
   return r;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Scene, FrameHasTheRequestedSize) {
   const Rendered r = render_known_state(320, 240);
@@ -52,7 +52,8 @@ TEST(Scene, GoalGhostAndWireAreWhereTheyProject) {
     // goal nodes far from the current wire
     const Eigen::Vector2f g = r.view.to_px(r.goal.wire(i, 0), r.goal.wire(i, 1));
     double nearest = 1e9;
-    for (int j = 0; j <= n; ++j) nearest = std::min<double>(nearest, (r.view.to_px(s.x[2 * j], s.x[2 * j + 1]) - g).norm());
+    for (int j = 0; j <= n; ++j)
+      nearest = std::min<double>(nearest, (r.view.to_px(s.x[2 * j], s.x[2 * j + 1]) - g).norm());
     if (nearest > 12) {
       ++goal_samples;
       goal_hits += is_color(r.image, static_cast<int>(g.x()), static_cast<int>(g.y()), t.goal, 20);
