@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <memory>
 #include <thread>
 #include <string>
@@ -92,6 +93,12 @@ void run_in_parallel(F1&& first, F2&& second) {
   std::thread t(std::forward<F2>(second));
   first();
   t.join();
+}
+
+/// Gaussian exploration: adds N(0, std) to each action and clips to [-1, 1].
+inline void add_exploration_noise(Eigen::VectorXf& a, double std, Rng& rng) {
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    a[i] = std::clamp(a[i] + static_cast<float>(std * rng.normal()), -1.0f, 1.0f);
 }
 
 /// One Adam step of a critic on the mean squared TD error to targets y (1 x B); returns the loss.

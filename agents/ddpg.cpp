@@ -23,8 +23,7 @@ Eigen::VectorXf Ddpg::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>&
 
 Eigen::VectorXf Ddpg::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool, Rng& rng) {
   Eigen::VectorXf a = actor_.predict(obs);
-  for (int i = 0; i < a.size(); ++i)
-    a[i] = std::clamp(a[i] + static_cast<float>(c_.action_std * rng.normal()), -1.0f, 1.0f);
+  add_exploration_noise(a, c_.action_std, rng);
   return a;
 }
 

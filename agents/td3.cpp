@@ -27,8 +27,7 @@ Eigen::VectorXf Td3::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& 
 
 Eigen::VectorXf Td3::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) {
   Eigen::VectorXf a = actor_.predict(obs);
-  const double sd = pretrain ? c_.pretrain_std : c_.action_std;
-  for (int i = 0; i < a.size(); ++i) a[i] = std::clamp(a[i] + static_cast<float>(sd * rng.normal()), -1.0f, 1.0f);
+  add_exploration_noise(a, pretrain ? c_.pretrain_std : c_.action_std, rng);
   return a;
 }
 

@@ -9,7 +9,11 @@ namespace ductile::cli {
 
 void ConfigOptions::add_to(CLI::App* app) {
   app->add_option("--config", file, "TOML configuration file (see `ductile config`)");
-  app->add_option("--set", overrides, "override one key: section.key=value (repeatable)")
+  add_set_option(app, overrides);
+}
+
+void add_set_option(CLI::App* app, std::vector<std::string>& overrides, const std::string& help) {
+  app->add_option("--set", overrides, help)
       ->expected(1)
       ->type_size(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);

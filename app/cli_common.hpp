@@ -18,6 +18,10 @@ struct ConfigOptions {
   Config resolve() const { return resolve_config(file, overrides); }
 };
 
+/// Adds the repeatable --set section.key=value option.
+void add_set_option(CLI::App* app, std::vector<std::string>& overrides,
+                    const std::string& help = "override one key: section.key=value (repeatable)");
+
 /// Runs a subcommand body, mapping errors to exit codes: ConfigError, InputError and
 /// std::invalid_argument to 2 (one line on stderr), anything else to 1.
 int guarded(const std::function<int()>& body);

@@ -57,10 +57,7 @@ void register_train(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
   cmd->add_option("--config", o->config, "TOML file with any keys of `ductile train ... --print-config`");
-  cmd->add_option("--set", o->overrides, "override one key: section.key=value (repeatable)")
-      ->expected(1)
-      ->type_size(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cli::add_set_option(cmd, o->overrides);
   cmd->add_option("--frames-every", o->frames_every, "dump frames of evaluation episodes, one every N control steps")
       ->check(CLI::PositiveNumber);
   auto* out = cmd->add_option("--out", o->out, "run directory");
@@ -290,10 +287,7 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
   cmd->add_option("--goal", o->goal, "goal file of the wire");
   cmd->add_option("--config", o->config, "TOML file passed to every trial");
-  cmd->add_option("--set", o->overrides, "override passed to every trial (repeatable)")
-      ->expected(1)
-      ->type_size(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cli::add_set_option(cmd, o->overrides, "override passed to every trial (repeatable)");
   cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
   cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
   cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");

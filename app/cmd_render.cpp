@@ -26,16 +26,13 @@ std::string frame_name(const std::string& dir, int index) {
 void register_render(CLI::App& app) {
   struct Opts {
     cli::ConfigOptions cfg;
-    std::string sine, actions, policy, goal, out, size = "640x480", video, font, color = "plastic";
+    ActionScriptOptions script;
+    std::string goal, out, size = "640x480", video, font, color = "plastic";
     int every = 1, steps = 0;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("render", "run an episode headless and write PNG frames");
-  auto* sine = cmd->add_option("--sine", o->sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
-  auto* acts = cmd->add_option("--actions", o->actions, "CSV with one action in [-1, 1] per control step");
-  auto* pol = cmd->add_option("--policy", o->policy, "checkpoint whose deterministic policy acts");
-  sine->excludes(acts)->excludes(pol);
-  acts->excludes(pol);
+  o->script.add_to(cmd);
   cmd->add_option("--goal", o->goal, "goal file to show as a ghost and measure L against");
   cmd->add_option("--size", o->size, "frame size WIDTHxHEIGHT in pixels (default 640x480)");
   cmd->add_option("--every", o->every, "write a frame every K control steps (default 1)")->check(CLI::PositiveNumber);
@@ -50,7 +47,7 @@ void register_render(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const Config cfg = o->cfg.resolve();
-      const ActionScript script = ActionScript::parse(o->sine, o->actions, o->policy, cfg);
+      const ActionScript script = o->script.parse(cfg);
       const auto [w, h] = parse_size(o->size);
       Goal goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg);

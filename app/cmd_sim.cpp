@@ -85,16 +85,13 @@ void register_goal(CLI::App& app) {
 void register_rollout(CLI::App& app) {
   struct Opts {
     ConfigOptions cfg;
-    std::string sine, actions, policy, goal, out;
+    ActionScriptOptions script;
+    std::string goal, out;
     int steps = 0;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("rollout", "run one episode with scripted actions and record it");
-  auto* sine = cmd->add_option("--sine", o->sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
-  auto* acts = cmd->add_option("--actions", o->actions, "CSV with one action in [-1, 1] per control step");
-  auto* pol = cmd->add_option("--policy", o->policy, "checkpoint whose deterministic policy acts");
-  sine->excludes(acts)->excludes(pol);
-  acts->excludes(pol);
+  o->script.add_to(cmd);
   cmd->add_option("--goal", o->goal, "goal file (default: the straight wire)");
   cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
       ->check(CLI::PositiveNumber);
@@ -103,7 +100,7 @@ void register_rollout(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       const Config cfg = o->cfg.resolve();
-      const ActionScript script = ActionScript::parse(o->sine, o->actions, o->policy, cfg);
+      const ActionScript script = o->script.parse(cfg);
       std::vector<double> goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg).curvature;
       ensure_output_dir(o->out);

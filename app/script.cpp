@@ -32,6 +32,14 @@ ActionScript ActionScript::parse(const std::string& sine_text, const std::string
   return s;
 }
 
+void ActionScriptOptions::add_to(CLI::App* app) {
+  auto* s = app->add_option("--sine", sine, "drive along a sinusoid AMPLITUDE,PERIOD,DURATION, then hold");
+  auto* a = app->add_option("--actions", actions, "CSV with one action in [-1, 1] per control step");
+  auto* p = app->add_option("--policy", policy, "checkpoint whose deterministic policy acts");
+  s->excludes(a)->excludes(p);
+  a->excludes(p);
+}
+
 int ActionScript::default_steps(const Config& cfg) const {
   return is_sine || policy ? cfg.task.episode_steps : static_cast<int>(actions.rows());
 }

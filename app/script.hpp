@@ -1,6 +1,7 @@
 // ductile — scripted actions for rollouts and renders: a sine trajectory or a CSV of actions.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
@@ -26,6 +27,14 @@ struct ActionScript {
   int default_steps(const Config& cfg) const;
   /// Action at control step k for the environment's current state.
   double action(const WireEnv& env, int k) const;
+};
+
+/// The --sine / --actions / --policy options of the commands that run a scripted episode.
+struct ActionScriptOptions {
+  std::string sine, actions, policy;
+  /// Adds the three mutually exclusive options to a subcommand.
+  void add_to(CLI::App* app);
+  ActionScript parse(const Config& cfg) const { return ActionScript::parse(sine, actions, policy, cfg); }
 };
 
 /// What record_episode() measured.
