@@ -33,6 +33,7 @@ find_package(Threads REQUIRED)
 # [SECTION] core: the wire, the task, files. No GL.
 add_library(ductile_core STATIC
   core/config.cpp
+  core/material.cpp
   core/wire.cpp
   core/box2d_chain.cpp
   core/curvature.cpp

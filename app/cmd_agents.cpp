@@ -26,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using clock_type = std::chrono::steady_clock;
 
-constexpr const char* kDefaultSine = "0.02,8,3";
+
 
 // goal of a wire run: a file, or the default sine goal made with the run's configuration
 void resolve_goal(RunSpec& spec, const std::string& goal_file) {

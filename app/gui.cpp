@@ -392,14 +392,13 @@ void GuiApp::build_ui(int width, int height) {
     int at_yield = 0;
     for (int j = 0; j <= n; ++j) {
       rest[j] = static_cast<float>(env->state().plastic[j].rest);
-      const double my = env->model().law(j).m_y + env->model().law(j).k_h * env->state().plastic[j].alpha;
-      at_yield += std::abs(env->solver().joint_moment(env->state(), j)) >= 0.999 * my;
+      at_yield += env->state().plastic[j].flowing;
     }
     ImGui::PlotHistogram("rest angle", rest.data(), n + 1, 0, nullptr, -0.5f, 0.5f, ImVec2(0, 60));
     ImGui::Text("joints at yield: %d (red in the scene)", at_yield);
     if (ImGui::SliderInt("trace joint", &selected_joint, 0, n)) trace.clear();
-    ImGui::Text("joint %d: rest %.4f rad, alpha %.4f rad", selected_joint, env->state().plastic[selected_joint].rest,
-                env->state().plastic[selected_joint].alpha);
+    const JointPlastic& jp = env->state().plastic[selected_joint];
+    ImGui::Text("joint %d: rest %.4f rad, peak fibre strain %.2f %%", selected_joint, jp.rest, 100 * jp.peak_strain);
     // moment-curvature trace: loading and unloading show the hysteresis
     const ImVec2 p0 = ImGui::GetCursorScreenPos();
     const ImVec2 size(kSidePanel - 30, 150);
@@ -458,8 +457,7 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
   draw_scene(list_, f, view, theme);
   // joints at yield, highlighted
   for (int j = 0; j <= env->model().n; ++j) {
-    const double my = env->model().law(j).m_y + env->model().law(j).k_h * env->state().plastic[j].alpha;
-    if (my > 0 && std::abs(env->solver().joint_moment(env->state(), j)) >= 0.999 * my)
+    if (env->state().plastic[j].flowing)
       list_.circle_filled(view.to_px(env->state().x[2 * j], env->state().x[2 * j + 1]), 4.0f, Color{230, 30, 30, 255},
                           10);
   }

@@ -50,8 +50,8 @@ Box2DChain::Box2DChain(const WireModel& m) : length_(m.cfg.wire.length) {
   b2PrismaticJointDef pd;
   pd.Initialize(grip_a_, grip_b_, grip_b_->GetPosition(), b2Vec2(1, 0));
   pd.enableLimit = true;
-  pd.lowerTranslation = static_cast<float>((m.cfg.gripper.travel_min - m.cfg.wire.length) * Ls);
-  pd.upperTranslation = static_cast<float>((m.cfg.gripper.travel_max - m.cfg.wire.length) * Ls);
+  pd.lowerTranslation = static_cast<float>((m.cfg.gripper.travel_min - 1.0) * m.cfg.wire.length * Ls);
+  pd.upperTranslation = static_cast<float>((m.cfg.gripper.travel_max - 1.0) * m.cfg.wire.length * Ls);
   pd.enableMotor = true;
   pd.maxMotorForce = static_cast<float>(m.cfg.gripper.max_force * Box2DScale::force);
   pd.motorSpeed = 0;

@@ -1,5 +1,7 @@
 #include "core/config.hpp"
 
+#include "core/material.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -11,42 +13,6 @@
 
 namespace ductile {
 namespace {
-
-// the one table of keys: (key, reference, min, max, unit, doc)
-template <class C, class F>
-void for_each_field(C& c, F&& f) {
-  f("wire.length", c.wire.length, 1e-3, 10.0, "m", "distance between the grips when straight");
-  f("wire.radius", c.wire.radius, 1e-5, 0.05, "m", "radius of the circular cross-section");
-  f("wire.segments_per_metre", c.wire.segments_per_metre, 10.0, 1e5, "1/m", "rigid segments per metre of wire");
-  f("material.youngs_modulus", c.material.youngs_modulus, 1e5, 1e13, "Pa", "Young's modulus E");
-  f("material.yield_stress", c.material.yield_stress, 1e3, 1e11, "Pa", "yield stress sigma_y");
-  f("material.hardening_modulus", c.material.hardening_modulus, 0.0, 1e13, "Pa",
-    "linear plastic hardening modulus H (0: perfect plasticity)");
-  f("material.density", c.material.density, 1.0, 1e5, "kg/m^3", "density");
-  f("material.damping", c.material.damping, 0.0, 1.0, "s", "Kelvin-Voigt retardation time of the bending joints");
-  f("grip.stiffness", c.grip.stiffness, 0.0, 1e6, "N m/rad", "rotational stiffness of each grip");
-  f("grip.damping", c.grip.damping, 0.0, 1e3, "N m s/rad", "rotational damping of each grip");
-  f("gripper.max_force", c.gripper.max_force, 1e-6, 1e4, "N", "motor force limit");
-  f("gripper.max_speed", c.gripper.max_speed, 1e-6, 10.0, "m/s", "target speed at |action| = 1");
-  f("gripper.mass", c.gripper.mass, 1e-6, 1e3, "kg", "moving mass of the gripper");
-  f("gripper.travel_min", c.gripper.travel_min, 0.0, 10.0, "m", "nearest allowed distance between the grips");
-  f("gripper.travel_max", c.gripper.travel_max, 0.0, 10.0, "m", "farthest allowed distance between the grips");
-  f("sim.dt", c.sim.dt, 1e-5, 1.0, "s", "simulation step");
-  f("sim.substeps", c.sim.substeps, 1, 1000, "-", "implicit solves per simulation step");
-  f("sim.action_repeat", c.sim.action_repeat, 1, 1000, "-", "simulation steps per control step");
-  f("sim.gravity", c.sim.gravity, 0.0, 1000.0, "m/s^2", "gravity along -y");
-  f("sim.inertia_scale", c.sim.inertia_scale, 1e-3, 1e9, "-", "multiplies the inertia of the wire, not its weight");
-  f("sim.max_iterations", c.sim.max_iterations, 1, 10000, "-", "Newton iterations per substep");
-  f("sim.tolerance", c.sim.tolerance, 1e-14, 1.0, "N", "force residual of a converged substep");
-  f("task.tracked_points", c.task.tracked_points, 3, 10000, "-", "points tracked along the wire");
-  f("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m", "curvature is observed as kappa * curvature_scale");
-  f("task.signed_curvature", c.task.signed_curvature, 0, 1, "-", "observe the signed planar curvature");
-  f("task.threshold", c.task.threshold, 0.0, 1e6, "-", "goal distance threshold of eq. (5)");
-  f("task.reward_max", c.task.reward_max, -1e6, 1e6, "-", "r_max of eq. (5)");
-  f("task.reward_clip", c.task.reward_clip, 0.0, 1e6, "-", "rewards are clipped to +/- this");
-  f("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
-  f("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m", "gripper torque is observed as tau / torque_scale");
-}
 
 const char* type_name(const double&) { return "float"; }
 const char* type_name(const int&) { return "integer"; }
@@ -73,6 +39,21 @@ void assign(int& ref, const toml::node& n, const std::string& key, double lo, do
   const auto v = i->get();
   if (v < lo || v > hi) throw ConfigError(key + ": " + std::to_string(v) + " is out of range " + range_text(lo, hi));
   ref = static_cast<int>(v);
+}
+void assign(std::vector<double>& ref, const toml::node& n, const std::string& key, double lo, double hi, int min_size,
+            int max_size) {
+  auto arr = n.as_array();
+  if (!arr) throw ConfigError(key + ": expected an array of numbers, e.g. [1.0, 2.0]");
+  std::vector<double> out;
+  for (const auto& el : *arr) {
+    double v;
+    assign(v, el, key, lo, hi);
+    out.push_back(v);
+  }
+  if (static_cast<int>(out.size()) < min_size || static_cast<int>(out.size()) > max_size)
+    throw ConfigError(key + ": " + std::to_string(out.size()) + " values, allowed " + std::to_string(min_size) +
+                      " to " + std::to_string(max_size));
+  ref = std::move(out);
 }
 void assign(bool& ref, const toml::node& n, const std::string& key, double, double) {
   auto b = n.as_boolean();
@@ -106,6 +87,10 @@ void Settings::add(const char* k, bool& r, double lo, double hi, const char* u, 
 void Settings::add(const char* k, std::string& r, std::vector<std::string> allowed, const char* d) {
   entries_.push_back({{k, "string", "-", 0, 0, d}, &r, std::move(allowed)});
 }
+void Settings::add(const char* k, std::vector<double>& r, double lo, double hi, int min_size, int max_size,
+                   const char* u, const char* d) {
+  entries_.push_back({{k, "array", u, lo, hi, d}, &r, {}, min_size, max_size});
+}
 
 const Settings::Entry& Settings::find(const std::string& key) const {
   for (const auto& e : entries_)
@@ -130,7 +115,10 @@ void Settings::set(const std::string& key, const void* toml_node) {
   }
   std::visit(
       [&](auto* ref) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(*ref)>, std::string>)
+        using T = std::decay_t<decltype(*ref)>;
+        if constexpr (std::is_same_v<T, std::vector<double>>)
+          assign(*ref, node, key, e.info.min, e.info.max, e.min_size, e.max_size);
+        else if constexpr (!std::is_same_v<T, std::string>)
           assign(*ref, node, key, e.info.min, e.info.max);
       },
       e.ref);
@@ -179,6 +167,17 @@ void Settings::apply_override(const std::string& assignment) {
 void Settings::check_ranges() const {
   for (const auto& e : entries_) {
     if (std::holds_alternative<std::string*>(e.ref)) continue;
+    if (auto* arr = std::get_if<std::vector<double>*>(&e.ref)) {
+      const int n = static_cast<int>((*arr)->size());
+      if (n < e.min_size || n > e.max_size)
+        throw ConfigError(e.info.key + ": " + std::to_string(n) + " values, allowed " + std::to_string(e.min_size) +
+                          " to " + std::to_string(e.max_size));
+      for (double v : **arr)
+        if (!std::isfinite(v) || v < e.info.min || v > e.info.max)
+          throw ConfigError(e.info.key + ": " + format_number(v) + " is out of range " +
+                            range_text(e.info.min, e.info.max));
+      continue;
+    }
     const double v = value(e.info.key);
     if (!std::isfinite(v)) throw ConfigError(e.info.key + ": value must be finite");
     if (v < e.info.min || v > e.info.max)
@@ -190,8 +189,11 @@ void Settings::check_ranges() const {
 double Settings::value(const std::string& key) const {
   return std::visit(
       [&](auto* ref) -> double {
-        if constexpr (std::is_same_v<std::decay_t<decltype(*ref)>, std::string>)
+        using T = std::decay_t<decltype(*ref)>;
+        if constexpr (std::is_same_v<T, std::string>)
           throw ConfigError(key + " is a string, not a number");
+        else if constexpr (std::is_same_v<T, std::vector<double>>)
+          throw ConfigError(key + " is an array, not a number");
         else
           return static_cast<double>(*ref);
       },
@@ -202,6 +204,33 @@ std::vector<FieldInfo> Settings::fields() const {
   std::vector<FieldInfo> out;
   for (const auto& e : entries_) out.push_back(e.info);
   return out;
+}
+
+std::string Settings::text(const std::string& key) const {
+  std::ostringstream out;
+  std::visit(
+      [&](auto* ref) {
+        using T = std::decay_t<decltype(*ref)>;
+        auto number = [](double v) {
+          std::string s = format_number(v);
+          if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+          return s;
+        };
+        if constexpr (std::is_same_v<T, std::string>)
+          out << toml::value<std::string>(*ref);
+        else if constexpr (std::is_same_v<T, bool>)
+          out << (*ref ? "true" : "false");
+        else if constexpr (std::is_same_v<T, int>)
+          out << *ref;
+        else if constexpr (std::is_same_v<T, std::vector<double>>) {
+          out << "[";
+          for (size_t i = 0; i < ref->size(); ++i) out << (i ? ", " : "") << number((*ref)[i]);
+          out << "]";
+        } else
+          out << number(*ref);
+      },
+      find(key).ref);
+  return out.str();
 }
 
 std::string Settings::to_toml() const {
@@ -215,34 +244,55 @@ std::string Settings::to_toml() const {
       out << (section.empty() ? "" : "\n") << "[" << sec << "]\n";
       section = sec;
     }
-    out << key.substr(dot + 1) << " = ";
-    std::visit(
-        [&](auto* ref) {
-          using T = std::decay_t<decltype(*ref)>;
-          if constexpr (std::is_same_v<T, std::string>)
-            out << toml::value<std::string>(*ref);
-          else if constexpr (std::is_same_v<T, bool>)
-            out << (*ref ? "true" : "false");
-          else if constexpr (std::is_same_v<T, int>)
-            out << *ref;
-          else {
-            std::string s = format_number(*ref);
-            if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-            out << s;
-          }
-        },
-        e.ref);
-    out << "  # " << e.info.unit << ", " << e.info.doc << "\n";
+    out << key.substr(dot + 1) << " = " << text(key) << "  # " << e.info.unit << ", " << e.info.doc << "\n";
   }
   return out.str();
 }
 
 // [SECTION] Config
 
+// the one table of keys: (key, reference, min, max, unit, doc)
 void bind(Settings& s, Config& c) {
-  for_each_field(c, [&](const char* k, auto& ref, double lo, double hi, const char* unit, const char* doc) {
-    s.add(k, ref, lo, hi, unit, doc);
-  });
+  s.add("wire.length", c.wire.length, 1e-3, 10.0, "m", "distance between the grips when straight");
+  s.add("wire.radius", c.wire.radius, 1e-5, 0.05, "m", "radius of the circular cross-section");
+  s.add("wire.segments_per_metre", c.wire.segments_per_metre, 10.0, 1e5, "1/m", "rigid segments per metre of wire");
+  s.add("material.youngs_modulus", c.material.youngs_modulus, 1e5, 1e13, "Pa", "Young's modulus E");
+  s.add("material.yield_stress", c.material.yield_stress, 1e3, 1e11, "Pa", "yield stress sigma_y");
+  s.add("material.hardening", c.material.hardening, {"table", "linear", "perfect"},
+        "hardening law: the tensile curve below, linear with hardening_modulus, or perfect plasticity");
+  s.add("material.hardening_modulus", c.material.hardening_modulus, 0.0, 1e13, "Pa",
+        "H = d sigma / d plastic strain of linear hardening (at most youngs_modulus)");
+  s.add("material.curve_plastic_strain", c.material.curve_plastic_strain, 0.0, 10.0, 1, 64, "-",
+        "true plastic strain of the tensile curve's points (first 0, increasing)");
+  s.add("material.curve_stress_ratio", c.material.curve_stress_ratio, 1.0, 1e3, 1, 64, "-",
+        "true stress of the tensile curve's points / yield_stress (first 1, increasing, concave)");
+  s.add("material.fibres", c.material.fibres, 4, 400, "-", "strips of fibres across the diameter of the section");
+  s.add("material.density", c.material.density, 1.0, 1e5, "kg/m^3", "density");
+  s.add("material.damping", c.material.damping, 0.0, 1.0, "s", "Kelvin-Voigt retardation time of the bending joints");
+  s.add("grip.stiffness", c.grip.stiffness, 0.0, 1e6, "N m/rad", "rotational stiffness of each grip");
+  s.add("grip.damping", c.grip.damping, 0.0, 1e3, "N m s/rad", "rotational damping of each grip");
+  s.add("gripper.max_force", c.gripper.max_force, 1e-6, 1e4, "N", "motor force limit");
+  s.add("gripper.max_speed", c.gripper.max_speed, 1e-6, 10.0, "m/s", "target speed at |action| = 1");
+  s.add("gripper.mass", c.gripper.mass, 1e-6, 1e3, "kg", "moving mass of the gripper");
+  s.add("gripper.travel_min", c.gripper.travel_min, 0.2, 1.0, "L",
+        "nearest allowed distance between the grips, in wire lengths");
+  s.add("gripper.travel_max", c.gripper.travel_max, 1.0, 2.0, "L",
+        "farthest allowed distance between the grips, in wire lengths");
+  s.add("sim.dt", c.sim.dt, 1e-5, 1.0, "s", "simulation step");
+  s.add("sim.substeps", c.sim.substeps, 1, 1000, "-", "implicit solves per simulation step");
+  s.add("sim.action_repeat", c.sim.action_repeat, 1, 1000, "-", "simulation steps per control step");
+  s.add("sim.gravity", c.sim.gravity, 0.0, 1000.0, "m/s^2", "gravity along -y");
+  s.add("sim.inertia_scale", c.sim.inertia_scale, 1e-3, 1e9, "-", "multiplies the inertia of the wire, not its weight");
+  s.add("sim.max_iterations", c.sim.max_iterations, 1, 10000, "-", "Newton iterations per substep");
+  s.add("sim.tolerance", c.sim.tolerance, 1e-14, 1.0, "N", "force residual of a converged substep");
+  s.add("task.tracked_points", c.task.tracked_points, 3, 10000, "-", "points tracked along the wire");
+  s.add("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m", "curvature is observed as kappa * curvature_scale");
+  s.add("task.signed_curvature", c.task.signed_curvature, 0, 1, "-", "observe the signed planar curvature");
+  s.add("task.threshold", c.task.threshold, 0.0, 1e6, "-", "goal distance threshold of eq. (5)");
+  s.add("task.reward_max", c.task.reward_max, -1e6, 1e6, "-", "r_max of eq. (5)");
+  s.add("task.reward_clip", c.task.reward_clip, 0.0, 1e6, "-", "rewards are clipped to +/- this");
+  s.add("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
+  s.add("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m", "gripper torque is observed as tau / torque_scale");
 }
 
 const std::vector<FieldInfo>& config_fields() {
@@ -284,13 +334,13 @@ void validate(const Config& c) {
   if (c.wire.radius * 4 > c.wire.length)
     throw ConfigError("wire.radius: " + format_number(c.wire.radius) + " m is too thick for a wire of " +
                       format_number(c.wire.length) + " m (at most length / 4)");
-  if (c.gripper.travel_min >= c.gripper.travel_max)
-    throw ConfigError("gripper.travel_min: " + format_number(c.gripper.travel_min) +
-                      " must be below gripper.travel_max = " + format_number(c.gripper.travel_max));
-  if (c.gripper.travel_max < c.wire.length || c.gripper.travel_min > c.wire.length)
-    throw ConfigError("gripper.travel_min/travel_max: [" + format_number(c.gripper.travel_min) + ", " +
-                      format_number(c.gripper.travel_max) +
-                      "] must contain wire.length = " + format_number(c.wire.length));
+  if (c.material.hardening_modulus > c.material.youngs_modulus)
+    throw ConfigError("material.hardening_modulus: " + format_number(c.material.hardening_modulus) +
+                      " Pa is above material.youngs_modulus = " + format_number(c.material.youngs_modulus) + " Pa");
+  if (c.material.fibres % 2 != 0)
+    throw ConfigError("material.fibres: " + std::to_string(c.material.fibres) +
+                      " must be even (the strips are symmetric about the neutral axis)");
+  FibreLaw::from_material(c.material);  // throws for a curve no fibre law can represent
 }
 
 std::string to_toml(const Config& cfg) {
@@ -305,6 +355,12 @@ double get_value(const Config& cfg, const std::string& key) {
   return s.value(key);
 }
 
+std::string get_text(const Config& cfg, const std::string& key) {
+  Settings s;
+  bind(s, const_cast<Config&>(cfg));
+  return s.text(key);
+}
+
 std::vector<std::string> differing_keys(const Config& a, const Config& b, const std::vector<std::string>& prefixes) {
   Settings sa, sb;
   bind(sa, const_cast<Config&>(a));
@@ -314,8 +370,8 @@ std::vector<std::string> differing_keys(const Config& a, const Config& b, const 
     bool match = prefixes.empty();
     for (const auto& p : prefixes) match = match || f.key.rfind(p, 0) == 0;
     if (!match) continue;
-    const double va = sa.value(f.key), vb = sb.value(f.key);
-    if (va != vb) out.push_back(f.key + " (" + format_number(va) + " vs " + format_number(vb) + ")");
+    const std::string va = sa.text(f.key), vb = sb.text(f.key);
+    if (va != vb) out.push_back(f.key + " (" + va + " vs " + vb + ")");
   }
   return out;
 }

@@ -19,12 +19,20 @@ struct WireDef {
 };
 
 /// Elastoplastic material of the wire (annealed aluminium by default).
+/// The hardening law is a tensile curve by default (see docs/physics.md for its calibration).
 struct MaterialDef {
   double youngs_modulus = 69e9;    ///< Pa
-  double yield_stress = 35e6;      ///< Pa, annealed 1100-O aluminium
-  double hardening_modulus = 0.0;  ///< Pa, linear plastic hardening H (0: perfect plasticity)
-  double density = 2700.0;         ///< kg/m^3
-  double damping = 1e-5;           ///< s, Kelvin-Voigt retardation time of the bending joints
+  double yield_stress = 35e6;      ///< Pa, initial yield stress sigma_y (0.2 % proof stress of 1100-O)
+  std::string hardening = "table";  ///< "table" (curve below), "linear" (hardening_modulus) or "perfect"
+  double hardening_modulus = 0.0;  ///< Pa, H = d sigma / d plastic strain of "linear" hardening
+  /// -, true plastic strain of the tensile curve's points (first 0, increasing)
+  std::vector<double> curve_plastic_strain = {0.0, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3};
+  /// -, true stress of those points as a multiple of yield_stress (first 1, increasing, concave);
+  /// sigma = 160 MPa (0.00229 + eps_p)^0.25, a Swift curve through 35 MPa with a tensile strength of 88 MPa
+  std::vector<double> curve_stress_ratio = {1.0, 1.1696, 1.3367, 1.5226, 1.7651, 2.1855, 2.5864, 3.0657, 3.3888};
+  int fibres = 40;           ///< strips of fibres across the diameter of the section
+  double density = 2700.0;   ///< kg/m^3
+  double damping = 1e-5;     ///< s, Kelvin-Voigt retardation time of the bending joints
 };
 
 /// Rotational compliance of the two hinge grips.
@@ -38,8 +46,8 @@ struct GripperDef {
   double max_force = 2.5;      ///< N, motor force limit (paper: 2.5)
   double max_speed = 0.02;     ///< m/s, target speed at |action| = 1
   double mass = 0.1;           ///< kg, moving mass of the gripper
-  double travel_min = 0.05;    ///< m, nearest allowed distance between the grips
-  double travel_max = 0.1005;  ///< m, farthest allowed distance between the grips
+  double travel_min = 0.5;     ///< wire lengths, nearest allowed distance between the grips
+  double travel_max = 1.005;   ///< wire lengths, farthest allowed distance between the grips
 };
 
 /// Time integration.
@@ -83,7 +91,7 @@ struct ConfigError : std::runtime_error {
 /// Description of one configuration key.
 struct FieldInfo {
   std::string key;   ///< "section.name"
-  std::string type;  ///< "float", "integer" or "boolean"
+  std::string type;  ///< "float", "integer", "boolean", "string" or "array"
   std::string unit;  ///< SI unit or "-"
   double min = 0, max = 0;
   std::string doc;
@@ -98,6 +106,9 @@ public:
   void add(const char* key, bool& ref, double min, double max, const char* unit, const char* doc);
   /// A string key; `allowed` lists the accepted values (empty: any).
   void add(const char* key, std::string& ref, std::vector<std::string> allowed, const char* doc);
+  /// An array of numbers, each in [min, max], with `min_size` .. `max_size` elements.
+  void add(const char* key, std::vector<double>& ref, double min, double max, int min_size, int max_size,
+           const char* unit, const char* doc);
   /// Applies a TOML document; throws ConfigError naming the key (or file and line).
   void apply_toml(const std::string& toml_text, const std::string& source);
   void load_file(const std::string& path);
@@ -105,7 +116,9 @@ public:
   void apply_override(const std::string& assignment);
   /// Checks every value against its range.
   void check_ranges() const;
-  /// Value of a key as a double (booleans 0/1; strings are not numbers: ConfigError);
+  /// The value of a key as TOML text (what to_toml() writes after "key = ").
+  std::string text(const std::string& key) const;
+  /// Value of a key as a double (booleans 0/1; strings and arrays are not numbers: ConfigError);
   /// throws ConfigError for an unknown key.
   double value(const std::string& key) const;
   std::vector<FieldInfo> fields() const;
@@ -115,8 +128,9 @@ public:
 private:
   struct Entry {
     FieldInfo info;
-    std::variant<double*, int*, bool*, std::string*> ref;
+    std::variant<double*, int*, bool*, std::string*, std::vector<double>*> ref;
     std::vector<std::string> allowed;
+    int min_size = 0, max_size = 0;
   };
   template <class T>
   void add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc);
@@ -146,6 +160,8 @@ void validate(const Config& cfg);
 std::string to_toml(const Config& cfg);
 /// Value of one key as a double (booleans 0/1). Throws ConfigError for an unknown key.
 double get_value(const Config& cfg, const std::string& key);
+/// Value of one key as TOML text (numbers, booleans, quoted strings, arrays).
+std::string get_text(const Config& cfg, const std::string& key);
 /// Keys whose values differ between a and b (restricted to keys starting with one of `prefixes`).
 std::vector<std::string> differing_keys(const Config& a, const Config& b, const std::vector<std::string>& prefixes);
 

@@ -97,30 +97,40 @@ void WireEnv::restore(const Snapshot& s) {
 std::vector<double> WireEnv::save_state() const {
   std::vector<double> v(state_.x.data(), state_.x.data() + state_.x.size());
   v.insert(v.end(), state_.v.data(), state_.v.data() + state_.v.size());
-  for (const auto& p : state_.plastic) v.insert(v.end(), {p.rest, p.alpha});
+  v.insert(v.end(), state_.eps_p.begin(), state_.eps_p.end());
+  for (const auto& p : state_.plastic) v.insert(v.end(), {p.peak_strain, p.peak_moment});
   v.insert(v.end(), {state_.time, static_cast<double>(state_.substeps), static_cast<double>(state_.at_limit),
-                     state_.motor_force, state_.blown_up ? 1.0 : 0.0, static_cast<double>(steps_), return_, distance_});
+                     state_.motor_force, state_.blown_up ? 1.0 : 0.0, static_cast<double>(state_.blowup),
+                     static_cast<double>(steps_), return_, distance_});
   v.insert(v.end(), obs_.data(), obs_.data() + obs_.size());
   return v;
 }
 
 void WireEnv::load_state(const std::vector<double>& v) {
-  const size_t N = state_.x.size(), J = state_.plastic.size();
-  if (v.size() != 2 * N + 2 * J + 8 + static_cast<size_t>(obs_.size()))
+  const size_t N = state_.x.size(), J = state_.plastic.size(), P = state_.eps_p.size();
+  const size_t expected = 2 * N + P + 2 * J + 9 + static_cast<size_t>(obs_.size());
+  if (v.size() != expected)
     throw std::invalid_argument("wire state has " + std::to_string(v.size()) + " values, expected " +
-                                std::to_string(2 * N + 2 * J + 8 + obs_.size()));
+                                std::to_string(expected));
+  for (double x : v)
+    if (!std::isfinite(x)) throw std::invalid_argument("wire state holds a non-finite value");
   size_t k = 0;
   for (size_t i = 0; i < N; ++i) state_.x[i] = v[k++];
   for (size_t i = 0; i < N; ++i) state_.v[i] = v[k++];
+  for (size_t i = 0; i < P; ++i) state_.eps_p[i] = v[k++];
   for (auto& p : state_.plastic) {
-    p.rest = v[k++];
-    p.alpha = v[k++];
+    p.peak_strain = v[k++];
+    p.peak_moment = v[k++];
   }
+  solver_.refresh_caches(state_);
   state_.time = v[k++];
   state_.substeps = static_cast<int64_t>(v[k++]);
   state_.at_limit = static_cast<int>(v[k++]);
   state_.motor_force = v[k++];
   state_.blown_up = v[k++] != 0;
+  const double why = v[k++];
+  if (why < 0 || why > static_cast<double>(BlowUp::Crossing)) throw std::invalid_argument("wire state: bad blow-up code");
+  state_.blowup = static_cast<BlowUp>(static_cast<int>(why));
   steps_ = static_cast<int>(v[k++]);
   return_ = v[k++];
   distance_ = v[k++];
@@ -134,7 +144,6 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   const double a = std::clamp(action[0], -1.0, 1.0);
   const Config& c = config();
   StepResult r;
-  const WireState before = state_;
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   for (int k = 0; k < c.sim.action_repeat && !state_.blown_up; ++k) {
@@ -145,9 +154,7 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   timing_.solver_s += std::chrono::duration<double>(t1 - t0).count();
   ++steps_;
   if (state_.blown_up) {
-    // keep the last valid state; the episode ends as truncated with the flag set
-    state_ = before;
-    state_.blown_up = true;
+    // the state is the last valid substep's; the episode ends as truncated with the flag set
     r.info.blowup = true;
     r.truncated = true;
     r.reward = -c.task.reward_clip;

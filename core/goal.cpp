@@ -48,7 +48,7 @@ double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
   return std::clamp((target - x) / (cfg.gripper.max_speed * tc), -1.0, 1.0);
 }
 
-Goal make_sine_goal(const Config& cfg, const SineSpec& s) {
+Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state) {
   WireEnv env(cfg, {});
   Goal g;
   g.sine = s;
@@ -59,8 +59,11 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s) {
     a[0] = sine_action(cfg, s, k, env.state().x[2 * n]);
     g.actions.push_back(a[0]);
     const StepResult r = env.step(a);
-    if (r.info.blowup) throw std::runtime_error("the simulation blew up while making the goal");
+    if (r.info.blowup)
+      throw std::runtime_error(std::string("the simulation blew up while making the goal: ") +
+                               blowup_name(env.state().blowup));
   }
+  if (final_state) *final_state = env.state();
   g.curvature = observed_curvature(env.model(), env.state());
   g.points = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
   g.wire = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(env.state().x.data(), n + 1, 2);
@@ -113,7 +116,9 @@ void save_goal(const Goal& g, const std::string& path) {
   j["sine"] = {{"amplitude", g.sine.amplitude}, {"period", g.sine.period}, {"duration", g.sine.duration}};
   j["actions"] = g.actions;
   json cfg = json::object();
-  for (const auto& f : config_fields()) cfg[f.key] = get_value(g.config, f.key);
+  for (const auto& f : config_fields())
+    cfg[f.key] = (f.type == "string" || f.type == "array") ? json::parse(get_text(g.config, f.key))
+                                                          : json(get_value(g.config, f.key));
   j["config"] = cfg;
   write_file_atomic(path, j.dump(1) + "\n");
 }
@@ -151,13 +156,18 @@ Goal load_goal(const std::string& path, const Config& current) {
       throw InputError(path + ": missing \"config\" (the configuration the goal was made with)");
     Config made;
     for (const auto& [key, value] : j["config"].items()) {
-      if (!value.is_number() && !value.is_boolean()) throw InputError(path + ": config." + key + " is not a number");
       std::ostringstream os;
       os.precision(17);
       const auto& fields = config_fields();
       const auto it = std::find_if(fields.begin(), fields.end(), [&](const FieldInfo& f) { return f.key == key; });
       if (it == fields.end()) throw InputError(path + ": unknown configuration key '" + key + "'");
-      if (it->type == "boolean")
+      const bool ok = it->type == "string" ? value.is_string()
+                      : it->type == "array" ? value.is_array()
+                                            : (value.is_number() || value.is_boolean());
+      if (!ok) throw InputError(path + ": config." + key + " is not " + (it->type == "array" ? "an array" : it->type == "string" ? "a string" : "a number"));
+      if (it->type == "string" || it->type == "array")
+        os << value.dump();  // a JSON string or array of numbers is also a TOML value
+      else if (it->type == "boolean")
         os << (value.get<double>() != 0 ? "true" : "false");
       else if (it->type == "integer")
         os << static_cast<long long>(value.get<double>());

@@ -14,6 +14,12 @@
 namespace ductile {
 
 /// Parameters of the sinusoidal grip trajectory.
+/// The default goal's trajectory as text (the task's goal when none is given).
+inline constexpr const char* kDefaultSine = "0.02,8,3";
+
+struct WireState;
+
+/// Parameters of the sinusoidal grip trajectory (the defaults are the default goal's).
 struct SineSpec {
   double amplitude = 0.02;  ///< m, A
   double period = 8.0;      ///< s, P
@@ -36,9 +42,10 @@ SineSpec parse_sine(const std::string& text);
 int sine_steps(const Config& cfg, const SineSpec& s);
 /// Action at control step `k` given the grip's current position (m); 0 after the duration.
 double sine_action(const Config& cfg, const SineSpec& s, int k, double gripper_position);
-/// Simulates the trajectory from the straight wire and returns the resulting goal.
-/// Throws std::runtime_error if the simulation blows up.
-Goal make_sine_goal(const Config& cfg, const SineSpec& s);
+/// Simulates the trajectory from the straight wire and returns the resulting goal; `final_state`,
+/// if given, receives the wire's state at the end. Throws std::runtime_error if the simulation
+/// blows up.
+Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state = nullptr);
 
 /// Writes a goal file atomically.
 void save_goal(const Goal& g, const std::string& path);

@@ -1,24 +1,29 @@
-// ductile — the wire's material law, in one place.
+// ductile — the wire's material law, in one place: fibre, section, joint.
 //
-// The wire is a chain of rigid segments of length l. Each joint between two segments is a lumped
-// elastoplastic hinge standing for one segment length of wire (half a segment at a grip):
+// Three layers, each testable alone (the OpenSees split of material, section and element):
 //
-//   bending stiffness   k   = E I / l_j            I   = pi r^4 / 4      (N m / rad)
-//   yield moment        M_y = sigma_y * Z_p        Z_p = 4 r^3 / 3       (N m, full plastic moment)
-//   hardening           k_h = H I / l_j            (N m / rad of plastic rotation)
-//   damping             c   = t_d * k              (N m s / rad, Kelvin-Voigt)
+//   FibreLaw    uniaxial stress-strain law of one fibre: a parallel overlay of elastic-perfectly-
+//               plastic layers (Besseling's model). K layers of stiffness E_k and yield strain e_k
+//               give a piecewise linear tensile curve with K corners, kinematic hardening with the
+//               Bauschinger effect and Masing's rule on reversal, and it stays variational: the
+//               incremental potential of a layer is convex in the strain.
+//   SectionLaw  the round cross-section as F strips across the diameter with the exact areas and
+//               second moments of a circle; a fibre at height y has the strain -y kappa. The
+//               section's incremental potential psi(kappa) (J/m) is the area-weighted sum over
+//               fibres and layers; its derivative is the bending moment M and its second
+//               derivative the consistent tangent.
+//   joints      a joint between two segments stands for l_j of wire (l inside, l/2 at a grip):
+//               psi_j(theta) = l_j psi(theta / l_j). A grip joint is that law in series with the
+//               grip's rotational spring k_g, condensed by a 1-D minimisation over the wire's share
+//               of the angle.
 //
-// with l_j = l for an inner joint and l / 2 at a grip. The state of a joint is its rest angle
-// theta_bar (plastic rotation) and its accumulated plastic rotation alpha. The moment is
-// M = k (theta - theta_bar); while |M| < M_y + k_h alpha the joint is elastic, beyond it the rest
-// angle drifts (associative flow, linear isotropic hardening) so that |M| = M_y + k_h alpha.
-//
-// The implicit solver needs the law as an incremental potential psi(theta) given the state at the
-// start of the step (variational constitutive update): psi' is the returned moment and psi'' the
-// consistent tangent k k_h / (k + k_h) while flowing.
+// Plastic state is per fibre and layer (the layers' plastic strains). Newton iterations only ever
+// evaluate trial states from the committed state at the start of a substep; commit_section() is
+// called once per accepted substep (trial state vs committed state).
 #pragma once
 
 #include <cmath>
+#include <vector>
 
 #include "core/config.hpp"
 
@@ -26,90 +31,99 @@ namespace ductile {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// Cross-section of a solid round wire.
+/// Closed-form properties of a solid round cross-section.
 struct Section {
   double area = 0;             ///< m^2, pi r^2
   double second_moment = 0;    ///< m^4, I = pi r^4 / 4
-  double plastic_modulus = 0;  ///< m^3, Z_p = 4 r^3 / 3
+  double plastic_modulus = 0;  ///< m^3, Z_p = 4 r^3 / 3 (M_p = sigma_y Z_p)
+  double elastic_modulus = 0;  ///< m^3, Z_e = pi r^3 / 4 (M_e = sigma_y Z_e)
 };
 
-inline Section round_section(double r) { return {kPi * r * r, kPi * r * r * r * r / 4.0, 4.0 * r * r * r / 3.0}; }
+inline Section round_section(double r) {
+  return {kPi * r * r, kPi * r * r * r * r / 4.0, 4.0 * r * r * r / 3.0, kPi * r * r * r / 4.0};
+}
 
-/// Constants of one elastoplastic joint.
+// [SECTION] fibre
+
+/// Uniaxial elastoplastic law of one fibre: layers in parallel, each elastic-perfectly-plastic.
+struct FibreLaw {
+  std::vector<double> stiffness;     ///< Pa, E_k of each layer; they add up to Young's modulus
+  std::vector<double> yield_strain;  ///< -, e_k: layer k yields at |strain - its plastic strain| > e_k (inf: never)
+
+  int layers() const { return static_cast<int>(stiffness.size()); }
+  double youngs_modulus() const;
+  /// The layers for a material definition (perfect, linear or a tensile table).
+  /// Throws ConfigError naming the key for a curve that no overlay can represent.
+  static FibreLaw from_material(const MaterialDef& m);
+  /// The layers of a piecewise linear tensile curve through (0, 0) and the corners
+  /// (strain_i, stress_i): slopes must decrease and stay >= 0.
+  static FibreLaw from_corners(double E, const std::vector<double>& strain, const std::vector<double>& stress);
+};
+
+/// Stress of a fibre at total strain `eps` from committed layer plastic strains `ep` (K values);
+/// `tangent`, if given, receives d sigma / d eps.
+double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent = nullptr);
+/// Incremental potential of a fibre (J/m^3) at strain `eps` from committed plastic strains `ep`.
+double fibre_energy(const FibreLaw& law, const double* ep, double eps);
+/// Commits the layers' plastic strains at the converged strain `eps`.
+void fibre_commit(const FibreLaw& law, double* ep, double eps);
+/// Back stress: the stress at the centre of the fibre's current elastic range (Pa).
+double fibre_back_stress(const FibreLaw& law, const double* ep);
+
+// [SECTION] section
+
+/// Linear response of a section inside its current elastic range, derived from its plastic state.
+struct SectionCache {
+  double lo = -1, hi = 1;  ///< 1/m, curvatures between which no layer of any fibre yields
+  double b = 0, c = 0;     ///< psi = EI kappa^2 / 2 + b kappa + c inside [lo, hi] (N m, J/m)
+};
+
+/// Response of a section or joint at a trial curvature or angle.
+struct SectionResponse {
+  double energy = 0;   ///< J/m for a section, J for a joint
+  double moment = 0;   ///< N m
+  double tangent = 0;  ///< N m^2 for a section, N m/rad for a joint
+};
+
+/// The round cross-section as strips of fibres, with one fibre law.
+struct SectionLaw {
+  FibreLaw fibre;
+  std::vector<double> y;     ///< m, height of each fibre (its strip's radius of gyration about the axis)
+  std::vector<double> area;  ///< m^2, exact area of each strip
+  double radius = 0;         ///< m
+  double EI = 0;             ///< N m^2, elastic bending stiffness (exact: sum of area y^2 E)
+
+  int fibres() const { return static_cast<int>(y.size()); }
+  int layers() const { return fibre.layers(); }
+  /// Plastic strains per section: fibres * layers, fibre-major.
+  int state_size() const { return fibres() * layers(); }
+  /// F strips between heights -r (0.75 cos(pi i / F) + 0.25 (1 - 2 i / F)), i = 0 .. F: finer
+  /// towards the surface, where yield starts, without coarsening the centre too much.
+  static SectionLaw build(const MaterialDef& m, double radius, int fibres);
+
+  /// The cache of a section's plastic state `ep` (state_size() values).
+  SectionCache cache(const double* ep) const;
+  /// psi, M and dM/dkappa at curvature kappa from the committed state.
+  SectionResponse evaluate(const double* ep, const SectionCache& cache, double kappa) const;
+  /// Commits the plastic strains at the converged curvature kappa and returns the new cache.
+  SectionCache commit(double* ep, double kappa) const;
+  /// Curvature at which the moment would be zero if unloaded elastically (the permanent bend).
+  double rest_curvature(const SectionCache& c) const { return -c.b / EI; }
+};
+
+// [SECTION] joints
+
+/// Constants of one joint of the chain.
 struct JointLaw {
-  double k = 0;    ///< N m/rad, elastic stiffness
-  double m_y = 0;  ///< N m, initial yield moment
-  double k_h = 0;  ///< N m/rad, isotropic hardening per radian of plastic rotation
-  double c = 0;    ///< N m s/rad, viscous damping
+  double length = 0;     ///< m, l_j: wire the joint stands for
+  double grip = -1;      ///< N m/rad, series grip spring; < 0: none (inner joint); inf: clamped
+  double damping = 0;    ///< N m s/rad, Kelvin-Voigt damping on the joint angle
+  double stiffness = 0;  ///< N m/rad, elastic stiffness (EI / l_j, in series with the grip spring)
 };
 
-/// Plastic state of one joint.
-struct JointPlastic {
-  double rest = 0;   ///< rad, rest angle theta_bar (the permanent bend)
-  double alpha = 0;  ///< rad, accumulated plastic rotation (drives hardening)
-};
-
-/// Incremental response of a joint at trial angle theta.
-struct JointResponse {
-  double energy = 0;   ///< J, incremental potential psi(theta)
-  double moment = 0;   ///< N m, psi'(theta)
-  double tangent = 0;  ///< N m/rad, psi''(theta)
-  double dgamma = 0;   ///< rad, plastic increment (>= 0) the step would take
-};
-
-/// Inner joint of a wire, per unit of segment length `l_joint` (l, or l/2 at a grip).
-inline JointLaw wire_joint(const Config& c, double l_joint) {
-  const Section s = round_section(c.wire.radius);
-  JointLaw j;
-  j.k = c.material.youngs_modulus * s.second_moment / l_joint;
-  j.m_y = c.material.yield_stress * s.plastic_modulus;
-  j.k_h = c.material.hardening_modulus * s.second_moment / l_joint;
-  j.c = c.material.damping * j.k;
-  return j;
-}
-
-/// A grip: the elastic grip spring in series with the half segment of wire it holds.
-/// The series pair is again an elastoplastic joint, with stiffness k_g k_w / (k_g + k_w).
-inline JointLaw grip_joint(const Config& c, double segment_length, double grip_stiffness) {
-  JointLaw j = wire_joint(c, segment_length / 2.0);
-  const double kw = j.k;
-  j.k = std::isinf(grip_stiffness) ? kw : grip_stiffness * kw / (grip_stiffness + kw);
-  j.c = c.grip.damping + c.material.damping * j.k;
-  return j;
-}
-
-/// Evaluates the incremental elastoplastic potential (return mapping) at angle theta.
-inline JointResponse evaluate_joint(const JointLaw& law, const JointPlastic& st, double theta) {
-  JointResponse r;
-  if (law.k <= 0) return r;
-  const double d = theta - st.rest;
-  const double limit = law.m_y + law.k_h * st.alpha;
-  const double trial = law.k * std::abs(d);
-  if (trial <= limit) {
-    r.energy = 0.5 * law.k * d * d;
-    r.moment = law.k * d;
-    r.tangent = law.k;
-    return r;
-  }
-  // plastic flow: minimise over dgamma >= 0 of
-  //   k/2 (|d| - dgamma)^2 + m_y dgamma + k_h/2 ((alpha + dgamma)^2 - alpha^2)
-  const double dg = (trial - limit) / (law.k + law.k_h);
-  const double e = std::abs(d) - dg;
-  const double sgn = d > 0 ? 1.0 : -1.0;
-  r.dgamma = dg;
-  r.energy = 0.5 * law.k * e * e + law.m_y * dg + 0.5 * law.k_h * (2.0 * st.alpha * dg + dg * dg);
-  r.moment = sgn * law.k * e;
-  r.tangent = law.k * law.k_h / (law.k + law.k_h);
-  return r;
-}
-
-/// Commits the plastic increment of a converged step.
-inline void commit_joint(const JointLaw& law, JointPlastic& st, double theta) {
-  const JointResponse r = evaluate_joint(law, st, theta);
-  if (r.dgamma > 0) {
-    st.rest += (theta > st.rest ? 1.0 : -1.0) * r.dgamma;
-    st.alpha += r.dgamma;
-  }
-}
+/// Incremental potential of a joint at angle theta; `wire_angle`, if given, receives the share of
+/// the angle taken by the wire (theta itself for an inner joint).
+SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const double* ep, const SectionCache& cache,
+                               double theta, double* wire_angle = nullptr);
 
 }  // namespace ductile

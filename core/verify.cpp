@@ -1,14 +1,20 @@
 #include "core/verify.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "core/curvature.hpp"
+#include "core/env.hpp"
+#include "core/goal.hpp"
 #include "core/material.hpp"
 #include "core/wire.hpp"
 
 namespace ductile {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPiT = 3.14159265358979323846;  // the theory's own pi
 
 Check finish(Check c) {
   c.relative_error = std::abs(c.model - c.theory) / std::abs(c.theory);
@@ -16,8 +22,24 @@ Check finish(Check c) {
   return c;
 }
 
-double bending_stiffness(const Config& cfg) {
-  return cfg.material.youngs_modulus * round_section(cfg.wire.radius).second_moment;
+// [SECTION] theory: closed forms of a solid round section, written apart from the model
+
+double theory_EI(const Config& cfg) {
+  const double r = cfg.wire.radius;
+  return cfg.material.youngs_modulus * kPiT * r * r * r * r / 4.0;
+}
+double theory_Me(const Config& cfg) {
+  const double r = cfg.wire.radius;
+  return cfg.material.yield_stress * kPiT * r * r * r / 4.0;
+}
+double theory_kappa_e(const Config& cfg) {
+  return cfg.material.yield_stress / (cfg.material.youngs_modulus * cfg.wire.radius);
+}
+
+// linear hardening, sigma = E_t eps + (E - E_t) clamp(eps, +/- eps_y): M = E_t I kappa + (1 - E_t / E) M_epp
+double linear_hardening_moment(double E, double Et, double sy, double r, double kappa) {
+  const double I = kPiT * r * r * r * r / 4.0;
+  return Et * I * kappa + (1.0 - Et / E) * epp_circle_moment(E, sy, r, kappa);
 }
 
 // static equilibrium under the current load: long substeps make inertia negligible
@@ -29,7 +51,7 @@ bool settle(WireSolver& solver, WireState& s, double command, int substeps = 4) 
   return true;
 }
 
-WireScene cantilever(const Config&) {
+WireScene cantilever() {
   WireScene sc;
   sc.end_mode = EndMode::Free;
   sc.grip_a_stiffness = std::numeric_limits<double>::infinity();  // clamped
@@ -37,13 +59,52 @@ WireScene cantilever(const Config&) {
   return sc;
 }
 
+// a perfectly plastic copy of the material, for the checks whose theory has no hardening
+MaterialDef perfect(const MaterialDef& m) {
+  MaterialDef p = m;
+  p.hardening = "perfect";
+  return p;
+}
+
+// peak axial force while the grip is pushed in kinematically
+double peak_push_force(const Config& cfg, bool gravity, double P_cr) {
+  WireScene sc;
+  sc.end_mode = EndMode::Kinematic;
+  sc.gravity = gravity;
+  WireSolver solver(WireModel::build(cfg, sc));
+  WireState s = solver.initial_state();
+  const double L = cfg.wire.length;
+  const double EA = cfg.material.youngs_modulus * kPiT * cfg.wire.radius * cfg.wire.radius;
+  // compress the straight wire to 1.5 x P_cr and then buckle it by 2e-4 L of travel
+  const double push = 1.5 * P_cr * L / EA + 2e-4 * L;
+  const int steps = 600;
+  double peak = 0;
+  for (int k = 1; k <= steps; ++k) {
+    solver.substep(s, cfg.sim.dt / cfg.sim.substeps, L - push * k / steps);
+    if (s.blown_up) return kNaN;
+    peak = std::max(peak, solver.grip_load(s).force.x());
+  }
+  return peak;
+}
+
 }  // namespace
 
+double epp_circle_moment(double E, double sy, double r, double kappa) {
+  const double ke = sy / (E * r);
+  const double a = std::abs(kappa);
+  const double sign = kappa < 0 ? -1.0 : 1.0;
+  if (a <= ke) return E * kPiT * r * r * r * r / 4.0 * kappa;
+  const double x = ke / a, Mp = 4.0 * sy * r * r * r / 3.0;
+  const double s = std::sqrt(1 - x * x);
+  return sign * Mp * (std::pow(1 - x * x, 1.5) + 3.0 / (8.0 * x) * (x * (2 * x * x - 1) * s + std::asin(x)));
+}
+
 double buckling_load(double EI, double L, double k) {
-  if (k <= 0) return kPi * kPi * EI / (L * L);
+  if (k <= 0) return kPiT * kPiT * EI / (L * L);
+  if (std::isinf(k)) return 4 * kPiT * kPiT * EI / (L * L);
   const double beta = k * L / EI;
   // f(u) = tan(u/2) + u / beta has one root in (pi, 2 pi)
-  double lo = kPi + 1e-12, hi = 2 * kPi - 1e-12;
+  double lo = kPiT + 1e-12, hi = 2 * kPiT - 1e-12;
   auto f = [&](double u) { return std::sin(u / 2) / std::cos(u / 2) + u / beta; };
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
@@ -53,84 +114,173 @@ double buckling_load(double EI, double L, double k) {
   return u * u * EI / (L * L);
 }
 
+// [SECTION] checks
+
 Check check_cantilever_elastic(const Config& cfg) {
   Check c{"elastic cantilever tip deflection", "m"};
-  c.tolerance = 0.10;
-  const double L = cfg.wire.length, EI = bending_stiffness(cfg);
-  const double my = cfg.material.yield_stress * round_section(cfg.wire.radius).plastic_modulus;
-  const double P = 0.02 * my / L;  // 2 % of the load that yields the root
-  WireScene sc = cantilever(cfg);
+  c.tolerance = 0.02;
+  const double L = cfg.wire.length, EI = theory_EI(cfg);
+  const double P = 0.02 * theory_Me(cfg) / L;  // 2 % of the load that first yields the root
+  WireScene sc = cantilever();
   sc.tip_load = {0.0, -P};
   WireSolver solver(WireModel::build(cfg, sc));
   WireState s = solver.initial_state();
   settle(solver, s, 0.0);
   const int n = solver.model().n;
-  c.model = s.blown_up ? std::numeric_limits<double>::quiet_NaN() : -s.x[2 * n + 1];
+  c.model = s.blown_up ? kNaN : -s.x[2 * n + 1];
   c.theory = P * L * L * L / (3 * EI);
-  c.detail = "clamped-free, tip load P = " + std::to_string(P) + " N, no gravity; theory P L^3 / (3 E I)";
+  c.detail = "clamped-free, tip load " + format_number(P) + " N, no gravity; theory P L^3 / (3 E I)";
+  return finish(c);
+}
+
+Check check_section_bending(const Config& cfg) {
+  Check c{"moment of a section bent to 1..30 kappa_e", "N m"};
+  c.tolerance = 0.005;
+  const MaterialDef m = perfect(cfg.material);
+  const SectionLaw sec = SectionLaw::build(m, cfg.wire.radius, cfg.material.fibres);
+  std::vector<double> ep(sec.state_size(), 0.0);
+  SectionCache cache = sec.cache(ep.data());
+  const double ke = theory_kappa_e(cfg);
+  double worst = -1;
+  for (int i = 1; i <= 600; ++i) {
+    const double kappa = 30.0 * ke * i / 600;
+    const double M = sec.evaluate(ep.data(), cache, kappa).moment;
+    cache = sec.commit(ep.data(), kappa);
+    if (kappa < ke) continue;
+    const double T = epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, kappa);
+    const double err = std::abs(M - T) / std::abs(T);
+    if (err > worst) {
+      worst = err;
+      c.model = M;
+      c.theory = T;
+      c.detail = "monotone loading in 600 increments, perfect plasticity; worst at kappa = " +
+                 format_number(kappa / ke) + " kappa_e; theory: closed form of an elastic-perfectly-plastic circle";
+    }
+  }
+  return finish(c);
+}
+
+Check check_springback(const Config& cfg) {
+  Check c{"springback: residual curvature from 5 kappa_e", "1/m"};
+  c.tolerance = 0.01;
+  const MaterialDef m = perfect(cfg.material);
+  const SectionLaw sec = SectionLaw::build(m, cfg.wire.radius, cfg.material.fibres);
+  std::vector<double> ep(sec.state_size(), 0.0);
+  SectionCache cache = sec.cache(ep.data());
+  const double ke = theory_kappa_e(cfg), k1 = 5 * ke;
+  for (int i = 1; i <= 100; ++i) cache = sec.commit(ep.data(), k1 * i / 100);
+  // unload: the curvature at which the model's moment is zero, by bisection
+  double lo = -k1, hi = k1;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (sec.evaluate(ep.data(), cache, mid).moment > 0 ? hi : lo) = mid;
+  }
+  c.model = 0.5 * (lo + hi);
+  c.theory = k1 - epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, k1) / theory_EI(cfg);
+  c.detail = "perfect plasticity, loaded to 5 kappa_e and unloaded to M = 0; theory kappa - M(kappa) / (E I)";
+  return finish(c);
+}
+
+Check check_reverse_yield(const Config& cfg) {
+  Check c{"reverse yield: moment change from 5 kappa_e", "N m"};
+  c.tolerance = 0.02;
+  const SectionLaw sec = SectionLaw::build(cfg.material, cfg.wire.radius, cfg.material.fibres);
+  std::vector<double> ep(sec.state_size(), 0.0);
+  SectionCache cache = sec.cache(ep.data());
+  const double ke = theory_kappa_e(cfg), k1 = 5 * ke;
+  for (int i = 1; i <= 100; ++i) cache = sec.commit(ep.data(), k1 * i / 100);
+  const double M1 = sec.evaluate(ep.data(), cache, k1).moment;
+  // the first curvature on the way back at which the tangent drops below the elastic one
+  const double EI0 = theory_EI(cfg);
+  double lo = k1 - 10 * ke, hi = k1;  // tangent reduced at lo, elastic at hi
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (sec.evaluate(ep.data(), cache, mid).tangent < EI0 * (1 - 1e-6) ? lo : hi) = mid;
+  }
+  c.model = M1 - sec.evaluate(ep.data(), cache, hi).moment;
+  c.theory = 2.0 * theory_Me(cfg);
+  c.detail = "hardening '" + cfg.material.hardening + "', loaded to 5 kappa_e, then bent back; theory 2 M_e (Masing)";
+  return finish(c);
+}
+
+Check check_hardening_cantilever(const Config& cfg) {
+  Check c{"hardening cantilever tip deflection", "m"};
+  c.tolerance = 0.02;
+  Config hc = cfg;
+  hc.material.hardening = "linear";
+  if (!(cfg.material.hardening == "linear" && cfg.material.hardening_modulus > 0))
+    hc.material.hardening_modulus = cfg.material.youngs_modulus / 20;
+  const double E = hc.material.youngs_modulus, H = hc.material.hardening_modulus, Et = E * H / (E + H);
+  const double sy = hc.material.yield_stress, r = hc.wire.radius, L = hc.wire.length;
+  const double P = 1.75 * theory_Me(hc) / L;
+
+  // model: the load ramped in 20 increments
+  WireModel model = WireModel::build(hc, cantilever());
+  WireState s;
+  for (int i = 1; i <= 20; ++i) {
+    model.scene.tip_load = {0.0, -P * i / 20};
+    WireSolver solver(model);
+    if (s.x.size() == 0) s = solver.initial_state();
+    if (!settle(solver, s, 0.0, 3)) break;
+  }
+  c.model = s.blown_up ? kNaN : -s.x[2 * model.n + 1];
+
+  // theory: the elastica with the closed-form moment-curvature law, shooting on the tip's x
+  auto kappa_of = [&](double M) {
+    double lo = 0, hi = std::abs(M) / (Et * kPiT * r * r * r * r / 4.0) + 1e-30;
+    for (int i = 0; i < 80; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (linear_hardening_moment(E, Et, sy, r, mid) < std::abs(M) ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  };
+  double X = L, tip = 0;
+  for (int shot = 0; shot < 30; ++shot) {
+    const int steps = 1000;
+    const double ds = L / steps;
+    double x = 0, y = 0, th = 0;
+    auto rhs = [&](double xx, double tt, double out[3]) {
+      out[0] = std::cos(tt);
+      out[1] = std::sin(tt);
+      out[2] = kappa_of(P * (X - xx));
+    };
+    for (int i = 0; i < steps; ++i) {
+      double k1[3], k2[3], k3[3], k4[3];
+      rhs(x, th, k1);
+      rhs(x + 0.5 * ds * k1[0], th + 0.5 * ds * k1[2], k2);
+      rhs(x + 0.5 * ds * k2[0], th + 0.5 * ds * k2[2], k3);
+      rhs(x + ds * k3[0], th + ds * k3[2], k4);
+      x += ds / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]);
+      y += ds / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]);
+      th += ds / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]);
+    }
+    const bool done = std::abs(x - X) < 1e-12 * L;
+    X = x;
+    tip = y;
+    if (done) break;
+  }
+  c.theory = tip;
+  c.detail = "clamped-free, linear hardening H = " + format_number(H) + " Pa, tip load 1.75 M_e / L = " +
+             format_number(P) + " N; theory: elastica with M(kappa) = E_t I kappa + (1 - E_t/E) M_epp(kappa)";
   return finish(c);
 }
 
 Check check_buckling(const Config& cfg) {
-  Check c{"buckling load between the grips", "N"};
-  c.tolerance = 0.15;
-  const double L = cfg.wire.length, EI = bending_stiffness(cfg);
-  c.theory = buckling_load(EI, L, cfg.grip.stiffness);
-  WireScene sc;
-  sc.end_mode = EndMode::Kinematic;
-  WireSolver solver(WireModel::build(cfg, sc));
-  WireState s = solver.initial_state();
-  const double EA = cfg.material.youngs_modulus * round_section(cfg.wire.radius).area;
-  // push far enough to compress the straight wire to 4 x P_cr and to buckle it
-  const double push = 4.0 * c.theory * L / EA + 1e-4 * L;
-  const int steps = 400;
-  double peak = 0;
-  for (int k = 1; k <= steps && !s.blown_up; ++k) {
-    const double target = L - push * k / steps;
-    solver.substep(s, cfg.sim.dt / cfg.sim.substeps, target);
-    if (s.blown_up) break;
-    peak = std::max(peak, solver.grip_load(s).force.x());
-  }
-  c.model = s.blown_up ? std::numeric_limits<double>::quiet_NaN() : peak;
-  c.detail = "grip pushed in by " + std::to_string(push * 1e3) +
-             " mm; peak axial force vs buckling load for grip stiffness " + std::to_string(cfg.grip.stiffness) +
-             " N m/rad";
+  Check c{"buckling load between the grips, no gravity", "N"};
+  c.tolerance = 0.05;
+  c.theory = buckling_load(theory_EI(cfg), cfg.wire.length, cfg.grip.stiffness);
+  c.model = peak_push_force(cfg, false, c.theory);
+  c.detail = "a straight wire pushed in kinematically; peak axial force vs the buckling load for grip stiffness " +
+             format_number(cfg.grip.stiffness) + " N m/rad";
   return finish(c);
 }
 
-Check check_limit_load(const Config& cfg) {
-  Check c{"plastic limit load of a cantilever", "N"};
-  c.tolerance = 0.10;
-  Config pc = cfg;
-  pc.material.hardening_modulus = 0;  // the theory assumes perfect plasticity
-  const double L = pc.wire.length, EI = bending_stiffness(pc);
-  const double my = pc.material.yield_stress * round_section(pc.wire.radius).plastic_modulus;
-  c.theory = my / L;
-  WireScene sc = cantilever(pc);
-  WireModel model = WireModel::build(pc, sc);
-  WireState s;
-  c.model = std::numeric_limits<double>::quiet_NaN();
-  // ramp the load; a plastic hinge has formed when the tip's incremental compliance exceeds ten
-  // times the elastic one, L^3 / (3 E I)
-  const double df = 0.0025, compliance = L * L * L / (3 * EI);
-  double prev_tip = 0, prev_P = 0;
-  for (double f = 0.5; f <= 2.0; f += df) {
-    const double P = f * c.theory;
-    model.scene.tip_load = {0.0, -P};
-    WireSolver solver(model);
-    if (s.x.size() == 0) s = solver.initial_state();
-    if (!settle(solver, s, 0.0, 2)) break;
-    const double tip = -s.x[2 * model.n + 1];
-    if (prev_P > 0 && (tip - prev_tip) / (P - prev_P) > 10 * compliance) {
-      c.model = P;
-      break;
-    }
-    prev_tip = tip;
-    prev_P = P;
-  }
-  c.detail =
-      "clamped-free, tip load ramped in 0.25 % steps of M_y / L until the tip compliance jumps "
-      "tenfold; no gravity, no hardening";
+Check check_buckling_gravity(const Config& cfg) {
+  Check c{"buckling load between the grips, gravity", "N"};
+  c.tolerance = 0.15;
+  c.theory = buckling_load(theory_EI(cfg), cfg.wire.length, cfg.grip.stiffness);
+  c.model = peak_push_force(cfg, true, c.theory);
+  c.detail = "the wire sagging under its weight pushed in kinematically; peak axial force vs the buckling load";
   return finish(c);
 }
 
@@ -139,26 +289,84 @@ Check check_circle_curvature(const Config& cfg) {
   c.tolerance = 1e-9;
   const int N = cfg.task.tracked_points;
   const int sides = 2 * (N - 1);  // the points span half a circle
-  const double R = cfg.wire.length / kPi;
+  const double R = cfg.wire.length / kPiT;
   Eigen::MatrixXd q(N, 2);
   for (int i = 0; i < N; ++i) {
-    const double a = 2 * kPi * i / sides;
+    const double a = 2 * kPiT * i / sides;
     q(i, 0) = R * std::cos(a);
     q(i, 1) = R * std::sin(a);
   }
   const auto k = discrete_curvature(q);
   double worst = k.front();
-  c.theory = 1.0 / (R * std::cos(kPi / sides));
+  c.theory = 1.0 / (R * std::cos(kPiT / sides));
   for (double v : k)
     if (std::abs(v - c.theory) >= std::abs(worst - c.theory)) worst = v;
   c.model = worst;
   c.detail = std::to_string(N) + " vertices of a regular " + std::to_string(sides) + "-gon of radius " +
-             std::to_string(R) + " m; worst point";
+             format_number(R) + " m; worst point";
   return finish(c);
 }
 
+GoalFigures default_goal_figures(const Config& cfg) {
+  GoalFigures f;
+  WireState s;
+  const Goal g = make_sine_goal(cfg, SineSpec{}, &s);
+  f.distance = curvature_distance(g.curvature, std::vector<double>(g.curvature.size(), 0.0));
+  WireSolver solver(WireModel::build(cfg));
+  const int n = solver.model().n;
+  const double l = solver.model().l, Me = theory_Me(cfg);
+  for (int j = 0; j <= n; ++j) {
+    f.peak_curvature = std::max(f.peak_curvature, std::abs(solver.joint_curvature(s, j)));
+    f.peak_strain = std::max(f.peak_strain, s.plastic[j].peak_strain);
+  }
+  // length where the peak moment, interpolated linearly between joints, passed M_e
+  for (int j = 0; j < n; ++j) {
+    const double a = s.plastic[j].peak_moment / Me - 1, b = s.plastic[j + 1].peak_moment / Me - 1;
+    if (a >= 0 && b >= 0)
+      f.plastic_zone += l;
+    else if (a > 0 || b > 0)
+      f.plastic_zone += l * std::max(a, b) / (std::abs(a) + std::abs(b));
+  }
+  return f;
+}
+
+std::vector<Check> check_mesh_objectivity(const Config& cfg) {
+  const double res[] = {500, 1000, 2000, 4000};
+  GoalFigures fig[4];
+  for (int i = 0; i < 4; ++i) {
+    Config c = cfg;
+    c.wire.segments_per_metre = res[i];
+    try {
+      fig[i] = default_goal_figures(c);
+    } catch (const std::exception&) {
+      fig[i] = {kNaN, kNaN, kNaN, kNaN};
+    }
+  }
+  auto make = [&](const char* name, const char* unit, double tol, double GoalFigures::*field) {
+    Check c{name, unit};
+    c.tolerance = tol;
+    c.theory = fig[3].*field;
+    c.model = fig[0].*field;
+    double worst = -1;
+    for (int i = 0; i < 3; ++i) {
+      const double e = std::abs(fig[i].*field - c.theory) / std::abs(c.theory);
+      if (!(e <= worst)) worst = e, c.model = fig[i].*field;
+    }
+    c.detail = std::string("default goal at 500, 1000, 2000 spm: ") + format_number(fig[0].*field) + ", " +
+               format_number(fig[1].*field) + ", " + format_number(fig[2].*field) + "; reference 4000 spm";
+    return finish(c);
+  };
+  return {make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance),
+          make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature),
+          make("mesh: plastic zone of the default goal", "m", 0.05, &GoalFigures::plastic_zone)};
+}
+
 std::vector<Check> run_checks(const Config& cfg) {
-  return {check_cantilever_elastic(cfg), check_buckling(cfg), check_limit_load(cfg), check_circle_curvature(cfg)};
+  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),  check_springback(cfg),
+                            check_reverse_yield(cfg),      check_hardening_cantilever(cfg), check_buckling(cfg),
+                            check_buckling_gravity(cfg),   check_circle_curvature(cfg)};
+  for (auto& c : check_mesh_objectivity(cfg)) out.push_back(c);
+  return out;
 }
 
 }  // namespace ductile

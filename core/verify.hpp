@@ -1,4 +1,7 @@
-// ductile — analytic checks of the wire as configured (`ductile verify`).
+// ductile — model vs theory checks of the wire as configured (`ductile verify`).
+//
+// The theory column is computed here from closed forms and independent integrations; no check
+// calls the model's material functions for its theory value (the model column does).
 #pragma once
 
 #include <string>
@@ -13,7 +16,7 @@ struct Check {
   std::string name;
   std::string unit;
   double model = 0;
-  double theory = 0;
+  double theory = 0;  ///< or the reference value of a convergence check
   double relative_error = 0;
   double tolerance = 0;
   bool pass = false;
@@ -24,15 +27,39 @@ struct Check {
 /// rotational stiffness k (symmetric mode: tan(u/2) = -u EI / (k L), P = u^2 EI / L^2).
 double buckling_load(double EI, double L, double k);
 
+/// Moment of an elastic-perfectly-plastic solid circle bent to curvature kappa (closed form):
+/// M / M_p = (1 - x^2)^(3/2) + 3 / (8 x) [x (2 x^2 - 1) sqrt(1 - x^2) + asin x], x = kappa_e / kappa.
+double epp_circle_moment(double E, double sigma_y, double r, double kappa);
+
 /// Elastic cantilever: tip deflection under a small tip load vs P L^3 / (3 E I).
 Check check_cantilever_elastic(const Config& cfg);
-/// Compression between the grips: peak axial force vs the buckling load of the grips' end
-/// conditions.
+/// One section bent monotonically (perfect plasticity) vs the closed form, kappa / kappa_e in [1, 30].
+Check check_section_bending(const Config& cfg);
+/// Residual curvature after unloading a section from 5 kappa_e vs kappa - M(kappa) / EI.
+Check check_springback(const Config& cfg);
+/// Moment change from 5 kappa_e to the first reverse yield vs 2 M_e (Masing).
+Check check_reverse_yield(const Config& cfg);
+/// Clamped cantilever with linear hardening under a tip load vs the elastica with the closed-form
+/// moment-curvature law, integrated independently.
+Check check_hardening_cantilever(const Config& cfg);
+/// Compression between the grips without gravity: peak axial force vs the buckling load.
 Check check_buckling(const Config& cfg);
-/// Cantilever past yield: the tip load at which a plastic hinge forms vs M_y / L.
-Check check_limit_load(const Config& cfg);
+/// The same with gravity (an imperfect column).
+Check check_buckling_gravity(const Config& cfg);
 /// Curvature of points on a circle vs the polygon value 1 / (R cos(pi / n)).
 Check check_circle_curvature(const Config& cfg);
+
+/// Figures of the default goal at one resolution.
+struct GoalFigures {
+  double distance = 0;        ///< L(straight, goal)
+  double peak_curvature = 0;  ///< 1/m, largest |kappa| along the wire
+  double plastic_zone = 0;    ///< m, length of wire whose peak moment passed M_e
+  double peak_strain = 0;     ///< -, largest outer-fibre strain reached
+};
+GoalFigures default_goal_figures(const Config& cfg);
+/// Mesh objectivity: the default goal at 500, 1000, 2000 and 4000 segments per metre; the worst
+/// relative change from the finest, for L(straight, goal), the peak curvature and the plastic zone.
+std::vector<Check> check_mesh_objectivity(const Config& cfg);
 
 /// All checks above.
 std::vector<Check> run_checks(const Config& cfg);

@@ -13,7 +13,6 @@ using Eigen::Vector2d;
 
 constexpr int kBand = 5;                  // node i couples with i +/- 2: 2 * 2 + 1 scalar offsets
 constexpr double kMotorSmoothing = 1e-7;  // m, width of the Huber kink of the motor potential
-constexpr double kMaxStretch = 0.05;      // relative segment stretch treated as a blow-up
 constexpr double kStepTolerance = 1e-12;  // m, Newton step at which a substep has converged
 
 // angle phi(v) = atan2(v_y, v_x): gradient and Hessian with respect to v
@@ -62,11 +61,19 @@ WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   const double seg_mass = cfg.material.density * sec.area * m.l;
   m.mass.assign(m.n + 1, seg_mass);
   m.mass.front() = m.mass.back() = 0.5 * seg_mass;
-  m.inner = wire_joint(cfg, m.l);
+  m.max_axial_strain = cfg.material.yield_stress / cfg.material.youngs_modulus;
+  m.section = SectionLaw::build(cfg.material, cfg.wire.radius, cfg.material.fibres);
+  const double EI = m.section.EI, td = cfg.material.damping;
+  m.inner = {m.l, -1.0, td * EI / m.l, EI / m.l};
   const double ka = scene.grip_a_stiffness < 0 ? cfg.grip.stiffness : scene.grip_a_stiffness;
   const double kb = scene.grip_b_stiffness < 0 ? cfg.grip.stiffness : scene.grip_b_stiffness;
-  m.grip_a = grip_joint(cfg, m.l, ka);
-  m.grip_b = grip_joint(cfg, m.l, kb);
+  auto grip = [&](double kg) {
+    const double kw = 2.0 * EI / m.l;  // the half segment of wire the grip holds
+    const double k = std::isinf(kg) ? kw : kg * kw / (kg + kw);
+    return JointLaw{0.5 * m.l, kg, cfg.grip.damping + td * k, k};
+  };
+  m.grip_a = grip(ka);
+  m.grip_b = grip(kb);
   m.has_joint_a = ka > 0;
   m.has_joint_b = scene.end_mode != EndMode::Free && kb > 0;
   return m;
@@ -90,7 +97,9 @@ WireState WireSolver::initial_state() const {
   s.x.setZero(N);
   s.v.setZero(N);
   for (int i = 0; i <= m_.n; ++i) s.x[2 * i] = i * m_.l;
+  s.eps_p.assign(static_cast<size_t>(m_.n + 1) * m_.section.state_size(), 0.0);
   s.plastic.assign(m_.n + 1, JointPlastic{});
+  refresh_caches(s);
   // settle under gravity: the wire's inertia is negligible, so a few long substeps reach rest
   WireSolver settle(*this);
   for (int k = 0; k < 3; ++k)
@@ -109,8 +118,35 @@ double WireSolver::joint_angle(const WireState& s, int j) const {
 }
 
 double WireSolver::joint_moment(const WireState& s, int j) const {
-  if ((j == 0 && !m_.has_joint_a) || (j == m_.n && !m_.has_joint_b)) return 0.0;
-  return m_.law(j).k * (joint_angle(s, j) - s.plastic[j].rest);
+  if (!m_.has_joint(j)) return 0.0;
+  return evaluate_joint(m_.section, m_.law(j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j)).moment;
+}
+
+double WireSolver::joint_curvature(const WireState& s, int j) const {
+  if (!m_.has_joint(j)) return 0.0;
+  double phi = 0;
+  evaluate_joint(m_.section, m_.law(j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j), &phi);
+  return phi / m_.law(j).length;
+}
+
+void WireSolver::refresh_caches(WireState& s) const {
+  for (int j = 0; j <= m_.n; ++j) {
+    JointPlastic& p = s.plastic[j];
+    p.cache = m_.section.cache(joint_fibres(s, j));
+    p.rest = m_.law(j).length * m_.section.rest_curvature(p.cache);
+  }
+}
+
+const char* blowup_name(BlowUp b) {
+  switch (b) {
+    case BlowUp::None: return "none";
+    case BlowUp::NotConverged: return "no local minimum found at the finest substep";
+    case BlowUp::NonFinite: return "non-finite value";
+    case BlowUp::Stretch: return "segment stretched beyond the axial yield strain";
+    case BlowUp::Wrap: return "joint angle wrapped";
+    case BlowUp::Crossing: return "segments of the wire cross";
+  }
+  return "?";
 }
 
 double WireSolver::max_plastic_rotation(const WireState& s) {
@@ -172,13 +208,15 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
   }
 
   // elastoplastic joints with Kelvin-Voigt damping
+  const int S = m_.section.state_size();
   auto joint_energy = [&](int j, double theta, double& moment, double& tangent) {
     const JointLaw& law = m_.law(j);
-    const JointResponse r = evaluate_joint(law, s0_->plastic[j], theta);
+    const SectionResponse r = evaluate_joint(m_.section, law, s0_->eps_p.data() + static_cast<size_t>(j) * S,
+                                             s0_->plastic[j].cache, theta);
     const double dth = theta - theta0_[j];
-    moment = r.moment + law.c / h * dth;
-    tangent = r.tangent + law.c / h;
-    return r.energy + 0.5 * law.c / h * dth * dth;
+    moment = r.moment + law.damping / h * dth;
+    tangent = r.tangent + law.damping / h;
+    return r.energy + 0.5 * law.damping / h * dth * dth;
   };
   Vector2d ga, gb;
   Matrix2d Ha, Hb;
@@ -279,10 +317,9 @@ SolveStats WireSolver::substep(WireState& s, double h, double command) { return 
 // bifurcation); only a failure at the finest level is a blow-up
 SolveStats WireSolver::solve_adaptive(WireState& s, double h, double command, int depth) {
   constexpr int kMaxDepth = 8;
-  const WireState start = s;
+  // solve_once leaves s untouched unless it succeeds (or fails for good at the finest level)
   SolveStats st = solve_once(s, h, command, depth == kMaxDepth);
   if (st.converged || s.blown_up || depth == kMaxDepth) return st;
-  s = start;
   const bool kin = m_.scene.end_mode == EndMode::Kinematic;
   const double mid = kin ? 0.5 * (s.x[2 * m_.n] + command) : command;
   SolveStats a = solve_adaptive(s, 0.5 * h, mid, depth + 1);
@@ -321,17 +358,18 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   }
   auto apply_limit = [&]() {
     if (mode != EndMode::Motor) return;
-    if (limit == 0 && x[gx] < c.gripper.travel_min) limit = -1;
-    if (limit == 0 && x[gx] > c.gripper.travel_max) limit = +1;
+    const double lo = c.gripper.travel_min * c.wire.length, hi = c.gripper.travel_max * c.wire.length;
+    if (limit == 0 && x[gx] < lo) limit = -1;
+    if (limit == 0 && x[gx] > hi) limit = +1;
     if (limit != 0) {
-      x[gx] = limit < 0 ? c.gripper.travel_min : c.gripper.travel_max;
+      x[gx] = limit < 0 ? lo : hi;
       fixed_[gx] = 1;
     }
   };
   apply_limit();
 
-  // Newton's method with a backtracking line search
-  bool small_step = false;
+  // Newton's method with a backtracking line search, accepted only at a local minimum
+  bool small_step = false, definite = false;
   for (st.iterations = 0; st.iterations < c.sim.max_iterations; ++st.iterations) {
     const bool limit_active = limit != 0;
     fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
@@ -339,6 +377,8 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     const double E = evaluate(x, true);
     st.residual = g_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(E) || !std::isfinite(st.residual)) break;
+    Hbase_ = H_;
+    definite = H_.factorize();
     if (st.residual < c.sim.tolerance || small_step) {
       if (limit_active) {
         // release the travel limit if the grip would move back into range
@@ -352,22 +392,33 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
         }
         fixed_[gx] = 1;
       }
-      st.converged = true;
-      break;
+      if (definite) {
+        st.converged = st.positive_definite = true;
+        break;
+      }
+      // a stationary point that is not a minimum (a compressed straight wire): leave it along
+      // the direction of most negative curvature
+      if (!negative_curvature_step(x, E)) break;
+      ++st.negative_curvature_steps;
+      small_step = false;
+      apply_limit();
+      continue;
     }
     // factor, regularising with a diagonal shift when the Hessian is indefinite
     double shift = 0;
-    Hbase_ = H_;
-    const BandMatrix& Hbase = Hbase_;
-    while (!H_.factorize()) {
+    bool factored = definite;
+    if (!factored) {
       double dmax = 0;
-      for (int d = 0; d < N; ++d) dmax = std::max(dmax, Hbase.at(d, d));
-      shift = shift == 0 ? 1e-8 * dmax : shift * 10;
-      H_ = Hbase;
-      for (int d = 0; d < N; ++d)
-        if (!fixed_[d]) H_.at(d, d) += shift;
-      if (shift > 1e3 * dmax) break;
+      for (int d = 0; d < N; ++d) dmax = std::max(dmax, Hbase_.at(d, d));
+      for (shift = 1e-8 * dmax; shift <= 1e3 * dmax && !factored; shift *= 10) {
+        H_ = Hbase_;
+        for (int d = 0; d < N; ++d)
+          if (!fixed_[d]) H_.at(d, d) += shift;
+        factored = H_.factorize();
+        if (factored) break;
+      }
     }
+    if (!factored) break;  // no shift makes it definite: give up on this substep
     dx_ = -g_;
     H_.solve(dx_.data());
     for (int d = 0; d < N; ++d)
@@ -386,7 +437,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
       if (std::isfinite(Et) && Et <= E + 1e-4 * alpha * slope + 1e-14 * std::abs(E)) {
         accepted = true;
         // along a direction of negative curvature (shifted Hessian), extend the step while the
-        // energy keeps falling: this is how the straight wire leaves its buckling saddle quickly
+        // energy keeps falling
         double Ebest = Et;
         for (int ex = 0; shift > 0 && alpha == 1.0 && ex < 12; ++ex) {
           dx_ *= 2.0;
@@ -403,33 +454,38 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
       }
       alpha *= 0.5;
     }
-    if (!accepted) break;  // no further decrease possible at this precision
+    if (!accepted) {
+      if (definite) break;  // no further decrease possible at this precision
+      // the shifted step found nothing: try the negative-curvature direction itself
+      if (!negative_curvature_step(x, E)) break;
+      ++st.negative_curvature_steps;
+      apply_limit();
+      continue;
+    }
     x = trial_;
     apply_limit();
     // a full Newton step below a picometre: converged to the precision of the coordinates
     small_step = alpha == 1.0 && dx_.lpNorm<Eigen::Infinity>() < kStepTolerance && st.residual < 1e-4;
   }
-  // a stalled line search at a tiny residual is convergence at machine precision
-  if (!st.converged && std::isfinite(st.residual) && (small_step || st.residual < 1e3 * c.sim.tolerance))
-    st.converged = true;
 
-  bool ok = x.allFinite() && std::isfinite(st.residual) && st.residual < 1e-3;
-  for (int sidx = 0; ok && sidx < n; ++sidx) {
-    const double L = (node(x, sidx + 1) - node(x, sidx)).norm();
-    ok = std::abs(L / m_.l - 1.0) < kMaxStretch;
-  }
-  if (!ok || !st.converged) {
+  // a stalled line search at a tiny residual at a minimum is convergence at machine precision
+  if (!st.converged && definite && std::isfinite(st.residual) && (small_step || st.residual < 1e3 * c.sim.tolerance))
+    st.converged = st.positive_definite = true;
+
+  BlowUp why = x.allFinite() && std::isfinite(st.residual) ? BlowUp::None : BlowUp::NonFinite;
+  if (why == BlowUp::None && !st.converged) why = BlowUp::NotConverged;
+  if (why == BlowUp::None) why = check_state(s, x);
+  if (why != BlowUp::None) {
     st.converged = false;
-    if (last_try) s.blown_up = true;  // otherwise the caller retries with smaller substeps
+    if (last_try) {  // otherwise the caller retries with smaller substeps
+      s.blown_up = true;
+      s.blowup = why;
+    }
     return st;
   }
   s.v = (x - s.x) / h;
   s.x.swap(x);
-  // commit plastic flow at the converged angles
-  for (int j = 0; j <= n; ++j) {
-    if ((j == 0 && !m_.has_joint_a) || (j == n && !m_.has_joint_b)) continue;
-    commit_joint(m_.law(j), s.plastic[j], joint_angle(s, j));
-  }
+  commit(s);
   if (mode == EndMode::Motor) {
     const double slip = s.x[gx] - motor_x0_ - h * command;
     s.motor_force = -c.gripper.max_force * huber_d1(slip, kMotorSmoothing);
@@ -438,6 +494,134 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   s.time += h;
   ++s.substeps;
   return st;
+}
+
+// commits plastic flow at the converged angles (only joints that left their elastic range)
+void WireSolver::commit(WireState& s) const {
+  const double r = m_.section.radius;
+  for (int j = 0; j <= m_.n; ++j) {
+    if (!m_.has_joint(j)) continue;
+    JointPlastic& p = s.plastic[j];
+    double* ep = s.eps_p.data() + static_cast<size_t>(j) * m_.section.state_size();
+    double phi = 0;
+    const SectionResponse resp = evaluate_joint(m_.section, m_.law(j), ep, p.cache, joint_angle(s, j), &phi);
+    const double kappa = phi / m_.law(j).length;
+    p.flowing = kappa < p.cache.lo || kappa > p.cache.hi;
+    if (p.flowing) {
+      p.cache = m_.section.commit(ep, kappa);
+      p.rest = m_.law(j).length * m_.section.rest_curvature(p.cache);
+    }
+    p.peak_strain = std::max(p.peak_strain, r * std::abs(kappa));
+    p.peak_moment = std::max(p.peak_moment, std::abs(resp.moment));
+  }
+}
+
+// a converged point the model cannot represent: axial yield, a wrapped angle, a crossing
+BlowUp WireSolver::check_state(const WireState& s0, const Eigen::VectorXd& x) const {
+  const int n = m_.n;
+  for (int sidx = 0; sidx < n; ++sidx) {
+    const double L = (node(x, sidx + 1) - node(x, sidx)).norm();
+    if (std::abs(L / m_.l - 1.0) > m_.max_axial_strain) return BlowUp::Stretch;
+  }
+  WireState probe;
+  probe.x = x;
+  for (int j = 0; j <= n; ++j) {
+    if (!m_.has_joint(j) && (j == 0 || j == n)) continue;
+    const double th = joint_angle(probe, j), th0 = theta0_[j];
+    if (std::abs(th) > 0.9 * kPi || std::abs(th - th0) > 0.5 * kPi) return BlowUp::Wrap;
+  }
+  (void)s0;
+  // segments crossing: sweep over segments sorted by their lowest x
+  std::vector<std::pair<double, int>> order(n);
+  for (int i = 0; i < n; ++i) order[i] = {std::min(x[2 * i], x[2 * i + 2]), i};
+  std::sort(order.begin(), order.end());
+  auto cross = [](const Vector2d& p, const Vector2d& q, const Vector2d& a, const Vector2d& b) {
+    auto orient = [](const Vector2d& u, const Vector2d& v, const Vector2d& w) {
+      return (v.x() - u.x()) * (w.y() - u.y()) - (v.y() - u.y()) * (w.x() - u.x());
+    };
+    const double d1 = orient(a, b, p), d2 = orient(a, b, q), d3 = orient(p, q, a), d4 = orient(p, q, b);
+    return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)) && d1 != 0 && d2 != 0 && d3 != 0 && d4 != 0;
+  };
+  for (int a = 0; a < n; ++a) {
+    const int i = order[a].second;
+    const double xmax_i = std::max(x[2 * i], x[2 * i + 2]);
+    for (int b = a + 1; b < n && order[b].first <= xmax_i; ++b) {
+      const int k = order[b].second;
+      if (std::abs(i - k) < 2) continue;  // neighbours share a node
+      if (cross(node(x, i), node(x, i + 1), node(x, k), node(x, k + 1))) return BlowUp::Crossing;
+    }
+  }
+  return BlowUp::None;
+}
+
+// one step from x along the eigenvector of the most negative eigenvalue of the (unshifted)
+// Hessian in Hbase_, found by inverse iteration on a shifted factor. The side is chosen
+// deterministically: the one that moves the wire's nodes down on average (-y, the side gravity
+// takes), or, for a direction with no vertical part, the one whose first nonzero component is
+// negative.
+bool WireSolver::negative_curvature_step(Eigen::VectorXd& x, double E) {
+  const int N = m_.num_dofs();
+  double dmax = 0;
+  for (int d = 0; d < N; ++d) dmax = std::max(dmax, Hbase_.at(d, d));
+  // the smallest shift (in decades) that makes the Hessian definite
+  double shift = 1e-8 * dmax;
+  bool factored = false;
+  for (; shift <= 1e3 * dmax; shift *= 10) {
+    H_ = Hbase_;
+    for (int d = 0; d < N; ++d)
+      if (!fixed_[d]) H_.at(d, d) += shift;
+    if ((factored = H_.factorize())) break;
+  }
+  if (!factored) return false;
+  // inverse iteration from a deterministic start: a downward bow of the free lateral dofs
+  v_.setZero(N);
+  for (int i = 0; i <= m_.n; ++i) v_[2 * i + 1] = -std::sin(kPi * (i + 0.5) / (m_.n + 1)) - 0.1 * i / (m_.n + 1);
+  for (int d = 0; d < N; ++d)
+    if (fixed_[d]) v_[d] = 0;
+  if (v_.norm() == 0) v_.setConstant(1.0);
+  for (int it = 0; it < 40; ++it) {
+    v_.normalize();
+    H_.solve(v_.data());
+    for (int d = 0; d < N; ++d)
+      if (fixed_[d]) v_[d] = 0;
+    if (!v_.allFinite() || v_.norm() == 0) return false;
+  }
+  v_.normalize();
+  // Rayleigh quotient with the unshifted Hessian
+  w_.setZero(N);
+  const int w = Hbase_.bandwidth();
+  for (int i = 0; i < N; ++i)
+    for (int j = i; j <= std::min(N - 1, i + w); ++j) {
+      w_[i] += Hbase_.at(i, j) * v_[j];
+      if (j != i) w_[j] += Hbase_.at(i, j) * v_[i];
+    }
+  const double q = v_.dot(w_);
+  if (!(q < 0)) return false;
+  double down = 0;
+  for (int i = 0; i <= m_.n; ++i) down += v_[2 * i + 1];
+  double sign = down < 0 ? 1.0 : -1.0;
+  if (down == 0)
+    for (int d = 0; d < N; ++d)
+      if (v_[d] != 0) {
+        sign = v_[d] < 0 ? 1.0 : -1.0;
+        break;
+      }
+  v_ *= sign;
+  // step length: from a micro-step of 1e-3 segment lengths, doubled while the energy falls
+  double t = 1e-3 * m_.l, best_t = 0, best_E = E;
+  for (int k = 0; k < 40; ++k, t *= 2) {
+    trial_ = x + t * v_;
+    const double Et = evaluate(trial_, false);
+    if (!(Et < best_E)) {
+      if (best_t > 0) break;
+      continue;
+    }
+    best_E = Et;
+    best_t = t;
+  }
+  if (best_t == 0) return false;
+  x += best_t * v_;
+  return true;
 }
 
 SolveStats WireSolver::step(WireState& s, double command) {

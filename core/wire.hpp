@@ -7,11 +7,13 @@
 //
 //   Pi(x) = sum_i m_i / (2 h^2) |p_i - p_i^pred|^2 + sum_i m_i g y_i           inertia, weight
 //         + sum_s k_a / 2 (|e_s| - l)^2                                        segment length
-//         + sum_j psi_j(theta_j) + c_j / (2 h) (theta_j - theta_j^0)^2          material, eq. above
+//         + sum_j psi_j(theta_j) + c_j / (2 h) (theta_j - theta_j^0)^2          material (material.hpp)
 //         + F_max rho(x_n - x_n^0 - h v_target) + m_g / (2 h^2) (x_n - x_n^pred)^2   motor
 //
 // by Newton's method on a banded Hessian with a line search; the motor's dissipation potential
 // rho is a Huber function, which reproduces a velocity servo whose force saturates at F_max.
+// A substep is accepted only at a local minimum: where the Hessian is indefinite the solver moves
+// along a direction of negative curvature, which is how a straight wire buckles.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,9 +49,11 @@ struct WireModel {
   int n = 0;                 ///< number of segments
   double l = 0;              ///< m, segment length
   double k_axial = 0;        ///< N/m, E A / l of one segment
+  double max_axial_strain = 0;  ///< -, |stretch| beyond which the elastic axial model is invalid (sigma_y / E)
   std::vector<double> mass;  ///< kg, lumped mass per node (n + 1)
-  JointLaw inner;            ///< law of inner joints 1 .. n-1
-  JointLaw grip_a, grip_b;   ///< laws of the grip joints 0 and n
+  SectionLaw section;        ///< the cross-section's fibres and their law
+  JointLaw inner;            ///< inner joints 1 .. n-1 (length l)
+  JointLaw grip_a, grip_b;   ///< the grip joints 0 and n (length l / 2, in series with the grip spring)
   bool has_joint_a = true, has_joint_b = true;
 
   /// Builds the model. Throws ConfigError for an invalid configuration.
@@ -57,18 +61,41 @@ struct WireModel {
   int num_nodes() const { return n + 1; }
   int num_dofs() const { return 2 * (n + 1); }
   const JointLaw& law(int j) const { return j == 0 ? grip_a : (j == n ? grip_b : inner); }
+  bool has_joint(int j) const { return (j != 0 || has_joint_a) && (j != n || has_joint_b); }
 };
+
+/// Plastic state of one joint, derived from its fibres' plastic strains (WireState::eps_p).
+struct JointPlastic {
+  SectionCache cache;       ///< elastic range and linear response of the section
+  double rest = 0;          ///< rad, permanent bend: the wire's angle at zero moment (l_j * rest curvature)
+  double peak_strain = 0;   ///< -, largest |outer-fibre strain| r |kappa| the joint has reached
+  double peak_moment = 0;   ///< N m, largest |moment| the joint has carried
+  bool flowing = false;     ///< the last substep's curvature left the elastic range (plastic flow)
+};
+
+/// Why a substep was refused for good.
+enum class BlowUp {
+  None,
+  NotConverged,  ///< Newton did not reach a local minimum at the finest substep
+  NonFinite,     ///< a value became NaN or infinite
+  Stretch,       ///< a segment stretched or shortened beyond the axial yield strain
+  Wrap,          ///< a joint angle passed +/-0.9 pi or jumped by more than pi / 2 in one substep
+  Crossing,      ///< two segments of the wire cross each other
+};
+const char* blowup_name(BlowUp b);
 
 /// Everything that changes during a simulation. Copying it is an exact snapshot.
 struct WireState {
   Eigen::VectorXd x;                  ///< m, node positions (x0, y0, x1, y1, ...), 2 (n + 1)
   Eigen::VectorXd v;                  ///< m/s, node velocities, same layout
   std::vector<JointPlastic> plastic;  ///< plastic state per joint (0 .. n; 0 and n are the grips)
+  std::vector<double> eps_p;          ///< layer plastic strains, (n + 1) x fibres x layers
   double time = 0;                    ///< s
   int64_t substeps = 0;               ///< substeps taken
   int at_limit = 0;                   ///< -1 / +1 if the grip rests on its lower / upper travel limit
   double motor_force = 0;             ///< N, force of the motor on the grip in the last substep
-  bool blown_up = false;              ///< a substep diverged; the state is no longer valid
+  bool blown_up = false;              ///< a substep failed for good; the state is the last valid one
+  BlowUp blowup = BlowUp::None;       ///< why
 };
 
 /// Diagnostics of the last substep.
@@ -76,6 +103,8 @@ struct SolveStats {
   int iterations = 0;
   double residual = 0;  ///< N, max norm of the free force residual at exit
   bool converged = false;
+  bool positive_definite = false;  ///< the Hessian at the accepted point factored without a shift
+  int negative_curvature_steps = 0;  ///< steps taken along a direction of negative curvature
 };
 
 /// Forces the wire exerts on the moving grip.
@@ -108,8 +137,16 @@ public:
 
   /// Joint angle theta_j (rad), j = 0 .. n (0 and n are the grips).
   double joint_angle(const WireState& s, int j) const;
-  /// Bending moment carried by joint j (N m), elastic part only.
+  /// Bending moment carried by joint j (N m) in the committed state.
   double joint_moment(const WireState& s, int j) const;
+  /// Curvature of the wire at joint j (1/m): its share of the joint angle over l_j.
+  double joint_curvature(const WireState& s, int j) const;
+  /// Plastic strains of joint j's fibres (fibres x layers).
+  const double* joint_fibres(const WireState& s, int j) const {
+    return s.eps_p.data() + static_cast<size_t>(j) * m_.section.state_size();
+  }
+  /// Recomputes every joint's cache from the plastic strains (after loading a state).
+  void refresh_caches(WireState& s) const;
   /// Load of the wire on the moving grip at the state's current positions.
   GripLoad grip_load(const WireState& s) const;
   /// Maximum |rest angle| over all joints (rad).
@@ -120,6 +157,9 @@ private:
   double evaluate(const Eigen::VectorXd& x, bool hessian);
   SolveStats solve_adaptive(WireState& s, double h, double command, int depth);
   SolveStats solve_once(WireState& s, double h, double command, bool last_try);
+  bool negative_curvature_step(Eigen::VectorXd& x, double E);
+  BlowUp check_state(const WireState& s0, const Eigen::VectorXd& x) const;
+  void commit(WireState& s) const;
   bool dof_fixed(int d) const { return fixed_[d] != 0; }
 
   WireModel m_;
@@ -129,7 +169,7 @@ private:
   Eigen::VectorXd pred_, theta0_;
   std::vector<char> fixed_;
   // scratch
-  Eigen::VectorXd g_, dx_, trial_;
+  Eigen::VectorXd g_, dx_, trial_, v_, w_;
   BandMatrix H_, Hbase_;
 };
 

@@ -11,7 +11,7 @@ using Eigen::Vector2f;
 void SceneView::fit(const WireModel& m) {
   // working area: the travel range plus room for the wire to buckle down (and a little up)
   const double L = m.cfg.wire.length;
-  const double wx0 = -0.08 * L, wx1 = std::max(L, m.cfg.gripper.travel_max) + 0.08 * L;
+  const double wx0 = -0.08 * L, wx1 = std::max(1.0, m.cfg.gripper.travel_max) * L + 0.08 * L;
   const double wy0 = -0.55 * L, wy1 = 0.2 * L;
   const float w = max.x() - min.x(), h = max.y() - min.y();
   const float ppm = std::min(w / static_cast<float>(wx1 - wx0), h / static_cast<float>(wy1 - wy0)) * zoom;
@@ -26,10 +26,10 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
   const int n = m.n;
   const double L = m.cfg.wire.length;
   // prismatic axis with travel limits
-  const Vector2f a0 = v.to_px(m.cfg.gripper.travel_min - 0.03 * L, 0),
-                 a1 = v.to_px(m.cfg.gripper.travel_max + 0.03 * L, 0);
+  const Vector2f a0 = v.to_px(m.cfg.gripper.travel_min * L - 0.03 * L, 0),
+                 a1 = v.to_px(m.cfg.gripper.travel_max * L + 0.03 * L, 0);
   dl.line(a0, a1, 1.5f, t.axis);
-  for (double lim : {m.cfg.gripper.travel_min, m.cfg.gripper.travel_max}) {
+  for (double lim : {m.cfg.gripper.travel_min * L, m.cfg.gripper.travel_max * L}) {
     const Vector2f p = v.to_px(lim, 0);
     dl.line({p.x(), p.y() - 10}, {p.x(), p.y() + 10}, 2.5f, t.limit);
   }
