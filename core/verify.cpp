@@ -17,7 +17,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPiT = 3.14159265358979323846;  // the theory's own pi
 
 Check finish(Check c) {
-  c.relative_error = std::abs(c.model - c.theory) / std::abs(c.theory);
+  c.relative_error = c.model == c.theory ? 0.0 : std::abs(c.model - c.theory) / std::abs(c.theory);
   c.pass = std::isfinite(c.relative_error) && c.relative_error <= c.tolerance;
   return c;
 }
@@ -66,25 +66,46 @@ MaterialDef perfect(const MaterialDef& m) {
   return p;
 }
 
-// peak axial force while the grip is pushed in kinematically
-double peak_push_force(const Config& cfg, bool gravity, double P_cr) {
+// a quasi-static kinematic push of the grip: the peak axial force, and Southwell's estimate of the
+// critical load from the elastic part of the path. For an imperfect column the mid-span
+// deflection is delta = delta_0 / (1 - P / P_cr), so 1 / delta is a line in P that reaches zero at P_cr.
+struct PushResult {
+  double peak = kNaN, southwell = kNaN;
+};
+PushResult push_column(const Config& cfg, bool gravity, double P_cr) {
+  PushResult out;
   WireScene sc;
   sc.end_mode = EndMode::Kinematic;
   sc.gravity = gravity;
   WireSolver solver(WireModel::build(cfg, sc));
   WireState s = solver.initial_state();
-  const double L = cfg.wire.length;
+  const int mid = solver.model().n / 2;
+  const double L = cfg.wire.length, Me = theory_Me(cfg);
   const double EA = cfg.material.youngs_modulus * kPiT * cfg.wire.radius * cfg.wire.radius;
-  // compress the straight wire to 1.5 x P_cr and then buckle it by 2e-4 L of travel
-  const double push = 1.5 * P_cr * L / EA + 2e-4 * L;
-  const int steps = 600;
-  double peak = 0;
-  for (int k = 1; k <= steps; ++k) {
-    solver.substep(s, cfg.sim.dt / cfg.sim.substeps, L - push * k / steps);
-    if (s.blown_up) return kNaN;
-    peak = std::max(peak, solver.grip_load(s).force.x());
+  // 300 steps compress the straight wire to 1.2 P_cr, 300 more push the grip by 1e-3 L
+  const double squeeze = 1.2 * P_cr * L / EA, travel = 1e-3 * L;
+  double peak = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int count = 0;
+  bool elastic = true;
+  for (int k = 1; k <= 600; ++k) {
+    const double push = k <= 300 ? squeeze * k / 300 : squeeze + travel * (k - 300) / 300;
+    solver.substep(s, 1.0, L - push);  // quasi-static: 1 s substeps make inertia negligible
+    if (s.blown_up) return out;
+    const double P = solver.grip_load(s).force.x();
+    peak = std::max(peak, P);
+    for (const auto& p : s.plastic) elastic = elastic && p.peak_moment < Me;
+    const double d = -s.x[2 * mid + 1];
+    if (elastic && P > 0.3 * P_cr && d > 0) {
+      sx += P, sy += 1 / d, sxx += P * P, sxy += P / d;
+      ++count;
+    }
   }
-  return peak;
+  out.peak = peak;
+  if (count >= 3) {
+    const double slope = (count * sxy - sx * sy) / (count * sxx - sx * sx), icept = (sy - slope * sx) / count;
+    out.southwell = -icept / slope;
+  }
+  return out;
 }
 
 }  // namespace
@@ -225,40 +246,43 @@ Check check_hardening_cantilever(const Config& cfg) {
   }
   c.model = s.blown_up ? kNaN : -s.x[2 * model.n + 1];
 
-  // theory: the elastica with the closed-form moment-curvature law, shooting on the tip's x
+  // theory: the elastica with the closed-form moment-curvature law, integrated from the free tip
+  // (M = 0, angle th_tip unknown) to the root, where the angle must be 0: bisection on th_tip.
+  // With X the horizontal distance from the tip, M = P X, dX/ds = cos th, dth/ds = -kappa(M).
   auto kappa_of = [&](double M) {
     double lo = 0, hi = std::abs(M) / (Et * kPiT * r * r * r * r / 4.0) + 1e-30;
-    for (int i = 0; i < 80; ++i) {
+    for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
       (linear_hardening_moment(E, Et, sy, r, mid) < std::abs(M) ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
   };
-  double X = L, tip = 0;
-  for (int shot = 0; shot < 30; ++shot) {
-    const int steps = 1000;
+  auto shoot = [&](double th_tip, double* deflection) {
+    const int steps = 400;
     const double ds = L / steps;
-    double x = 0, y = 0, th = 0;
-    auto rhs = [&](double xx, double tt, double out[3]) {
-      out[0] = std::cos(tt);
-      out[1] = std::sin(tt);
-      out[2] = kappa_of(P * (X - xx));
-    };
+    double X = 0, Y = 0, th = th_tip;
     for (int i = 0; i < steps; ++i) {
-      double k1[3], k2[3], k3[3], k4[3];
-      rhs(x, th, k1);
-      rhs(x + 0.5 * ds * k1[0], th + 0.5 * ds * k1[2], k2);
-      rhs(x + 0.5 * ds * k2[0], th + 0.5 * ds * k2[2], k3);
-      rhs(x + ds * k3[0], th + ds * k3[2], k4);
-      x += ds / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]);
-      y += ds / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]);
-      th += ds / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]);
+      // RK4 on (X, Y, th)
+      const double k1x = std::cos(th), k1y = std::sin(th), k1t = -kappa_of(P * X);
+      const double t2 = th + 0.5 * ds * k1t, X2 = X + 0.5 * ds * k1x;
+      const double k2x = std::cos(t2), k2y = std::sin(t2), k2t = -kappa_of(P * X2);
+      const double t3 = th + 0.5 * ds * k2t, X3 = X + 0.5 * ds * k2x;
+      const double k3x = std::cos(t3), k3y = std::sin(t3), k3t = -kappa_of(P * X3);
+      const double t4 = th + ds * k3t, X4 = X + ds * k3x;
+      const double k4x = std::cos(t4), k4y = std::sin(t4), k4t = -kappa_of(P * X4);
+      X += ds / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+      Y += ds / 6 * (k1y + 2 * k2y + 2 * k3y + k4y);
+      th += ds / 6 * (k1t + 2 * k2t + 2 * k3t + k4t);
     }
-    const bool done = std::abs(x - X) < 1e-12 * L;
-    X = x;
-    tip = y;
-    if (done) break;
+    *deflection = Y;
+    return th;  // the angle at the root
+  };
+  double lo = 0, hi = 0.5 * kPiT, tip = 0;
+  for (int i = 0; i < 50; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (shoot(mid, &tip) > 0 ? hi : lo) = mid;
   }
+  shoot(0.5 * (lo + hi), &tip);
   c.theory = tip;
   c.detail = "clamped-free, linear hardening H = " + format_number(H) + " Pa, tip load 1.75 M_e / L = " +
              format_number(P) + " N; theory: elastica with M(kappa) = E_t I kappa + (1 - E_t/E) M_epp(kappa)";
@@ -269,8 +293,8 @@ Check check_buckling(const Config& cfg) {
   Check c{"buckling load between the grips, no gravity", "N"};
   c.tolerance = 0.05;
   c.theory = buckling_load(theory_EI(cfg), cfg.wire.length, cfg.grip.stiffness);
-  c.model = peak_push_force(cfg, false, c.theory);
-  c.detail = "a straight wire pushed in kinematically; peak axial force vs the buckling load for grip stiffness " +
+  c.model = push_column(cfg, false, c.theory).peak;
+  c.detail = "a straight wire pushed in quasi-statically; peak axial force vs the buckling load for grip stiffness " +
              format_number(cfg.grip.stiffness) + " N m/rad";
   return finish(c);
 }
@@ -279,8 +303,10 @@ Check check_buckling_gravity(const Config& cfg) {
   Check c{"buckling load between the grips, gravity", "N"};
   c.tolerance = 0.15;
   c.theory = buckling_load(theory_EI(cfg), cfg.wire.length, cfg.grip.stiffness);
-  c.model = peak_push_force(cfg, true, c.theory);
-  c.detail = "the wire sagging under its weight pushed in kinematically; peak axial force vs the buckling load";
+  const PushResult r = push_column(cfg, true, c.theory);
+  c.model = r.southwell;
+  c.detail = "the wire sagging under its weight pushed in quasi-statically; Southwell's estimate from the elastic "
+             "path (peak force " + format_number(r.peak) + " N) vs the buckling load";
   return finish(c);
 }
 
