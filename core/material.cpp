@@ -7,7 +7,8 @@ namespace ductile {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kEvenShare = 0.25;  // share of even spacing in the strip boundaries
+constexpr double kEvenShare = 0.25;
+constexpr int kMaxFibres = 400;  // the upper bound of material.fibres  // share of even spacing in the strip boundaries
 
 // area and second moment about the axis of the part of a circle of radius r below height y
 double circle_area_below(double r, double y) {
@@ -93,44 +94,40 @@ FibreLaw FibreLaw::from_material(const MaterialDef& m) {
   return law;
 }
 
-double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent) {
+double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent, int stride) {
   double s = 0, t = 0;
   for (int k = 0; k < law.layers(); ++k) {
-    const double d = eps - ep[k], e = law.yield_strain[k], E = law.stiffness[k];
-    if (std::abs(d) <= e) {
-      s += E * d;
-      t += E;
-    } else {
-      s += d > 0 ? E * e : -E * e;
-    }
+    const double d = eps - ep[k * stride], e = law.yield_strain[k], E = law.stiffness[k];
+    s += E * std::clamp(d, -e, e);
+    if (std::abs(d) <= e) t += E;
   }
   if (tangent) *tangent = t;
   return s;
 }
 
-double fibre_energy(const FibreLaw& law, const double* ep, double eps) {
+double fibre_energy(const FibreLaw& law, const double* ep, double eps, int stride) {
   double psi = 0;
-  for (int k = 0; k < law.layers(); ++k) psi += layer_energy(law.stiffness[k], law.yield_strain[k], eps - ep[k]);
+  for (int k = 0; k < law.layers(); ++k)
+    psi += layer_energy(law.stiffness[k], law.yield_strain[k], eps - ep[k * stride]);
   return psi;
 }
 
-void fibre_commit(const FibreLaw& law, double* ep, double eps) {
+void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride) {
   for (int k = 0; k < law.layers(); ++k) {
-    const double d = eps - ep[k], e = law.yield_strain[k];
-    if (d > e) ep[k] = eps - e;
-    if (d < -e) ep[k] = eps + e;
+    const double e = law.yield_strain[k];
+    ep[k * stride] = eps - std::clamp(eps - ep[k * stride], -e, e);
   }
 }
 
-double fibre_back_stress(const FibreLaw& law, const double* ep) {
+double fibre_back_stress(const FibreLaw& law, const double* ep, int stride) {
   double lo = -kInf, hi = kInf;
   for (int k = 0; k < law.layers(); ++k) {
     if (std::isinf(law.yield_strain[k])) continue;
-    lo = std::max(lo, ep[k] - law.yield_strain[k]);
-    hi = std::min(hi, ep[k] + law.yield_strain[k]);
+    lo = std::max(lo, ep[k * stride] - law.yield_strain[k]);
+    hi = std::min(hi, ep[k * stride] + law.yield_strain[k]);
   }
   if (!std::isfinite(lo) || !std::isfinite(hi)) return 0.0;
-  return fibre_stress(law, ep, 0.5 * (lo + hi));
+  return fibre_stress(law, ep, 0.5 * (lo + hi), nullptr, stride);
 }
 
 // [SECTION] section
@@ -153,32 +150,39 @@ SectionLaw SectionLaw::build(const MaterialDef& m, double r, int fibres) {
     const double I = circle_moment_below(r, y1) - circle_moment_below(r, y0);
     s.area[i] = A;
     s.y[i] = (y0 + y1 > 0 ? 1.0 : -1.0) * std::sqrt(I / A);
-    s.EI += E * A * s.y[i] * s.y[i];
+    s.ay.push_back(-A * s.y[i]);
+    s.ayy.push_back(A * s.y[i] * s.y[i]);
   }
+  for (int i = 0; i < fibres; ++i) s.EI += E * s.ayy[i];
   return s;
 }
+
+// The loops below run over the fibres of one layer at a time (contiguous, branch-free), so that
+// the compiler vectorises them.
 
 SectionCache SectionLaw::cache(const double* ep) const {
   SectionCache c;
   c.lo = -kInf;
   c.hi = kInf;
-  const int K = layers();
-  for (int f = 0; f < fibres(); ++f) {
-    const double yf = y[f], A = area[f];
-    const double* e = ep + f * K;
-    double sum_b = 0, sum_c = 0;
-    for (int k = 0; k < K; ++k) {
-      const double E = fibre.stiffness[k], ey = fibre.yield_strain[k];
-      sum_b += E * e[k];
-      sum_c += 0.5 * E * e[k] * e[k];
-      if (std::isinf(ey)) continue;
+  const int F = fibres();
+  for (int k = 0; k < layers(); ++k) {
+    const double E = fibre.stiffness[k], ey = fibre.yield_strain[k];
+    const double* e = ep + k * F;
+    double sb = 0, sc = 0, lo = -kInf, hi = kInf;
+    for (int f = 0; f < F; ++f) {
+      sb += ay[f] * e[f];
+      sc += area[f] * e[f] * e[f];
       // elastic while |y kappa + ep| <= ey
-      const double a = (-ey - e[k]) / yf, b = (ey - e[k]) / yf;
-      c.lo = std::max(c.lo, std::min(a, b));
-      c.hi = std::min(c.hi, std::max(a, b));
+      const double a = (-ey - e[f]) / y[f], b = (ey - e[f]) / y[f];
+      lo = std::max(lo, std::min(a, b));
+      hi = std::min(hi, std::max(a, b));
     }
-    c.b += A * yf * sum_b;
-    c.c += A * sum_c;
+    c.b -= E * sb;
+    c.c += 0.5 * E * sc;
+    if (!std::isinf(ey)) {
+      c.lo = std::max(c.lo, lo);
+      c.hi = std::min(c.hi, hi);
+    }
   }
   return c;
 }
@@ -191,22 +195,39 @@ SectionResponse SectionLaw::evaluate(const double* ep, const SectionCache& c, do
     r.tangent = EI;
     return r;
   }
-  const int K = layers();
-  for (int f = 0; f < fibres(); ++f) {
-    const double yf = y[f], A = area[f], eps = -yf * kappa;
-    const double* e = ep + f * K;
-    double t;
-    const double sigma = fibre_stress(fibre, e, eps, &t);
-    r.energy += A * fibre_energy(fibre, e, eps);
-    r.moment -= A * yf * sigma;
-    r.tangent += A * yf * yf * t;
+  // per-fibre sums over the layers (element-wise, so it vectorises without reassociation)
+  const int F = fibres();
+  alignas(64) double W[kMaxFibres], M[kMaxFibres], T[kMaxFibres];
+  for (int f = 0; f < F; ++f) W[f] = M[f] = T[f] = 0.0;
+  for (int k = 0; k < layers(); ++k) {
+    const double E = fibre.stiffness[k], e = fibre.yield_strain[k];
+    const double* p = ep + k * F;
+    for (int f = 0; f < F; ++f) {
+      const double d = -y[f] * kappa - p[f];
+      const double cl = std::min(std::max(d, -e), e);  // the layer's elastic strain
+      W[f] += E * (cl * d - 0.5 * cl * cl);           // d^2 / 2 elastic, e (|d| - e / 2) plastic
+      M[f] += E * cl;
+      T[f] += cl == d ? E : 0.0;
+    }
+  }
+  for (int f = 0; f < F; ++f) {
+    r.energy += area[f] * W[f];
+    r.moment += ay[f] * M[f];
+    r.tangent += ayy[f] * T[f];
   }
   return r;
 }
 
 SectionCache SectionLaw::commit(double* ep, double kappa) const {
-  const int K = layers();
-  for (int f = 0; f < fibres(); ++f) fibre_commit(fibre, ep + f * K, -y[f] * kappa);
+  const int F = fibres();
+  for (int k = 0; k < layers(); ++k) {
+    const double e = fibre.yield_strain[k];
+    double* p = ep + k * F;
+    for (int f = 0; f < F; ++f) {
+      const double eps = -y[f] * kappa;
+      p[f] = eps - std::min(std::max(eps - p[f], -e), e);
+    }
+  }
   return cache(ep);
 }
 

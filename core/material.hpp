@@ -60,15 +60,17 @@ struct FibreLaw {
   static FibreLaw from_corners(double E, const std::vector<double>& strain, const std::vector<double>& stress);
 };
 
-/// Stress of a fibre at total strain `eps` from committed layer plastic strains `ep` (K values);
+// The fibre functions read a fibre's layer plastic strains at ep[0], ep[stride], ... (K values).
+
+/// Stress of a fibre at total strain `eps` from committed layer plastic strains `ep`;
 /// `tangent`, if given, receives d sigma / d eps.
-double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent = nullptr);
+double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent = nullptr, int stride = 1);
 /// Incremental potential of a fibre (J/m^3) at strain `eps` from committed plastic strains `ep`.
-double fibre_energy(const FibreLaw& law, const double* ep, double eps);
+double fibre_energy(const FibreLaw& law, const double* ep, double eps, int stride = 1);
 /// Commits the layers' plastic strains at the converged strain `eps`.
-void fibre_commit(const FibreLaw& law, double* ep, double eps);
+void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride = 1);
 /// Back stress: the stress at the centre of the fibre's current elastic range (Pa).
-double fibre_back_stress(const FibreLaw& law, const double* ep);
+double fibre_back_stress(const FibreLaw& law, const double* ep, int stride = 1);
 
 // [SECTION] section
 
@@ -90,12 +92,13 @@ struct SectionLaw {
   FibreLaw fibre;
   std::vector<double> y;     ///< m, height of each fibre (its strip's radius of gyration about the axis)
   std::vector<double> area;  ///< m^2, exact area of each strip
+  std::vector<double> ay, ayy;  ///< -area y (m^3) and area y^2 (m^4) of each strip
   double radius = 0;         ///< m
   double EI = 0;             ///< N m^2, elastic bending stiffness (exact: sum of area y^2 E)
 
   int fibres() const { return static_cast<int>(y.size()); }
   int layers() const { return fibre.layers(); }
-  /// Plastic strains per section: fibres * layers, fibre-major.
+  /// Plastic strains per section: fibres * layers, layer-major (layer k of fibre f at k * fibres + f).
   int state_size() const { return fibres() * layers(); }
   /// F strips between heights -r (0.75 cos(pi i / F) + 0.25 (1 - 2 i / F)), i = 0 .. F: finer
   /// towards the surface, where yield starts, without coarsening the centre too much.

@@ -431,7 +431,17 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
       trial_ = x + dx_;
       accepted = trial_.allFinite();
     }
+    // the motor's potential is linear outside a 0.1 um kink; when the full step crosses into or
+    // over the kink, the second trial lands on the kink's edge (otherwise the search halves the
+    // step some 15 times to get there)
+    double alpha_edge = 0;
+    if (mode == EndMode::Motor && !fixed_[gx] && dx_[gx] != 0) {
+      const double s_now = x[gx] - motor_x0_ - h * command, s_new = s_now + dx_[gx];
+      if (std::abs(s_now) > kMotorSmoothing && (s_new * s_now < 0 || std::abs(s_new) < kMotorSmoothing))
+        alpha_edge = ((s_now > 0 ? 0.999 : -0.999) * kMotorSmoothing - s_now) / dx_[gx];
+    }
     for (int ls = 0; ls < 30 && !accepted; ++ls) {
+      if (ls == 1 && alpha_edge > 0 && alpha_edge < 1) alpha = alpha_edge;
       trial_ = x + alpha * dx_;
       const double Et = evaluate(trial_, false);
       if (std::isfinite(Et) && Et <= E + 1e-4 * alpha * slope + 1e-14 * std::abs(E)) {
