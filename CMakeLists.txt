@@ -40,6 +40,7 @@ add_library(ductile_core STATIC
   core/env.cpp
   core/goal.cpp
   core/verify.cpp
+  core/baseline.cpp
   core/pendulum.cpp
   core/io.cpp)
 target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -216,9 +217,21 @@ std::string Settings::text(const std::string& key) const {
           if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
           return s;
         };
-        if constexpr (std::is_same_v<T, std::string>)
-          out << toml::value<std::string>(*ref);
-        else if constexpr (std::is_same_v<T, bool>)
+        if constexpr (std::is_same_v<T, std::string>) {
+          // a basic string, which reads the same in TOML and JSON
+          out << '"';
+          for (const unsigned char ch : *ref) {
+            if (ch == '"' || ch == '\\')
+              out << '\\' << ch;
+            else if (ch < 0x20 || ch == 0x7f) {
+              char buf[8];
+              std::snprintf(buf, sizeof buf, "\\u%04x", ch);
+              out << buf;
+            } else
+              out << ch;
+          }
+          out << '"';
+        } else if constexpr (std::is_same_v<T, bool>)
           out << (*ref ? "true" : "false");
         else if constexpr (std::is_same_v<T, int>)
           out << *ref;

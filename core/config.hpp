@@ -14,7 +14,7 @@ namespace ductile {
 /// Geometry of the wire. See docs/physics.md for why the radius is 0.4 mm and not the paper's 1 mm.
 struct WireDef {
   double length = 0.10;                ///< m, distance between the grips when straight
-  double radius = 0.4e-3;              ///< m, radius of the circular cross-section
+  double radius = 0.35e-3;             ///< m, radius of the circular cross-section (a 0.7 mm wire)
   double segments_per_metre = 1000.0;  ///< 1/m, rigid segments per metre (paper: 1000)
 };
 
@@ -37,7 +37,7 @@ struct MaterialDef {
 
 /// Rotational compliance of the two hinge grips.
 struct GripDef {
-  double stiffness = 5e-3;  ///< N m/rad, rotational stiffness of each grip (0: free hinge)
+  double stiffness = 0.01;  ///< N m/rad, rotational stiffness of each grip (0: free hinge)
   double damping = 1e-5;    ///< N m s/rad, rotational damping of each grip
 };
 

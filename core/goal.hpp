@@ -15,15 +15,15 @@ namespace ductile {
 
 /// Parameters of the sinusoidal grip trajectory.
 /// The default goal's trajectory as text (the task's goal when none is given).
-inline constexpr const char* kDefaultSine = "0.02,8,3";
+inline constexpr const char* kDefaultSine = "0.03,8,3.5";
 
 struct WireState;
 
 /// Parameters of the sinusoidal grip trajectory (the defaults are the default goal's).
 struct SineSpec {
-  double amplitude = 0.02;  ///< m, A
+  double amplitude = 0.03;  ///< m, A
   double period = 8.0;      ///< s, P
-  double duration = 3.0;    ///< s, D (rounded to whole control steps)
+  double duration = 3.5;    ///< s, D (rounded to whole control steps)
 };
 
 /// A goal shape and how it was made.
