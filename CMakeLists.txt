@@ -107,8 +107,10 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/box2d_chain_test.cpp
     tests/core/env_test.cpp
     tests/core/goal_test.cpp
-    tests/core/verify_test.cpp)
+    tests/core/verify_test.cpp
+    tests/core/baseline_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
+  target_compile_definitions(core_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_executable(render_tests
     tests/render/draw_list_test.cpp
     tests/render/plot_test.cpp

@@ -340,14 +340,17 @@ GoalFigures default_goal_figures(const Config& cfg) {
   f.distance = curvature_distance(g.curvature, std::vector<double>(g.curvature.size(), 0.0));
   WireSolver solver(WireModel::build(cfg));
   const int n = solver.model().n;
-  const double l = solver.model().l, Me = theory_Me(cfg);
+  const double l = solver.model().l;
   for (int j = 0; j <= n; ++j) {
     f.peak_curvature = std::max(f.peak_curvature, std::abs(solver.joint_curvature(s, j)));
     f.peak_strain = std::max(f.peak_strain, s.plastic[j].peak_strain);
   }
-  // length where the peak moment, interpolated linearly between joints, passed M_e
+  // length of permanent bends: where the rest curvature (the curvature left on elastic
+  // unloading), interpolated linearly between joints, exceeds the elastic-limit curvature
+  const double ke = theory_kappa_e(cfg);
+  auto excess = [&](int j) { return std::abs(s.plastic[j].rest) / solver.model().law(j).length / ke - 1; };
   for (int j = 0; j < n; ++j) {
-    const double a = s.plastic[j].peak_moment / Me - 1, b = s.plastic[j + 1].peak_moment / Me - 1;
+    const double a = excess(j), b = excess(j + 1);
     if (a >= 0 && b >= 0)
       f.plastic_zone += l;
     else if (a > 0 || b > 0)
@@ -368,23 +371,31 @@ std::vector<Check> check_mesh_objectivity(const Config& cfg) {
       fig[i] = {kNaN, kNaN, kNaN, kNaN};
     }
   }
-  auto make = [&](const char* name, const char* unit, double tol, double GoalFigures::*field) {
+  // changes relative to the finest value, or to a floor where the finest is smaller (a goal that
+  // is nearly straight: the threshold of L, the elastic-limit curvature, 1 % of the length)
+  auto make = [&](const char* name, const char* unit, double tol, double GoalFigures::*field, double floor) {
     Check c{name, unit};
     c.tolerance = tol;
     c.theory = fig[3].*field;
     c.model = fig[0].*field;
     double worst = -1;
     for (int i = 0; i < 3; ++i) {
-      const double e = std::abs(fig[i].*field - c.theory) / std::abs(c.theory);
+      const double e = std::abs(fig[i].*field - c.theory) / std::max(std::abs(c.theory), floor);
       if (!(e <= worst)) worst = e, c.model = fig[i].*field;
     }
     c.detail = std::string("default goal at 500, 1000, 2000 spm: ") + format_number(fig[0].*field) + ", " +
-               format_number(fig[1].*field) + ", " + format_number(fig[2].*field) + "; reference 4000 spm";
-    return finish(c);
+               format_number(fig[1].*field) + ", " + format_number(fig[2].*field) +
+               "; reference 4000 spm; change relative to max(reference, " + format_number(floor) + ")";
+    c = finish(c);
+    c.relative_error = worst;
+    c.pass = std::isfinite(worst) && worst <= c.tolerance;
+    return c;
   };
-  return {make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance),
-          make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature),
-          make("mesh: plastic zone of the default goal", "m", 0.05, &GoalFigures::plastic_zone)};
+  return {make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance, cfg.task.threshold),
+          make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature,
+               theory_kappa_e(cfg)),
+          make("mesh: plastic zone of the default goal", "m", 0.05, &GoalFigures::plastic_zone,
+               0.01 * cfg.wire.length)};
 }
 
 std::vector<Check> run_checks(const Config& cfg) {

@@ -53,7 +53,7 @@ Check check_circle_curvature(const Config& cfg);
 struct GoalFigures {
   double distance = 0;        ///< L(straight, goal)
   double peak_curvature = 0;  ///< 1/m, largest |kappa| along the wire
-  double plastic_zone = 0;    ///< m, length of wire whose peak moment passed M_e
+  double plastic_zone = 0;    ///< m, length of wire whose rest curvature exceeds kappa_e
   double peak_strain = 0;     ///< -, largest outer-fibre strain reached
 };
 GoalFigures default_goal_figures(const Config& cfg);

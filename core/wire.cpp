@@ -537,10 +537,9 @@ BlowUp WireSolver::check_state(const WireState& s0, const Eigen::VectorXd& x) co
   probe.x = x;
   for (int j = 0; j <= n; ++j) {
     if (!m_.has_joint(j) && (j == 0 || j == n)) continue;
-    const double th = joint_angle(probe, j), th0 = theta0_[j];
+    const double th = joint_angle(probe, j), th0 = joint_angle(s0, j);
     if (std::abs(th) > 0.9 * kPi || std::abs(th - th0) > 0.5 * kPi) return BlowUp::Wrap;
   }
-  (void)s0;
   // segments crossing: sweep over segments sorted by their lowest x
   std::vector<std::pair<double, int>> order(n);
   for (int i = 0; i < n; ++i) order[i] = {std::min(x[2 * i], x[2 * i + 2]), i};

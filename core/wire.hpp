@@ -145,6 +145,9 @@ public:
   const double* joint_fibres(const WireState& s, int j) const {
     return s.eps_p.data() + static_cast<size_t>(j) * m_.section.state_size();
   }
+  /// Whether positions x, reached from state s0 in one substep, are a state the model can
+  /// represent (segment stretch within the axial yield strain, no wrapped joint, no crossing).
+  BlowUp check_state(const WireState& s0, const Eigen::VectorXd& x) const;
   /// Recomputes every joint's cache from the plastic strains (after loading a state).
   void refresh_caches(WireState& s) const;
   /// Load of the wire on the moving grip at the state's current positions.
@@ -158,7 +161,6 @@ private:
   SolveStats solve_adaptive(WireState& s, double h, double command, int depth);
   SolveStats solve_once(WireState& s, double h, double command, bool last_try);
   bool negative_curvature_step(Eigen::VectorXd& x, double E);
-  BlowUp check_state(const WireState& s0, const Eigen::VectorXd& x) const;
   void commit(WireState& s) const;
   bool dof_fixed(int d) const { return fixed_[d] != 0; }
 

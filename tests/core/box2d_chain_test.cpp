@@ -14,7 +14,7 @@ TEST(Box2DChain, BuildsOneBodyPerSegmentWithRevoluteJointsAndAMotorisedAxis) {
   EXPECT_TRUE(chain.axis()->IsMotorEnabled());
   EXPECT_NEAR(chain.axis()->GetMaxMotorForce(), c.gripper.max_force * Box2DScale::force, 1e-3);
   EXPECT_TRUE(chain.axis()->IsLimitEnabled());
-  EXPECT_NEAR(chain.axis()->GetLowerLimit(), (c.gripper.travel_min - c.wire.length) * Box2DScale::length, 1e-5);
+  EXPECT_NEAR(chain.axis()->GetLowerLimit(), (c.gripper.travel_min - 1.0) * c.wire.length * Box2DScale::length, 1e-5);
   // internal units keep segments inside Box2D's comfortable size range
   const float seg = static_cast<float>(m.l * Box2DScale::length);
   EXPECT_GE(seg, 0.05f);

@@ -55,8 +55,20 @@ TEST(Config, ErrorsNameTheKeyAndTheAllowedRange) {
 
 TEST(Config, CrossFieldConstraints) {
   Config c;
-  c.gripper.travel_min = 0.2;
+  c.gripper.travel_min = 0.05;  // the old absolute value in metres is out of the range of wire lengths
   EXPECT_NE(error_of([&] { validate(c); }).find("travel_min"), std::string::npos);
+  Config h;
+  h.material.hardening_modulus = 1e12;  // H > E
+  EXPECT_NE(error_of([&] { validate(h); }).find("material.hardening_modulus"), std::string::npos);
+  Config t;
+  t.material.curve_stress_ratio[2] = 1.0;  // a tensile curve that falls
+  EXPECT_NE(error_of([&] { validate(t); }).find("material.curve_stress_ratio"), std::string::npos);
+  Config f;
+  f.material.fibres = 41;
+  EXPECT_NE(error_of([&] { validate(f); }).find("material.fibres"), std::string::npos);
+  Config longer;
+  longer.wire.length = 0.3;  // the travel limits follow the length
+  EXPECT_NO_THROW(validate(longer));
   Config d;
   d.wire.segments_per_metre = 10;
   d.wire.length = 0.1;  // one segment
@@ -70,4 +82,24 @@ TEST(Config, EveryKeyTheTaskNeedsExists) {
         "material.hardening_modulus", "material.density", "grip.stiffness", "grip.damping", "gripper.max_force",
         "gripper.max_speed", "sim.dt", "sim.substeps", "task.tracked_points", "task.threshold", "task.episode_steps"})
     EXPECT_NO_THROW(get_value(c, k)) << k;
+  EXPECT_EQ(get_text(c, "material.hardening"), "\"table\"");
+  EXPECT_EQ(get_text(c, "material.curve_plastic_strain").front(), '[');
+}
+
+TEST(Config, ArraysAndStringsRoundTripAndAreChecked) {
+  Config c;
+  apply_override(c, "material.curve_plastic_strain=[0, 0.01, 0.1]");
+  apply_override(c, "material.curve_stress_ratio=[1.0, 1.5, 2.0]");
+  apply_override(c, "material.hardening=\"perfect\"");
+  Config d;
+  apply_toml(d, to_toml(c), "printed");
+  EXPECT_EQ(d.material.curve_plastic_strain, (std::vector<double>{0, 0.01, 0.1}));
+  EXPECT_EQ(d.material.hardening, "perfect");
+  EXPECT_TRUE(differing_keys(c, d, {}).empty());
+  EXPECT_FALSE(differing_keys(c, Config{}, {"material."}).empty());
+  EXPECT_NE(error_of([&] { apply_override(c, "material.curve_stress_ratio=1.5"); }).find("array"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "material.curve_stress_ratio=[1, \"a\"]"); }).find("number"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "material.curve_stress_ratio=[]"); }).find("values"), std::string::npos);
+  EXPECT_NE(error_of([&] { apply_override(c, "material.hardening=\"soft\""); }).find("not one of"), std::string::npos);
 }

@@ -7,6 +7,7 @@
 
 #include "core/env.hpp"
 #include "core/io.hpp"
+#include "core/wire.hpp"
 
 using namespace ductile;
 
@@ -76,4 +77,19 @@ TEST(Goal, ParseSineValidates) {
   EXPECT_NO_THROW(parse_sine("0.02,8,3"));
   for (const char* bad : {"", "1,2", "a,b,c", "0.02,0,3", "0.02,8,-1", "nan,8,3", "0.02,8,3,4"})
     EXPECT_THROW(parse_sine(bad), InputError) << bad;
+}
+
+TEST(Goal, ReadyGoalsStayWellBelowTheBreakingStrain) {
+  // every goal in assets/goals/, remade from its sine, keeps the outer-fibre strain below 15 %
+  const Config c;
+  int count = 0;
+  for (const char* name : {"bend_10mm", "bend_20mm", "bend_30mm", "default"}) {
+    const Goal g = load_goal(std::string(DUCTILE_SOURCE_DIR) + "/assets/goals/" + name + ".json", c);
+    WireState end;
+    const Goal again = make_sine_goal(c, g.sine, &end);
+    for (size_t i = 0; i < g.curvature.size(); ++i) EXPECT_NEAR(again.curvature[i], g.curvature[i], 1e-9) << name;
+    for (const auto& j : end.plastic) EXPECT_LT(j.peak_strain, 0.15) << name;
+    ++count;
+  }
+  EXPECT_EQ(count, 4);
 }

@@ -40,3 +40,34 @@ TEST(Verify, CantileverDeflectionFollowsTheModulus) {
   const Check other = check_cantilever_elastic(stiff);
   EXPECT_NEAR(other.model / right.model, 0.5, 1e-3);
 }
+
+TEST(Verify, ChecksHoldOverTheRangesOfLengthAndYieldStress) {
+  for (const char* set : {"wire.length=0.05", "wire.length=0.3", "material.yield_stress=1e9"}) {
+    Config c;
+    apply_override(c, set);
+    for (const Check& k : run_checks(c)) EXPECT_TRUE(k.pass) << set << ": " << k.name << ": " << k.relative_error;
+  }
+}
+
+TEST(Verify, AWrongModelFailsItsCheck) {
+  // too few fibres: the section's moment-curvature law is off the closed form
+  Config coarse;
+  coarse.material.fibres = 4;
+  EXPECT_FALSE(check_section_bending(coarse).pass);
+  // the theory does not follow the model: a stiffer model wire against the configured theory
+  // cannot be built through the configuration, so compare two configurations' checks instead
+  Config c;
+  const Check ok = check_hardening_cantilever(c);
+  EXPECT_TRUE(ok.pass);
+  Config soft = c;
+  soft.material.youngs_modulus *= 0.9;
+  EXPECT_GT(std::abs(check_hardening_cantilever(soft).theory / ok.theory - 1), 0.05);
+}
+
+TEST(Verify, ClosedFormOfThePlasticCircle) {
+  // M = M_e at first yield, -> M_p = 4 sigma_y r^3 / 3 at large curvature, odd in kappa
+  const double E = 70e9, sy = 35e6, r = 1e-3, ke = sy / (E * r);
+  EXPECT_NEAR(epp_circle_moment(E, sy, r, ke), sy * kPi * r * r * r / 4, 1e-12);
+  EXPECT_NEAR(epp_circle_moment(E, sy, r, 1e4 * ke), 4 * sy * r * r * r / 3, 1e-6 * sy * r * r * r);
+  EXPECT_EQ(epp_circle_moment(E, sy, r, -3 * ke), -epp_circle_moment(E, sy, r, 3 * ke));
+}

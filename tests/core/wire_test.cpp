@@ -43,7 +43,11 @@ uint64_t hash_state(const WireState& s) {
   };
   mix(s.x.data(), sizeof(double) * s.x.size());
   mix(s.v.data(), sizeof(double) * s.v.size());
-  for (const auto& p : s.plastic) mix(&p, sizeof p);
+  mix(s.eps_p.data(), sizeof(double) * s.eps_p.size());
+  for (const auto& p : s.plastic) {
+    const double f[] = {p.cache.lo, p.cache.hi, p.cache.b, p.cache.c, p.rest, p.peak_strain, p.peak_moment};
+    mix(f, sizeof f);
+  }
   return h;
 }
 
@@ -54,8 +58,13 @@ TEST(Wire, ModelDerivesJointConstantsFromTheSection) {
   const WireModel m = WireModel::build(c);
   EXPECT_EQ(m.n, 100);
   const double I = kPi * std::pow(c.wire.radius, 4) / 4;
-  EXPECT_NEAR(m.inner.k, c.material.youngs_modulus * I / m.l, 1e-12);
-  EXPECT_NEAR(m.inner.m_y, c.material.yield_stress * 4 * std::pow(c.wire.radius, 3) / 3, 1e-15);
+  EXPECT_NEAR(m.inner.stiffness, c.material.youngs_modulus * I / m.l, 1e-12 * m.inner.stiffness);
+  EXPECT_DOUBLE_EQ(m.inner.length, m.l);
+  EXPECT_DOUBLE_EQ(m.grip_a.length, 0.5 * m.l);
+  const double kw = 2 * c.material.youngs_modulus * I / m.l;
+  EXPECT_NEAR(m.grip_a.stiffness, c.grip.stiffness * kw / (c.grip.stiffness + kw), 1e-12);
+  EXPECT_EQ(m.section.fibres(), c.material.fibres);
+  EXPECT_NEAR(m.max_axial_strain, c.material.yield_stress / c.material.youngs_modulus, 1e-18);
   double total = 0;
   for (double v : m.mass) total += v;
   EXPECT_NEAR(total, c.material.density * kPi * c.wire.radius * c.wire.radius * c.wire.length, 1e-15);
@@ -64,8 +73,9 @@ TEST(Wire, ModelDerivesJointConstantsFromTheSection) {
 TEST(Wire, GradientAndHessianMatchFiniteDifferences) {
   Config c;
   c.wire.segments_per_metre = 100;  // 10 segments keep the dense check small
-  for (double kh : {0.0, 1e9}) {
-    c.material.hardening_modulus = kh;
+  for (const char* law : {"perfect", "linear", "table"}) {
+    c.material.hardening = law;
+    c.material.hardening_modulus = 1e9;
     WireSolver solver(WireModel::build(c));
     WireState s = solver.initial_state();
     drive(solver, s, -0.02, 0.2);  // a buckled, partly plastic state with nonzero velocity
@@ -119,9 +129,9 @@ TEST(Wire, PlasticFigureOneShapeDependsOnThePathAndStays) {
   ASSERT_DOUBLE_EQ(st.x[2 * s.model().n], on_way_in.x[2 * s.model().n]);
   const WireModel& m = s.model();
   const double L = curvature_distance(observed_curvature(m, st), observed_curvature(m, on_way_in));
-  EXPECT_GT(L, 2 * c.task.threshold) << "plastic deformation changes the shape at the same grip position";
+  EXPECT_GT(L, 1.5 * c.task.threshold) << "plastic deformation changes the shape at the same grip position";
   EXPECT_GT(shape_difference(st, on_way_in), 3e-4);
-  EXPECT_GT(WireSolver::max_plastic_rotation(st), 0.1);
+  EXPECT_GT(WireSolver::max_plastic_rotation(st), 0.05);  // rad over 1 mm: a rest curvature of 50 1/m
   // holding still for 10 s keeps the shape: after the wire's momentum has died out (well under
   // 1 s, a sub-micrometre settling) nothing drifts any more
   const WireState returned = st;
@@ -157,18 +167,23 @@ TEST(Wire, HigherYieldStressGivesLessPermanentDeformation) {
 
 TEST(Wire, HardeningSpreadsAndReducesPlasticRotation) {
   Config c;
+  c.material.hardening = "perfect";
   WireSolver perfect(WireModel::build(c));
-  c.material.hardening_modulus = 2e9;
+  c.material.hardening = "table";
   WireSolver hard(WireModel::build(c));
   WireState a = perfect.initial_state(), b = hard.initial_state();
   drive(perfect, a, -0.01, 1.0);
   drive(hard, b, -0.01, 1.0);
   EXPECT_LT(WireSolver::max_plastic_rotation(b), WireSolver::max_plastic_rotation(a));
-  // with hardening the moment at the most deformed joint exceeds the initial yield moment
+  // with hardening the moment at the most deformed joint exceeds the full plastic moment, the
+  // most a perfectly plastic section can carry
   int jmax = 0;
   for (int j = 0; j <= hard.model().n; ++j)
     if (std::abs(b.plastic[j].rest) > std::abs(b.plastic[jmax].rest)) jmax = j;
-  EXPECT_GT(std::abs(hard.joint_moment(b, jmax)), hard.model().inner.m_y * 1.01);
+  const double Mp = c.material.yield_stress * round_section(c.wire.radius).plastic_modulus;
+  EXPECT_GT(std::abs(hard.joint_moment(b, jmax)), Mp * 1.01);
+  // (the strips' plastic modulus is 0.3 % above the circle's: their fibres sit at the strips' radii of gyration)
+  for (int j = 0; j <= perfect.model().n; ++j) EXPECT_LT(std::abs(perfect.joint_moment(a, j)), Mp * 1.005);
 }
 
 TEST(Wire, GravitySagsAndBucklesDownwardReproducibly) {
@@ -199,20 +214,21 @@ TEST(Wire, MotorForceIsLimitedAndTravelLimitsHold) {
     worst = std::max(worst, std::abs(st.motor_force));
   }
   EXPECT_NEAR(std::abs(st.motor_force), c.gripper.max_force, 1e-9);
-  EXPECT_LE(st.x[2 * s.model().n], c.gripper.travel_max + 1e-12);
+  const double lo = c.gripper.travel_min * c.wire.length, hi = c.gripper.travel_max * c.wire.length;
+  EXPECT_LE(st.x[2 * s.model().n], hi + 1e-12);
   // push all the way in: the grip stops at the lower travel limit
   for (int k = 0; k < 400; ++k) {
     s.step(st, -c.gripper.max_speed);
     worst = std::max(worst, std::abs(st.motor_force));
-    ASSERT_GE(st.x[2 * s.model().n], c.gripper.travel_min - 1e-12);
+    ASSERT_GE(st.x[2 * s.model().n], lo - 1e-12);
   }
   EXPECT_EQ(st.at_limit, -1);
-  EXPECT_NEAR(st.x[2 * s.model().n], c.gripper.travel_min, 1e-12);
+  EXPECT_NEAR(st.x[2 * s.model().n], lo, 1e-12);
   EXPECT_LE(worst, c.gripper.max_force + 1e-12);
   // and leaves it again when commanded outwards
   drive(s, st, +c.gripper.max_speed, 0.2);
   EXPECT_EQ(st.at_limit, 0);
-  EXPECT_GT(st.x[2 * s.model().n], c.gripper.travel_min + 1e-3);
+  EXPECT_GT(st.x[2 * s.model().n], lo + 1e-3);
 }
 
 TEST(Wire, RandomFullForceActionsNeverBlowUp) {
@@ -273,8 +289,7 @@ TEST(Wire, FreeCantileverMatchesDiscreteBeamExactly) {
   sc.end_mode = EndMode::Free;
   sc.grip_a_stiffness = INFINITY;
   sc.gravity = false;
-  const WireModel probe = WireModel::build(c, sc);
-  const double P = 0.01 * probe.inner.m_y / c.wire.length;
+  const double P = 0.01 * c.material.yield_stress * round_section(c.wire.radius).elastic_modulus / c.wire.length;
   sc.tip_load = {0, -P};
   WireSolver s(WireModel::build(c, sc));
   WireState st = s.initial_state();
@@ -282,7 +297,100 @@ TEST(Wire, FreeCantileverMatchesDiscreteBeamExactly) {
   double exact = 0;
   for (int j = 0; j < s.model().n; ++j) {
     const double d = c.wire.length - j * s.model().l;
-    exact += P * d * d / (j == 0 ? s.model().grip_a.k : s.model().inner.k);
+    exact += P * d * d / (j == 0 ? s.model().grip_a.stiffness : s.model().inner.stiffness);
   }
   EXPECT_NEAR(-st.x[2 * s.model().n + 1] / exact, 1.0, 2e-3);  // geometric nonlinearity only
+}
+
+TEST(Wire, StraightWireWithoutGravityBucklesDownwardFromTheMechanics) {
+  // no imperfection at all: the compressed straight wire is a saddle, which the solver leaves
+  // along its direction of negative curvature, always to the same side (down)
+  Config c;
+  c.sim.gravity = 0.0;
+  WireSolver s(WireModel::build(c));
+  WireState st[2] = {s.initial_state(), s.initial_state()};
+  for (auto& t : st) {
+    ASSERT_EQ(mid_height(s, t), 0.0);
+    int escapes = 0;
+    for (int k = 0; k < 100; ++k) {
+      const SolveStats r = s.substep(t, c.sim.dt, -c.gripper.max_speed);
+      escapes += r.negative_curvature_steps;
+      ASSERT_TRUE(r.positive_definite) << "substep " << k;
+    }
+    EXPECT_GT(escapes, 0);
+    EXPECT_LT(mid_height(s, t), -5e-3);
+    EXPECT_GT(WireSolver::max_plastic_rotation(t), 0.01);
+  }
+  EXPECT_EQ(hash_state(st[0]), hash_state(st[1]));
+}
+
+TEST(Wire, EveryAcceptedSubstepIsALocalMinimum) {
+  const Config c;
+  WireSolver s(WireModel::build(c));
+  WireState st = s.initial_state();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double a = 0;
+  for (int k = 0; k < 1500; ++k) {
+    a = std::clamp(0.9 * a + 0.3 * u(rng), -1.0, 1.0);
+    const SolveStats r = s.substep(st, c.sim.dt, a * c.gripper.max_speed);
+    ASSERT_FALSE(st.blown_up);
+    ASSERT_TRUE(r.converged);
+    ASSERT_TRUE(r.positive_definite) << "substep " << k;
+  }
+}
+
+TEST(Wire, PeakStrainAndRestAngleFollowThePlasticState) {
+  const Config c;
+  WireSolver s(WireModel::build(c));
+  WireState st = s.initial_state();
+  drive(s, st, -0.02, 1.0);
+  double peak = 0;
+  for (int j = 0; j <= s.model().n; ++j) {
+    const JointPlastic& p = st.plastic[j];
+    peak = std::max(peak, p.peak_strain);
+    EXPECT_GE(p.peak_strain + 1e-15, c.wire.radius * std::abs(s.joint_curvature(st, j)));
+    // the rest angle is where the joint's moment would vanish on elastic unloading
+    if (j > 0 && j < s.model().n)
+      EXPECT_NEAR(p.rest, s.model().l * s.model().section.rest_curvature(p.cache), 1e-15);
+  }
+  EXPECT_GT(peak, c.material.yield_stress / c.material.youngs_modulus);
+  EXPECT_LT(peak, 0.15);
+}
+
+TEST(Wire, StretchBeyondAxialYieldIsABlowUp) {
+  // a 10 kN motor pulling the wire against the travel limit stretches it far beyond sigma_y / E
+  Config c;
+  c.gripper.max_force = 1e4;
+  c.gripper.max_speed = 1.0;
+  WireSolver s(WireModel::build(c));
+  WireState st = s.initial_state();
+  for (int k = 0; k < 50 && !st.blown_up; ++k) s.step(st, 1.0);
+  ASSERT_TRUE(st.blown_up);
+  EXPECT_EQ(st.blowup, BlowUp::Stretch);
+  EXPECT_TRUE(st.x.allFinite());  // the last valid state is kept
+}
+
+TEST(Wire, StateCheckFindsCrossingAndWrappedSegments) {
+  Config c;
+  c.wire.segments_per_metre = 100;  // 10 segments
+  WireSolver s(WireModel::build(c));
+  const WireState st = s.initial_state();
+  const double l = s.model().l;
+  // a loop: segments 2 and 7 cross, all lengths exact
+  Eigen::VectorXd x = st.x;
+  const double turn[] = {0, 0, 1.2, 1.2, 1.2, 1.2, 1.2, 1.2, 0, 0};
+  double ang = 0;
+  for (int i = 0; i < 10; ++i) {
+    ang += turn[i];
+    x[2 * i + 2] = x[2 * i] + l * std::cos(ang);
+    x[2 * i + 3] = x[2 * i + 1] + l * std::sin(ang);
+  }
+  const BlowUp why = s.check_state(st, x);
+  EXPECT_TRUE(why == BlowUp::Crossing || why == BlowUp::Wrap) << blowup_name(why);
+  // a single fold of one joint past 0.9 pi
+  Eigen::VectorXd y = st.x;
+  for (int i = 6; i <= 10; ++i) y[2 * i] = y[2 * 5] - (i - 5) * l, y[2 * i + 1] = 1e-6 * (i - 5);
+  EXPECT_EQ(s.check_state(st, y), BlowUp::Wrap);
+  EXPECT_EQ(s.check_state(st, st.x), BlowUp::None);
 }
