@@ -110,10 +110,13 @@ fi
 # verify
 expect 0 "PASS" "$bin" verify
 expect 0 '"checks"' "$bin" verify --json
-python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass'] for c in d['checks']) and len(d['checks'])==4" ||
+python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass'] for c in d['checks']) and len(d['checks'])==11" ||
   { echo "FAIL: verify --json"; fails=$((fails + 1)); }
 expect 0 "PASS" "$bin" verify --set wire.radius=1e-3
 expect 2 "out of range" "$bin" verify --set wire.radius=0
+expect 2 "material.hardening_modulus" "$bin" verify --set material.hardening_modulus=1e12
+expect 2 "material.curve_stress_ratio" "$bin" verify --set "material.curve_stress_ratio=[1, 1.2, 1.1, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8]"
+expect 0 "PASS" "$bin" verify --set wire.length=0.3
 
 # render
 expect 0 "wrote 3 frames of 160x120" "$bin" render --sine 0.02,8,3 --steps 10 --every 5 --size 160x120 --out "$tmp/frames"
