@@ -38,8 +38,9 @@ void register_render(CLI::App& app) {
   cmd->add_option("--every", o->every, "write a frame every K control steps (default 1)")->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--color-by", o->color, "colour the wire by 'plastic' rotation or 'curvature'")
-      ->check(CLI::IsMember({"plastic", "curvature"}));
+  cmd->add_option("--color-by", o->color,
+                  "colour the wire by its 'plastic' permanent bend, its 'curvature' or its peak fibre 'strain'")
+      ->check(CLI::IsMember({"plastic", "curvature", "strain"}));
   cmd->add_option("--font", o->font, "TrueType font (default assets/fonts/DejaVuSans.ttf)");
   cmd->add_option("--video", o->video, "also encode the frames to this MP4 file with ffmpeg");
   o->cfg.add_to(cmd);
@@ -52,7 +53,9 @@ void register_render(CLI::App& app) {
       Goal goal;
       if (!o->goal.empty()) goal = load_goal(o->goal, cfg);
       FrameDumper dump(o->out, w, h, o->font, goal.wire);
-      dump.color_by_curvature = o->color == "curvature";
+      dump.color_by = o->color == "curvature" ? ColorBy::Curvature
+                      : o->color == "strain"  ? ColorBy::Strain
+                                              : ColorBy::Plastic;
       WireEnv env(cfg, goal.curvature);
       env.reset(0);
       const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
@@ -175,7 +178,7 @@ FrameDumper::FrameDumper(const std::string& dir, int width, int height, const st
 void FrameDumper::frame(const WireEnv& env, const StepResult* last, double action) {
   DrawList dl(w_, h_, &font_);
   FrameContent f = frame_from_env(env, goal_wire_, history_, last, action);
-  f.color_by_curvature = color_by_curvature;
+  f.color_by = color_by;
   build_frame(dl, f);
   writer_->write(frame_name(dir_, count_++), renderer_->render(dl));
 }

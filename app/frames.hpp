@@ -28,7 +28,7 @@ public:
   void new_episode() { history_.clear(); }
   /// Waits for the PNG writer; throws std::runtime_error on a write error.
   int finish();
-  bool color_by_curvature = false;
+  ColorBy color_by = ColorBy::Plastic;
 
 private:
   std::string dir_;

@@ -102,6 +102,7 @@ GuiApp::GuiApp(const Config& c, const std::string& goal_file, const std::string&
   io.KeyMap[ImGuiKey_Escape] = GLFW_KEY_ESCAPE;
   ImGui::StyleColorsDark();
   env = std::make_unique<WireEnv>(cfg, std::vector<double>{});
+  selected_joint = env->model().n / 2;
   if (!goal_file.empty()) {
     try {
       goal = load_goal(goal_file, cfg);
@@ -147,6 +148,7 @@ void GuiApp::rebuild(const Config& c) {
     cfg = c;
     env = std::move(next);
     env->reset(0);
+    selected_joint = env->model().n / 2;  // the middle of the wire, where the bend forms
     distance_history.clear();
     trace.clear();
     error.clear();
@@ -162,8 +164,7 @@ void GuiApp::control_step(double action) {
   last_action = a[0];
   distance_history.push_back(last.info.distance);
   const int j = std::clamp(selected_joint, 0, env->model().n);
-  const double th = env->solver().joint_angle(env->state(), j);
-  trace.emplace_back(static_cast<float>(th / env->model().l),
+  trace.emplace_back(static_cast<float>(env->solver().joint_curvature(env->state(), j)),
                      static_cast<float>(env->solver().joint_moment(env->state(), j)));
   if (trace.size() > 4000) trace.erase(trace.begin(), trace.begin() + 1000);
   if (last.truncated && !last.info.blowup) env->reset(0), distance_history.clear();
@@ -286,7 +287,7 @@ void GuiApp::build_ui(int width, int height) {
     ImGui::SameLine();
     if (ImGui::Button("Screenshot")) screenshot_ = true;
     ImGui::SliderFloat("speed", &speed, 0.25f, 8.0f, "x%.2f", ImGuiSliderFlags_Logarithmic);
-    ImGui::Checkbox("colour by curvature", &color_by_curvature);
+    ImGui::Combo("colour by", &color_by, "permanent bend\0curvature\0peak fibre strain\0");
     ImGui::Text("t %.2f s  step %d  L %.4f  reward %+.3f  return %.2f",
                 env->steps() * cfg.sim.dt * cfg.sim.action_repeat, env->steps(), env->distance(), last.reward,
                 env->episode_return());
@@ -373,7 +374,11 @@ void GuiApp::build_ui(int width, int height) {
           e = static_cast<float>(edit.material.youngs_modulus / 1e9), g = static_cast<float>(edit.grip.stiffness * 1e3),
           spm = static_cast<float>(edit.wire.segments_per_metre);
     ImGui::SliderFloat("yield stress (MPa)", &sy, 5.0f, 300.0f, "%.1f", ImGuiSliderFlags_Logarithmic);
-    ImGui::SliderFloat("hardening (MPa)", &h, 0.0f, 5000.0f, "%.0f");
+    static const char* kLaws[] = {"table", "linear", "perfect"};
+    int law = static_cast<int>(std::find(kLaws, kLaws + 3, edit.material.hardening) - kLaws) % 3;
+    if (ImGui::Combo("hardening law", &law, "tensile curve (table)\0linear\0perfect plasticity\0"))
+      edit.material.hardening = kLaws[law];
+    ImGui::SliderFloat("linear hardening H (MPa)", &h, 0.0f, 5000.0f, "%.0f");
     ImGui::SliderFloat("modulus (GPa)", &e, 10.0f, 250.0f);
     ImGui::SliderFloat("grip stiffness (mN m/rad)", &g, 0.0f, 100.0f);
     ImGui::SliderFloat("segments per metre", &spm, 200.0f, 4000.0f, "%.0f");
@@ -386,35 +391,70 @@ void GuiApp::build_ui(int width, int height) {
     if (ImGui::Button("Apply (rebuilds the wire)")) rebuild(edit);
   }
   // plastic state
-  if (ImGui::CollapsingHeader("Plastic state")) {
+  if (ImGui::CollapsingHeader("Plastic state", ImGuiTreeNodeFlags_DefaultOpen)) {
     const int n = env->model().n;
     std::vector<float> rest(n + 1);
     int at_yield = 0;
     for (int j = 0; j <= n; ++j) {
-      rest[j] = static_cast<float>(env->state().plastic[j].rest);
+      rest[j] = static_cast<float>(env->state().plastic[j].rest / env->model().law(j).length);
       at_yield += env->state().plastic[j].flowing;
     }
-    ImGui::PlotHistogram("rest angle", rest.data(), n + 1, 0, nullptr, -0.5f, 0.5f, ImVec2(0, 60));
+    ImGui::PlotHistogram("rest curvature", rest.data(), n + 1, 0, "permanent bend, +/- 150 1/m", -150.0f, 150.0f,
+                         ImVec2(0, 60));
     ImGui::Text("joints at yield: %d (red in the scene)", at_yield);
     if (ImGui::SliderInt("trace joint", &selected_joint, 0, n)) trace.clear();
+    selected_joint = std::clamp(selected_joint, 0, n);
     const JointPlastic& jp = env->state().plastic[selected_joint];
     ImGui::Text("joint %d: rest %.4f rad, peak fibre strain %.2f %%", selected_joint, jp.rest, 100 * jp.peak_strain);
-    // moment-curvature trace: loading and unloading show the hysteresis
+    ImGui::Text("section: fibres at yield red, back stress yellow");
+    // the section of the joint: stress per fibre across the diameter (red: yielding, tick: back
+    // stress), beside the moment-curvature trace, whose loops show the hysteresis
     const ImVec2 p0 = ImGui::GetCursorScreenPos();
-    const ImVec2 size(kSidePanel - 30, 150);
-    ImGui::InvisibleButton("trace", size);
+    const float total_w = kSidePanel - 30, sec_w = 0.38f * total_w, gap = 8;
+    const ImVec2 size(total_w - sec_w - gap, 150);
+    ImGui::InvisibleButton("section and trace", ImVec2(total_w, size.y));
     ImDrawList* dl = ImGui::GetWindowDrawList();
-    dl->AddRectFilled(p0, ImVec2(p0.x + size.x, p0.y + size.y), IM_COL32(30, 30, 35, 255));
+    {
+      const WireModel& m = env->model();
+      const SectionLaw& sec = m.section;
+      const int j = std::clamp(selected_joint, 0, m.n);
+      const double* ep = env->solver().joint_fibres(env->state(), j);
+      const double kappa = env->solver().joint_curvature(env->state(), j);
+      const double smax = 3.5 * m.cfg.material.yield_stress;
+      const ImVec2 q0 = p0, q1(p0.x + sec_w, p0.y + size.y);
+      dl->AddRectFilled(q0, q1, IM_COL32(30, 30, 35, 255));
+      const float cx = 0.5f * (q0.x + q1.x), cy = 0.5f * (q0.y + q1.y), half_h = 0.42f * size.y;
+      dl->AddLine(ImVec2(cx, q0.y + 14), ImVec2(cx, q1.y - 4), IM_COL32(120, 120, 120, 255));
+      const int F = sec.fibres();
+      for (int f = 0; f < F; ++f) {
+        const double eps = -sec.y[f] * kappa;
+        const double sigma = fibre_stress(sec.fibre, ep + f, eps, nullptr, F);
+        const double back = fibre_back_stress(sec.fibre, ep + f, F);
+        const float yv = cy + 8 - half_h * static_cast<float>(sec.y[f] / sec.radius);
+        const float hw = 0.45f * sec_w * static_cast<float>(std::clamp(sigma / smax, -1.0, 1.0));
+        const float bh = std::max(1.0f, 0.8f * half_h / F);
+        const ImU32 col =
+            fibre_at_yield(sec.fibre, ep + f, eps, F) ? IM_COL32(230, 70, 50, 255) : IM_COL32(90, 140, 230, 255);
+        dl->AddRectFilled(ImVec2(std::min(cx, cx + hw), yv - bh), ImVec2(std::max(cx, cx + hw), yv + bh), col);
+        const float bx = cx + 0.45f * sec_w * static_cast<float>(std::clamp(back / smax, -1.0, 1.0));
+        dl->AddLine(ImVec2(bx, yv - bh - 1), ImVec2(bx, yv + bh + 1), IM_COL32(250, 220, 90, 255), 1.5f);
+      }
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "stress, +/- %.0f MPa", smax / 1e6);
+      dl->AddText(ImVec2(q0.x + 4, q0.y + 2), IM_COL32(220, 220, 220, 255), buf);
+    }
+    const ImVec2 t0(p0.x + sec_w + gap, p0.y);
+    dl->AddRectFilled(t0, ImVec2(t0.x + size.x, t0.y + size.y), IM_COL32(30, 30, 35, 255));
     if (trace.size() > 1) {
       float kx = 1e-9f, my = 1e-12f;
       for (auto [k, m] : trace) kx = std::max(kx, std::abs(k)), my = std::max(my, std::abs(m));
       std::vector<ImVec2> pts;
       for (auto [k, m] : trace)
-        pts.emplace_back(p0.x + size.x * (0.5f + 0.48f * k / kx), p0.y + size.y * (0.5f - 0.48f * m / my));
+        pts.emplace_back(t0.x + size.x * (0.5f + 0.48f * k / kx), t0.y + size.y * (0.5f - 0.48f * m / my));
       dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), IM_COL32(250, 160, 60, 255), 0, 1.5f);
       char buf[96];
-      std::snprintf(buf, sizeof buf, "M vs kappa  (+/- %.2g N m, +/- %.3g 1/m)", my, kx);
-      dl->AddText(ImVec2(p0.x + 4, p0.y + 2), IM_COL32(220, 220, 220, 255), buf);
+      std::snprintf(buf, sizeof buf, "M vs kappa (%.2g N m, %.3g 1/m)", my, kx);
+      dl->AddText(ImVec2(t0.x + 4, t0.y + 2), IM_COL32(220, 220, 220, 255), buf);
     }
   }
   ImGui::End();
@@ -444,7 +484,7 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
   const float scene_w = std::max(100.0f, width - kSidePanel);
   FrameContent f = frame_from_env(*env, has_goal ? goal.wire : Eigen::MatrixXd(), distance_history, &last, last_action);
   if (has_preview) f.preview_wire = preview.wire;
-  f.color_by_curvature = color_by_curvature;
+  f.color_by = static_cast<ColorBy>(std::clamp(color_by, 0, 2));
   const Theme theme;
   list_.background = theme.background;
   const float hud = font_.pixel_height() + 8;

@@ -119,6 +119,14 @@ void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride) {
   }
 }
 
+bool fibre_at_yield(const FibreLaw& law, const double* ep, double eps, int stride) {
+  for (int k = 0; k < law.layers(); ++k) {
+    const double e = law.yield_strain[k];
+    if (!std::isinf(e) && std::abs(eps - ep[k * stride]) >= e * (1 - 1e-9)) return true;
+  }
+  return false;
+}
+
 double fibre_back_stress(const FibreLaw& law, const double* ep, int stride) {
   double lo = -kInf, hi = kInf;
   for (int k = 0; k < law.layers(); ++k) {

@@ -69,6 +69,8 @@ double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* t
 double fibre_energy(const FibreLaw& law, const double* ep, double eps, int stride = 1);
 /// Commits the layers' plastic strains at the converged strain `eps`.
 void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride = 1);
+/// True if a layer of the fibre is on its yield limit at strain `eps` (further loading flows).
+bool fibre_at_yield(const FibreLaw& law, const double* ep, double eps, int stride = 1);
 /// Back stress: the stress at the centre of the fibre's current elastic range (Pa).
 double fibre_back_stress(const FibreLaw& law, const double* ep, int stride = 1);
 

@@ -42,13 +42,13 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
   };
   ghost(f.goal_wire, t.goal);
   ghost(f.preview_wire, t.preview);
-  // the wire, each node coloured by its joint's plastic rotation (or curvature)
+  // the wire, each node coloured by its joint's permanent bend (or curvature, or peak strain)
   std::vector<Vector2f> pts(n + 1);
   std::vector<Color> cols(n + 1);
   for (int i = 0; i <= n; ++i) {
     pts[i] = v.to_px(s.x[2 * i], s.x[2 * i + 1]);
     float amount;
-    if (f.color_by_curvature) {
+    if (f.color_by == ColorBy::Curvature) {
       double th = 0;
       if (i > 0 && i < n) {
         const double ax = s.x[2 * i] - s.x[2 * i - 2], ay = s.x[2 * i + 1] - s.x[2 * i - 1];
@@ -56,16 +56,14 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
         th = std::atan2(ax * by - ay * bx, ax * bx + ay * by);
       }
       amount = static_cast<float>(std::abs(th) / m.l / t.curvature_full);
+    } else if (f.color_by == ColorBy::Strain) {
+      amount = static_cast<float>(s.plastic[i].peak_strain / t.strain_full);
     } else {
-      amount = static_cast<float>(std::abs(s.plastic[i].rest) / t.plastic_full);
+      amount = static_cast<float>(std::abs(s.plastic[i].rest) / m.law(i).length / t.rest_curvature_full);
     }
     cols[i] = mix(t.wire, t.plastic, amount);
   }
   dl.polyline(pts, wire_w, t.wire, &cols);
-  // joints with a permanent bend get a marker, so that a one-joint hinge stays visible
-  if (!f.color_by_curvature)
-    for (int i = 0; i <= n; ++i)
-      if (std::abs(s.plastic[i].rest) > 0.02 * t.plastic_full) dl.circle_filled(pts[i], 0.5f * wire_w + 2, cols[i], 12);
   // grips: a block at each end, the moving one on its carriage
   for (int end = 0; end < 2; ++end) {
     const Vector2f p = pts[end ? n : 0];

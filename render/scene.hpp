@@ -1,6 +1,6 @@
 // ductile — what a frame shows, built into a DrawList from the simulation state (GPU-free).
 //
-// The scene (wire coloured by plastic rotation or curvature, grips, prismatic axis with its
+// The scene (wire coloured by permanent bend, curvature or peak fibre strain, grips, prismatic axis with its
 // travel limits, goal ghost, scale bar), the curvature panel (current vs goal per tracked point),
 // the distance L over time with the threshold, and a heads-up line.
 #pragma once
@@ -20,15 +20,23 @@ namespace ductile {
 struct Theme {
   Color background{250, 250, 248, 255};
   Color wire{40, 70, 160, 255};      ///< elastic wire
-  Color plastic{220, 50, 30, 255};   ///< fully coloured at `plastic_full` rad
+  Color plastic{220, 50, 30, 255};   ///< the colour of a full scale (below)
   Color goal{120, 200, 120, 255};    ///< goal ghost
   Color preview{230, 170, 60, 255};  ///< a second ghost (goal designer preview)
   Color gripper{90, 90, 90, 255};
   Color axis{150, 150, 150, 255};
   Color limit{200, 80, 80, 255};
   Color text{25, 25, 25, 255};
-  float plastic_full = 0.2f;      ///< rad of plastic rotation shown as fully `plastic`
-  float curvature_full = 100.0f;  ///< 1/m shown as fully `plastic` when colouring by curvature
+  float rest_curvature_full = 50.0f;  ///< 1/m of permanent bend (rest curvature) shown as fully `plastic`
+  float curvature_full = 100.0f;      ///< 1/m shown as fully `plastic` when colouring by curvature
+  float strain_full = 0.05f;          ///< peak outer-fibre strain shown as fully `plastic`
+};
+
+/// What the wire's colour shows.
+enum class ColorBy {
+  Plastic,    ///< the permanent bend: the curvature left on elastic unloading
+  Curvature,  ///< the current curvature
+  Strain,     ///< the peak outer-fibre strain reached so far
 };
 
 /// Everything a frame shows.
@@ -41,7 +49,7 @@ struct FrameContent {
   std::vector<double> distance_history;   ///< L per control step so far
   double control_dt = 0.04;               ///< s per control step (x axis of the L plot)
   double threshold = 0.06;
-  bool color_by_curvature = false;
+  ColorBy color_by = ColorBy::Plastic;
   // heads-up line
   double time = 0, action = 0, force = 0, distance = 0, reward = 0, episode_return = 0;
   long step = 0;

@@ -286,3 +286,14 @@ TEST(Material, BadCurvesAreRefusedNamingTheKey) {
   m.curve_stress_ratio[0] = 1.1;
   EXPECT_NE(error_of(m).find("material.curve_plastic_strain"), std::string::npos);
 }
+
+TEST(Material, FibreAtYieldAfterLoadingNotAfterUnloading) {
+  const MaterialDef m;
+  const FibreLaw law = FibreLaw::from_material(m);
+  std::vector<double> ep(law.layers(), 0.0);
+  const double ey = m.yield_stress / m.youngs_modulus;
+  EXPECT_FALSE(fibre_at_yield(law, ep.data(), 0.5 * ey));
+  fibre_commit(law, ep.data(), 3 * ey);
+  EXPECT_TRUE(fibre_at_yield(law, ep.data(), 3 * ey));
+  EXPECT_FALSE(fibre_at_yield(law, ep.data(), 2 * ey));  // unloaded into the elastic range
+}

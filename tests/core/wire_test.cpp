@@ -351,8 +351,9 @@ TEST(Wire, PeakStrainAndRestAngleFollowThePlasticState) {
     peak = std::max(peak, p.peak_strain);
     EXPECT_GE(p.peak_strain + 1e-15, c.wire.radius * std::abs(s.joint_curvature(st, j)));
     // the rest angle is where the joint's moment would vanish on elastic unloading
-    if (j > 0 && j < s.model().n)
+    if (j > 0 && j < s.model().n) {
       EXPECT_NEAR(p.rest, s.model().l * s.model().section.rest_curvature(p.cache), 1e-15);
+    }
   }
   EXPECT_GT(peak, c.material.yield_stress / c.material.youngs_modulus);
   EXPECT_LT(peak, 0.15);

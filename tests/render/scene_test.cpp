@@ -59,8 +59,11 @@ TEST(Scene, GoalGhostAndWireAreWhereTheyProject) {
       goal_hits += is_color(r.image, static_cast<int>(g.x()), static_cast<int>(g.y()), t.goal, 20);
     }
     const Eigen::Vector2f p = r.view.to_px(s.x[2 * i], s.x[2 * i + 1]);
-    wire_hits += color_distance(r.image, static_cast<int>(p.x()), static_cast<int>(p.y()), t.wire) <
-                 color_distance(r.image, static_cast<int>(p.x()), static_cast<int>(p.y()), t.background) / 2;
+    // the wire's colour runs from `wire` (elastic) to `plastic` (permanently bent): either is a hit
+    const int px = static_cast<int>(p.x()), py = static_cast<int>(p.y());
+    const double bg = color_distance(r.image, px, py, t.background);
+    wire_hits += std::min(color_distance(r.image, px, py, t.wire), color_distance(r.image, px, py, t.plastic)) < bg / 2 ||
+                 bg > 150;
   }
   ASSERT_GT(goal_samples, 10);
   EXPECT_GE(goal_hits, goal_samples * 9 / 10);
