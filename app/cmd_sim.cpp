@@ -111,6 +111,7 @@ void register_rollout(CLI::App& app) {
       std::printf("%d steps, return %.3f, final L %.4f, max plastic rotation %.4f rad%s -> %s/\n", sum.steps,
                   sum.episode_return, sum.final_distance, sum.max_plastic_rotation, sum.blowup ? " (BLOW-UP)" : "",
                   o->out.c_str());
+      if (sum.blowup) std::fprintf(stderr, "ductile: the simulation blew up: %s\n", sum.blowup_reason.c_str());
       return sum.blowup ? 1 : 0;
     });
   });

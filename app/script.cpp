@@ -78,6 +78,7 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
     }
     if (on_step) on_step(r, a[0]);
     sum.blowup = r.info.blowup;
+    if (r.info.blowup) sum.blowup_reason = blowup_name(r.info.blowup_kind);
     if (r.truncated) {
       sum.truncated = true;
       break;
@@ -86,6 +87,7 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
   sum.episode_return = env.episode_return();
   sum.final_distance = env.distance();
   sum.max_plastic_rotation = WireSolver::max_plastic_rotation(env.state());
+  for (const auto& p : env.state().plastic) sum.peak_strain = std::max(sum.peak_strain, p.peak_strain);
   write_file_atomic(dir + "/trajectory.csv", traj.str());
   const Eigen::MatrixXd pts = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
   std::ostringstream fp;
@@ -97,7 +99,9 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
                             {"max_plastic_rotation", sum.max_plastic_rotation},
                             {"steps", sum.steps},
                             {"truncated", sum.truncated},
+                            {"peak_strain", sum.peak_strain},
                             {"blowup", sum.blowup},
+                            {"blowup_reason", sum.blowup_reason},
                             {"success", sum.success_step >= 0},
                             {"success_step", sum.success_step}};
   write_file_atomic(dir + "/summary.json", j.dump(2) + "\n");

@@ -41,7 +41,9 @@ struct ActionScriptOptions {
 struct EpisodeSummary {
   int steps = 0;
   double episode_return = 0, final_distance = 0, max_plastic_rotation = 0;
+  double peak_strain = 0;  ///< largest outer-fibre strain reached along the wire
   bool truncated = false, blowup = false;
+  std::string blowup_reason;
   int success_step = -1;  ///< first step from which L stayed below the threshold (-1: never)
 };
 

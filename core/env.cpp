@@ -156,6 +156,7 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   if (state_.blown_up) {
     // the state is the last valid substep's; the episode ends as truncated with the flag set
     r.info.blowup = true;
+    r.info.blowup_kind = state_.blowup;
     r.truncated = true;
     r.reward = -c.task.reward_clip;
   } else {

@@ -24,7 +24,8 @@ struct StepInfo {
   double gripper_position = 0;      ///< m, distance between the grips along the axis
   double max_plastic_rotation = 0;  ///< rad, largest |rest angle|
   double motor_force = 0;           ///< N, force of the motor on the grip
-  bool blowup = false;              ///< the simulation diverged (the episode is truncated)
+  bool blowup = false;              ///< the simulation failed for good (the episode is truncated)
+  BlowUp blowup_kind = BlowUp::None;  ///< why
   int solver_iterations = 0;        ///< Newton iterations of the last substep
 };
 
