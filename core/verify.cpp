@@ -108,6 +108,19 @@ PushResult push_column(const Config& cfg, bool gravity, double P_cr) {
   return out;
 }
 
+// one virgin section of the model, bent monotonically to k1 in `steps` committed increments
+struct BentSection {
+  SectionLaw sec;
+  std::vector<double> ep;
+  SectionCache cache;
+  BentSection(const MaterialDef& m, const Config& cfg, double k1, int steps)
+      : sec(SectionLaw::build(m, cfg.wire.radius, cfg.material.fibres)), ep(sec.state_size(), 0.0) {
+    cache = sec.cache(ep.data());
+    for (int i = 1; i <= steps; ++i) cache = sec.commit(ep.data(), k1 * i / steps);
+  }
+  SectionResponse at(double kappa) const { return sec.evaluate(ep.data(), cache, kappa); }
+};
+
 }  // namespace
 
 double epp_circle_moment(double E, double sy, double r, double kappa) {
@@ -158,15 +171,13 @@ Check check_section_bending(const Config& cfg) {
   Check c{"moment of a section bent to 1..30 kappa_e", "N m"};
   c.tolerance = 0.005;
   const MaterialDef m = perfect(cfg.material);
-  const SectionLaw sec = SectionLaw::build(m, cfg.wire.radius, cfg.material.fibres);
-  std::vector<double> ep(sec.state_size(), 0.0);
-  SectionCache cache = sec.cache(ep.data());
   const double ke = theory_kappa_e(cfg);
+  BentSection b(m, cfg, 0.0, 0);
   double worst = -1;
   for (int i = 1; i <= 600; ++i) {
     const double kappa = 30.0 * ke * i / 600;
-    const double M = sec.evaluate(ep.data(), cache, kappa).moment;
-    cache = sec.commit(ep.data(), kappa);
+    const double M = b.at(kappa).moment;
+    b.cache = b.sec.commit(b.ep.data(), kappa);
     if (kappa < ke) continue;
     const double T = epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, kappa);
     const double err = std::abs(M - T) / std::abs(T);
@@ -185,16 +196,13 @@ Check check_springback(const Config& cfg) {
   Check c{"springback: residual curvature from 5 kappa_e", "1/m"};
   c.tolerance = 0.01;
   const MaterialDef m = perfect(cfg.material);
-  const SectionLaw sec = SectionLaw::build(m, cfg.wire.radius, cfg.material.fibres);
-  std::vector<double> ep(sec.state_size(), 0.0);
-  SectionCache cache = sec.cache(ep.data());
   const double ke = theory_kappa_e(cfg), k1 = 5 * ke;
-  for (int i = 1; i <= 100; ++i) cache = sec.commit(ep.data(), k1 * i / 100);
+  const BentSection b(m, cfg, k1, 100);
   // unload: the curvature at which the model's moment is zero, by bisection
   double lo = -k1, hi = k1;
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (sec.evaluate(ep.data(), cache, mid).moment > 0 ? hi : lo) = mid;
+    (b.at(mid).moment > 0 ? hi : lo) = mid;
   }
   c.model = 0.5 * (lo + hi);
   c.theory = k1 - epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, k1) / theory_EI(cfg);
@@ -205,20 +213,17 @@ Check check_springback(const Config& cfg) {
 Check check_reverse_yield(const Config& cfg) {
   Check c{"reverse yield: moment change from 5 kappa_e", "N m"};
   c.tolerance = 0.02;
-  const SectionLaw sec = SectionLaw::build(cfg.material, cfg.wire.radius, cfg.material.fibres);
-  std::vector<double> ep(sec.state_size(), 0.0);
-  SectionCache cache = sec.cache(ep.data());
   const double ke = theory_kappa_e(cfg), k1 = 5 * ke;
-  for (int i = 1; i <= 100; ++i) cache = sec.commit(ep.data(), k1 * i / 100);
-  const double M1 = sec.evaluate(ep.data(), cache, k1).moment;
+  const BentSection b(cfg.material, cfg, k1, 100);
+  const double M1 = b.at(k1).moment;
   // the first curvature on the way back at which the tangent drops below the elastic one
   const double EI0 = theory_EI(cfg);
   double lo = k1 - 10 * ke, hi = k1;  // tangent reduced at lo, elastic at hi
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (sec.evaluate(ep.data(), cache, mid).tangent < EI0 * (1 - 1e-6) ? lo : hi) = mid;
+    (b.at(mid).tangent < EI0 * (1 - 1e-6) ? lo : hi) = mid;
   }
-  c.model = M1 - sec.evaluate(ep.data(), cache, hi).moment;
+  c.model = M1 - b.at(hi).moment;
   c.theory = 2.0 * theory_Me(cfg);
   c.detail = "hardening '" + cfg.material.hardening + "', loaded to 5 kappa_e, then bent back; theory 2 M_e (Masing)";
   return finish(c);
@@ -394,7 +399,7 @@ std::vector<Check> check_mesh_objectivity(const Config& cfg) {
   return {make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance, cfg.task.threshold),
           make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature,
                theory_kappa_e(cfg)),
-          make("mesh: plastic zone of the default goal", "m", 0.05, &GoalFigures::plastic_zone,
+          make("mesh: permanent bend length, default goal", "m", 0.05, &GoalFigures::plastic_zone,
                0.01 * cfg.wire.length)};
 }
 
