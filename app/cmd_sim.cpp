@@ -1,4 +1,5 @@
 // ductile — subcommands on the wire: curvature, goal, rollout, config, verify.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -137,7 +138,7 @@ void register_verify(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = app.add_subcommand("verify", "check the wire as configured against beam theory");
+  auto* cmd = app.add_subcommand("verify", "check the wire as configured against closed forms (beams, sections, buckling)");
   o->cfg.add_to(cmd);
   cmd->add_flag("--json", o->json, "print the checks as JSON");
   cmd->callback([o] {
@@ -159,9 +160,11 @@ void register_verify(CLI::App& app) {
                                  {"unit", c.unit}});
         std::printf("%s\n", j.dump(2).c_str());
       } else {
-        std::printf("%-36s %14s %14s %9s %9s  %s\n", "check", "model", "theory", "error", "tol", "");
+        int w = 5;
+        for (const auto& c : checks) w = std::max(w, static_cast<int>(c.name.size()));
+        std::printf("%-*s %12s %12s %8s %6s\n", w, "check", "model", "theory", "error", "tol");
         for (const auto& c : checks)
-          std::printf("%-36s %14.6g %14.6g %8.3f%% %8.1f%%  %s  [%s] %s\n", c.name.c_str(), c.model, c.theory,
+          std::printf("%-*s %12.6g %12.6g %7.3f%% %5.1f%%  %s  [%s] %s\n", w, c.name.c_str(), c.model, c.theory,
                       100 * c.relative_error, 100 * c.tolerance, c.pass ? "PASS" : "FAIL", c.unit.c_str(),
                       c.detail.c_str());
       }
