@@ -26,8 +26,6 @@ namespace {
 namespace fs = std::filesystem;
 using clock_type = std::chrono::steady_clock;
 
-
-
 // goal of a wire run: a file, or the default sine goal made with the run's configuration
 void resolve_goal(RunSpec& spec, const std::string& goal_file) {
   if (spec.env != "wire") return;

@@ -138,7 +138,8 @@ void register_verify(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = app.add_subcommand("verify", "check the wire as configured against closed forms (beams, sections, buckling)");
+  auto* cmd =
+      app.add_subcommand("verify", "check the wire as configured against closed forms (beams, sections, buckling)");
   o->cfg.add_to(cmd);
   cmd->add_flag("--json", o->json, "print the checks as JSON");
   cmd->callback([o] {

@@ -66,7 +66,7 @@ public:
   int jog_keys = 0;           ///< -1 / +1 while an arrow key is held
   bool step_once = false;
   bool show_help = false;
-  int color_by = 0;           ///< ColorBy: 0 permanent bend, 1 curvature, 2 peak fibre strain
+  int color_by = 0;        ///< ColorBy: 0 permanent bend, 1 curvature, 2 peak fibre strain
   int selected_joint = 0;  ///< joint of the moment-curvature trace
   std::string error;       ///< the last error, shown in the window
   SceneView view;

@@ -13,9 +13,9 @@ namespace ductile {
 
 /// One monotone push and the shape it leaves.
 struct Push {
-  double speed = 0;                ///< the push's action magnitude in (0, 1] (inward)
-  int steps = 0;                   ///< control steps of pushing
-  std::vector<double> curvature;   ///< observed curvature after the push and the rest steps
+  double speed = 0;               ///< the push's action magnitude in (0, 1] (inward)
+  int steps = 0;                  ///< control steps of pushing
+  std::vector<double> curvature;  ///< observed curvature after the push and the rest steps
 };
 
 /// Every monotone push at the constant inward actions `speeds` (each in (0, 1]), for every

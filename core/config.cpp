@@ -299,13 +299,15 @@ void bind(Settings& s, Config& c) {
   s.add("sim.max_iterations", c.sim.max_iterations, 1, 10000, "-", "Newton iterations per substep");
   s.add("sim.tolerance", c.sim.tolerance, 1e-14, 1.0, "N", "force residual of a converged substep");
   s.add("task.tracked_points", c.task.tracked_points, 3, 10000, "-", "points tracked along the wire");
-  s.add("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m", "curvature is observed as kappa * curvature_scale");
+  s.add("task.curvature_scale", c.task.curvature_scale, 1e-9, 1e3, "m",
+        "curvature is observed as kappa * curvature_scale");
   s.add("task.signed_curvature", c.task.signed_curvature, 0, 1, "-", "observe the signed planar curvature");
   s.add("task.threshold", c.task.threshold, 0.0, 1e6, "-", "goal distance threshold of eq. (5)");
   s.add("task.reward_max", c.task.reward_max, -1e6, 1e6, "-", "r_max of eq. (5)");
   s.add("task.reward_clip", c.task.reward_clip, 0.0, 1e6, "-", "rewards are clipped to +/- this");
   s.add("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
-  s.add("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m", "gripper torque is observed as tau / torque_scale");
+  s.add("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m",
+        "gripper torque is observed as tau / torque_scale");
 }
 
 const std::vector<FieldInfo>& config_fields() {

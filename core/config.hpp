@@ -21,18 +21,18 @@ struct WireDef {
 /// Elastoplastic material of the wire (annealed aluminium by default).
 /// The hardening law is a tensile curve by default (see docs/physics.md for its calibration).
 struct MaterialDef {
-  double youngs_modulus = 69e9;    ///< Pa
-  double yield_stress = 35e6;      ///< Pa, initial yield stress sigma_y (0.2 % proof stress of 1100-O)
+  double youngs_modulus = 69e9;     ///< Pa
+  double yield_stress = 35e6;       ///< Pa, initial yield stress sigma_y (0.2 % proof stress of 1100-O)
   std::string hardening = "table";  ///< "table" (curve below), "linear" (hardening_modulus) or "perfect"
-  double hardening_modulus = 0.0;  ///< Pa, H = d sigma / d plastic strain of "linear" hardening
+  double hardening_modulus = 0.0;   ///< Pa, H = d sigma / d plastic strain of "linear" hardening
   /// -, true plastic strain of the tensile curve's points (first 0, increasing)
   std::vector<double> curve_plastic_strain = {0.0, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3};
   /// -, true stress of those points as a multiple of yield_stress (first 1, increasing, concave);
   /// sigma = 160 MPa (0.00229 + eps_p)^0.25, a Swift curve through 35 MPa with a tensile strength of 88 MPa
   std::vector<double> curve_stress_ratio = {1.0, 1.1696, 1.3367, 1.5226, 1.7651, 2.1855, 2.5864, 3.0657, 3.3888};
-  int fibres = 40;           ///< strips of fibres across the diameter of the section
-  double density = 2700.0;   ///< kg/m^3
-  double damping = 1e-5;     ///< s, Kelvin-Voigt retardation time of the bending joints
+  int fibres = 40;          ///< strips of fibres across the diameter of the section
+  double density = 2700.0;  ///< kg/m^3
+  double damping = 1e-5;    ///< s, Kelvin-Voigt retardation time of the bending joints
 };
 
 /// Rotational compliance of the two hinge grips.
@@ -43,11 +43,11 @@ struct GripDef {
 
 /// The controlled gripper: a velocity motor on a prismatic axis aligned with the straight wire.
 struct GripperDef {
-  double max_force = 2.5;      ///< N, motor force limit (paper: 2.5)
-  double max_speed = 0.02;     ///< m/s, target speed at |action| = 1
-  double mass = 0.1;           ///< kg, moving mass of the gripper
-  double travel_min = 0.5;     ///< wire lengths, nearest allowed distance between the grips
-  double travel_max = 1.005;   ///< wire lengths, farthest allowed distance between the grips
+  double max_force = 2.5;     ///< N, motor force limit (paper: 2.5)
+  double max_speed = 0.02;    ///< m/s, target speed at |action| = 1
+  double mass = 0.1;          ///< kg, moving mass of the gripper
+  double travel_min = 0.5;    ///< wire lengths, nearest allowed distance between the grips
+  double travel_max = 1.005;  ///< wire lengths, farthest allowed distance between the grips
 };
 
 /// Time integration.

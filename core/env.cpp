@@ -129,7 +129,8 @@ void WireEnv::load_state(const std::vector<double>& v) {
   state_.motor_force = v[k++];
   state_.blown_up = v[k++] != 0;
   const double why = v[k++];
-  if (why < 0 || why > static_cast<double>(BlowUp::Crossing)) throw std::invalid_argument("wire state: bad blow-up code");
+  if (why < 0 || why > static_cast<double>(BlowUp::Crossing))
+    throw std::invalid_argument("wire state: bad blow-up code");
   state_.blowup = static_cast<BlowUp>(static_cast<int>(why));
   steps_ = static_cast<int>(v[k++]);
   return_ = v[k++];

@@ -20,13 +20,13 @@ namespace ductile {
 
 /// Per-step diagnostics.
 struct StepInfo {
-  double distance = 0;              ///< L, distance to the goal curvature
-  double gripper_position = 0;      ///< m, distance between the grips along the axis
-  double max_plastic_rotation = 0;  ///< rad, largest |rest angle|
-  double motor_force = 0;           ///< N, force of the motor on the grip
-  bool blowup = false;              ///< the simulation failed for good (the episode is truncated)
+  double distance = 0;                ///< L, distance to the goal curvature
+  double gripper_position = 0;        ///< m, distance between the grips along the axis
+  double max_plastic_rotation = 0;    ///< rad, largest |rest angle|
+  double motor_force = 0;             ///< N, force of the motor on the grip
+  bool blowup = false;                ///< the simulation failed for good (the episode is truncated)
   BlowUp blowup_kind = BlowUp::None;  ///< why
-  int solver_iterations = 0;        ///< Newton iterations of the last substep
+  int solver_iterations = 0;          ///< Newton iterations of the last substep
 };
 
 /// Result of one control step.

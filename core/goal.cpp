@@ -118,7 +118,7 @@ void save_goal(const Goal& g, const std::string& path) {
   json cfg = json::object();
   for (const auto& f : config_fields())
     cfg[f.key] = (f.type == "string" || f.type == "array") ? json::parse(get_text(g.config, f.key))
-                                                          : json(get_value(g.config, f.key));
+                                                           : json(get_value(g.config, f.key));
   j["config"] = cfg;
   write_file_atomic(path, j.dump(1) + "\n");
 }
@@ -161,10 +161,14 @@ Goal load_goal(const std::string& path, const Config& current) {
       const auto& fields = config_fields();
       const auto it = std::find_if(fields.begin(), fields.end(), [&](const FieldInfo& f) { return f.key == key; });
       if (it == fields.end()) throw InputError(path + ": unknown configuration key '" + key + "'");
-      const bool ok = it->type == "string" ? value.is_string()
+      const bool ok = it->type == "string"  ? value.is_string()
                       : it->type == "array" ? value.is_array()
                                             : (value.is_number() || value.is_boolean());
-      if (!ok) throw InputError(path + ": config." + key + " is not " + (it->type == "array" ? "an array" : it->type == "string" ? "a string" : "a number"));
+      if (!ok)
+        throw InputError(path + ": config." + key + " is not " +
+                         (it->type == "array"    ? "an array"
+                          : it->type == "string" ? "a string"
+                                                 : "a number"));
       if (it->type == "string" || it->type == "array")
         os << value.dump();  // a JSON string or array of numbers is also a TOML value
       else if (it->type == "boolean")

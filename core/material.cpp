@@ -213,7 +213,7 @@ SectionResponse SectionLaw::evaluate(const double* ep, const SectionCache& c, do
     for (int f = 0; f < F; ++f) {
       const double d = -y[f] * kappa - p[f];
       const double cl = std::min(std::max(d, -e), e);  // the layer's elastic strain
-      W[f] += E * (cl * d - 0.5 * cl * cl);           // d^2 / 2 elastic, e (|d| - e / 2) plastic
+      W[f] += E * (cl * d - 0.5 * cl * cl);            // d^2 / 2 elastic, e (|d| - e / 2) plastic
       M[f] += E * cl;
       T[f] += cl == d ? E : 0.0;
     }

@@ -92,11 +92,11 @@ struct SectionResponse {
 /// The round cross-section as strips of fibres, with one fibre law.
 struct SectionLaw {
   FibreLaw fibre;
-  std::vector<double> y;     ///< m, height of each fibre (its strip's radius of gyration about the axis)
-  std::vector<double> area;  ///< m^2, exact area of each strip
+  std::vector<double> y;        ///< m, height of each fibre (its strip's radius of gyration about the axis)
+  std::vector<double> area;     ///< m^2, exact area of each strip
   std::vector<double> ay, ayy;  ///< -area y (m^3) and area y^2 (m^4) of each strip
-  double radius = 0;         ///< m
-  double EI = 0;             ///< N m^2, elastic bending stiffness (exact: sum of area y^2 E)
+  double radius = 0;            ///< m
+  double EI = 0;                ///< N m^2, elastic bending stiffness (exact: sum of area y^2 E)
 
   int fibres() const { return static_cast<int>(y.size()); }
   int layers() const { return fibre.layers(); }

@@ -185,8 +185,9 @@ Check check_section_bending(const Config& cfg) {
       worst = err;
       c.model = M;
       c.theory = T;
-      c.detail = "monotone loading in 600 increments, perfect plasticity; worst at kappa = " +
-                 format_number(kappa / ke) + " kappa_e; theory: closed form of an elastic-perfectly-plastic circle";
+      c.detail =
+          "monotone loading in 600 increments, perfect plasticity; worst at kappa = " + format_number(kappa / ke) +
+          " kappa_e; theory: closed form of an elastic-perfectly-plastic circle";
     }
   }
   return finish(c);
@@ -289,8 +290,9 @@ Check check_hardening_cantilever(const Config& cfg) {
   }
   shoot(0.5 * (lo + hi), &tip);
   c.theory = tip;
-  c.detail = "clamped-free, linear hardening H = " + format_number(H) + " Pa, tip load 1.75 M_e / L = " +
-             format_number(P) + " N; theory: elastica with M(kappa) = E_t I kappa + (1 - E_t/E) M_epp(kappa)";
+  c.detail = "clamped-free, linear hardening H = " + format_number(H) +
+             " Pa, tip load 1.75 M_e / L = " + format_number(P) +
+             " N; theory: elastica with M(kappa) = E_t I kappa + (1 - E_t/E) M_epp(kappa)";
   return finish(c);
 }
 
@@ -310,8 +312,10 @@ Check check_buckling_gravity(const Config& cfg) {
   c.theory = buckling_load(theory_EI(cfg), cfg.wire.length, cfg.grip.stiffness);
   const PushResult r = push_column(cfg, true, c.theory);
   c.model = r.southwell;
-  c.detail = "the wire sagging under its weight pushed in quasi-statically; Southwell's estimate from the elastic "
-             "path (peak force " + format_number(r.peak) + " N) vs the buckling load";
+  c.detail =
+      "the wire sagging under its weight pushed in quasi-statically; Southwell's estimate from the elastic "
+      "path (peak force " +
+      format_number(r.peak) + " N) vs the buckling load";
   return finish(c);
 }
 
@@ -396,15 +400,14 @@ std::vector<Check> check_mesh_objectivity(const Config& cfg) {
     c.pass = std::isfinite(worst) && worst <= c.tolerance;
     return c;
   };
-  return {make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance, cfg.task.threshold),
-          make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature,
-               theory_kappa_e(cfg)),
-          make("mesh: permanent bend length, default goal", "m", 0.05, &GoalFigures::plastic_zone,
-               0.01 * cfg.wire.length)};
+  return {
+      make("mesh: L(straight, default goal)", "-", 0.005, &GoalFigures::distance, cfg.task.threshold),
+      make("mesh: peak curvature of the default goal", "1/m", 0.02, &GoalFigures::peak_curvature, theory_kappa_e(cfg)),
+      make("mesh: permanent bend length, default goal", "m", 0.05, &GoalFigures::plastic_zone, 0.01 * cfg.wire.length)};
 }
 
 std::vector<Check> run_checks(const Config& cfg) {
-  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),  check_springback(cfg),
+  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),      check_springback(cfg),
                             check_reverse_yield(cfg),      check_hardening_cantilever(cfg), check_buckling(cfg),
                             check_buckling_gravity(cfg),   check_circle_curvature(cfg)};
   for (auto& c : check_mesh_objectivity(cfg)) out.push_back(c);

@@ -139,12 +139,18 @@ void WireSolver::refresh_caches(WireState& s) const {
 
 const char* blowup_name(BlowUp b) {
   switch (b) {
-    case BlowUp::None: return "none";
-    case BlowUp::NotConverged: return "no local minimum found at the finest substep";
-    case BlowUp::NonFinite: return "non-finite value";
-    case BlowUp::Stretch: return "segment stretched beyond the axial yield strain";
-    case BlowUp::Wrap: return "joint angle wrapped";
-    case BlowUp::Crossing: return "segments of the wire cross";
+    case BlowUp::None:
+      return "none";
+    case BlowUp::NotConverged:
+      return "no local minimum found at the finest substep";
+    case BlowUp::NonFinite:
+      return "non-finite value";
+    case BlowUp::Stretch:
+      return "segment stretched beyond the axial yield strain";
+    case BlowUp::Wrap:
+      return "joint angle wrapped";
+    case BlowUp::Crossing:
+      return "segments of the wire cross";
   }
   return "?";
 }
@@ -211,8 +217,8 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
   const int S = m_.section.state_size();
   auto joint_energy = [&](int j, double theta, double& moment, double& tangent) {
     const JointLaw& law = m_.law(j);
-    const SectionResponse r = evaluate_joint(m_.section, law, s0_->eps_p.data() + static_cast<size_t>(j) * S,
-                                             s0_->plastic[j].cache, theta);
+    const SectionResponse r =
+        evaluate_joint(m_.section, law, s0_->eps_p.data() + static_cast<size_t>(j) * S, s0_->plastic[j].cache, theta);
     const double dth = theta - theta0_[j];
     moment = r.moment + law.damping / h * dth;
     tangent = r.tangent + law.damping / h;

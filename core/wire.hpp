@@ -46,14 +46,14 @@ struct WireScene {
 struct WireModel {
   Config cfg;
   WireScene scene;
-  int n = 0;                 ///< number of segments
-  double l = 0;              ///< m, segment length
-  double k_axial = 0;        ///< N/m, E A / l of one segment
+  int n = 0;                    ///< number of segments
+  double l = 0;                 ///< m, segment length
+  double k_axial = 0;           ///< N/m, E A / l of one segment
   double max_axial_strain = 0;  ///< -, |stretch| beyond which the elastic axial model is invalid (sigma_y / E)
-  std::vector<double> mass;  ///< kg, lumped mass per node (n + 1)
-  SectionLaw section;        ///< the cross-section's fibres and their law
-  JointLaw inner;            ///< inner joints 1 .. n-1 (length l)
-  JointLaw grip_a, grip_b;   ///< the grip joints 0 and n (length l / 2, in series with the grip spring)
+  std::vector<double> mass;     ///< kg, lumped mass per node (n + 1)
+  SectionLaw section;           ///< the cross-section's fibres and their law
+  JointLaw inner;               ///< inner joints 1 .. n-1 (length l)
+  JointLaw grip_a, grip_b;      ///< the grip joints 0 and n (length l / 2, in series with the grip spring)
   bool has_joint_a = true, has_joint_b = true;
 
   /// Builds the model. Throws ConfigError for an invalid configuration.
@@ -66,11 +66,11 @@ struct WireModel {
 
 /// Plastic state of one joint, derived from its fibres' plastic strains (WireState::eps_p).
 struct JointPlastic {
-  SectionCache cache;       ///< elastic range and linear response of the section
-  double rest = 0;          ///< rad, permanent bend: the wire's angle at zero moment (l_j * rest curvature)
-  double peak_strain = 0;   ///< -, largest |outer-fibre strain| r |kappa| the joint has reached
-  double peak_moment = 0;   ///< N m, largest |moment| the joint has carried
-  bool flowing = false;     ///< the last substep's curvature left the elastic range (plastic flow)
+  SectionCache cache;      ///< elastic range and linear response of the section
+  double rest = 0;         ///< rad, permanent bend: the wire's angle at zero moment (l_j * rest curvature)
+  double peak_strain = 0;  ///< -, largest |outer-fibre strain| r |kappa| the joint has reached
+  double peak_moment = 0;  ///< N m, largest |moment| the joint has carried
+  bool flowing = false;    ///< the last substep's curvature left the elastic range (plastic flow)
 };
 
 /// Why a substep was refused for good.
@@ -103,7 +103,7 @@ struct SolveStats {
   int iterations = 0;
   double residual = 0;  ///< N, max norm of the free force residual at exit
   bool converged = false;
-  bool positive_definite = false;  ///< the Hessian at the accepted point factored without a shift
+  bool positive_definite = false;    ///< the Hessian at the accepted point factored without a shift
   int negative_curvature_steps = 0;  ///< steps taken along a direction of negative curvature
 };
 

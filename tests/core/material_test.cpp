@@ -102,7 +102,8 @@ TEST(Material, FibreStressAndTangentAreDerivatives) {
       const double ds = (fibre_stress(law, ep.data(), eps + d) - fibre_stress(law, ep.data(), eps - d)) / (2 * d);
       // away from a kink the tangent is the derivative of the stress
       if (std::abs(ds - t) > 1e-3 * m.youngs_modulus) {
-        const double dl = (s - fibre_stress(law, ep.data(), eps - d)) / d, dr = (fibre_stress(law, ep.data(), eps + d) - s) / d;
+        const double dl = (s - fibre_stress(law, ep.data(), eps - d)) / d,
+                     dr = (fibre_stress(law, ep.data(), eps + d) - s) / d;
         EXPECT_TRUE(std::abs(dl - t) < 1e-3 * m.youngs_modulus || std::abs(dr - t) < 1e-3 * m.youngs_modulus) << h;
       }
     }

@@ -62,8 +62,9 @@ TEST(Scene, GoalGhostAndWireAreWhereTheyProject) {
     // the wire's colour runs from `wire` (elastic) to `plastic` (permanently bent): either is a hit
     const int px = static_cast<int>(p.x()), py = static_cast<int>(p.y());
     const double bg = color_distance(r.image, px, py, t.background);
-    wire_hits += std::min(color_distance(r.image, px, py, t.wire), color_distance(r.image, px, py, t.plastic)) < bg / 2 ||
-                 bg > 150;
+    wire_hits +=
+        std::min(color_distance(r.image, px, py, t.wire), color_distance(r.image, px, py, t.plastic)) < bg / 2 ||
+        bg > 150;
   }
   ASSERT_GT(goal_samples, 10);
   EXPECT_GE(goal_hits, goal_samples * 9 / 10);
