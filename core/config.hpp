@@ -11,7 +11,7 @@
 
 namespace ductile {
 
-/// Geometry of the wire. See docs/physics.md for why the radius is 0.4 mm and not the paper's 1 mm.
+/// Geometry of the wire. See docs/physics.md for why the radius is 0.35 mm and not the paper's 1 mm.
 struct WireDef {
   double length = 0.10;                ///< m, distance between the grips when straight
   double radius = 0.35e-3;             ///< m, radius of the circular cross-section (a 0.7 mm wire)

@@ -7,8 +7,8 @@ namespace ductile {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kEvenShare = 0.25;
-constexpr int kMaxFibres = 400;  // the upper bound of material.fibres  // share of even spacing in the strip boundaries
+constexpr double kEvenShare = 0.25;  // share of even spacing in the strip boundaries
+constexpr int kMaxFibres = 400;      // the upper bound of material.fibres (stack buffers)
 
 // area and second moment about the axis of the part of a circle of radius r below height y
 double circle_area_below(double r, double y) {
@@ -141,6 +141,10 @@ double fibre_back_stress(const FibreLaw& law, const double* ep, int stride) {
 // [SECTION] section
 
 SectionLaw SectionLaw::build(const MaterialDef& m, double r, int fibres) {
+  if (fibres < 2 || fibres > kMaxFibres || fibres % 2 != 0)
+    throw ConfigError("material.fibres: " + std::to_string(fibres) + " must be even and in [2, " +
+                      std::to_string(kMaxFibres) + "]");
+  if (!(r > 0) || !std::isfinite(r)) throw ConfigError("wire.radius: must be positive and finite");
   SectionLaw s;
   s.fibre = FibreLaw::from_material(m);
   s.radius = r;
@@ -253,6 +257,11 @@ SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const
     if (wire_angle) *wire_angle = theta;
     return r;
   }
+  if (!std::isfinite(theta)) {
+    r.energy = r.moment = r.tangent = theta;  // NaN or inf: the caller sees a non-finite energy
+    return r;
+  }
+  if (law.grip == 0) return r;  // a free hinge transmits nothing
   // grip spring in series: the wire takes the angle phi with kg (theta - phi) = M(phi / l)
   const double kg = law.grip;
   double phi = (kg * theta - cache.b) / (kg + sec.EI / l);  // inside the elastic range, exact

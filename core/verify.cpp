@@ -42,6 +42,39 @@ double linear_hardening_moment(double E, double Et, double sy, double r, double 
   return Et * I * kappa + (1.0 - Et / E) * epp_circle_moment(E, sy, r, kappa);
 }
 
+// the configured tensile law of a fibre under monotone loading, from the configuration's numbers
+// (perfect: a clamp; linear: tangent E H / (E + H); table: the points joined linearly in total
+// strain, flat after the last one)
+double monotone_stress(const MaterialDef& m, double eps) {
+  const double E = m.youngs_modulus, sy = m.yield_stress, a = std::abs(eps), sgn = eps < 0 ? -1.0 : 1.0;
+  if (a <= sy / E) return E * eps;
+  if (m.hardening == "perfect" || (m.hardening == "linear" && m.hardening_modulus == 0)) return sgn * sy;
+  if (m.hardening == "linear") {
+    const double Et = E * m.hardening_modulus / (E + m.hardening_modulus);
+    return sgn * (sy + Et * (a - sy / E));
+  }
+  const auto& ep = m.curve_plastic_strain;
+  const auto& q = m.curve_stress_ratio;
+  for (size_t i = 0; i + 1 < ep.size(); ++i) {
+    const double e0 = q[i] * sy / E + ep[i], e1 = q[i + 1] * sy / E + ep[i + 1];
+    if (a <= e1) return sgn * sy * (q[i] + (q[i + 1] - q[i]) * (a - e0) / (e1 - e0));
+  }
+  return sgn * q.back() * sy;
+}
+
+// M(kappa) of a solid circle of that law: 4 r^3 int_0^{pi/2} sigma(kappa r sin p) sin p cos^2 p dp
+// (y = r sin p), composite Simpson in 20,000 intervals
+double monotone_section_moment(const MaterialDef& m, double r, double kappa) {
+  const int n = 20000;
+  const double h = 0.5 * kPiT / n;
+  double sum = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double p = i * h, w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+    sum += w * monotone_stress(m, kappa * r * std::sin(p)) * std::sin(p) * std::cos(p) * std::cos(p);
+  }
+  return 4 * r * r * r * sum * h / 3;
+}
+
 // static equilibrium under the current load: long substeps make inertia negligible
 bool settle(WireSolver& solver, WireState& s, double command, int substeps = 4) {
   for (int k = 0; k < substeps; ++k) {
@@ -152,7 +185,7 @@ double buckling_load(double EI, double L, double k) {
 
 Check check_cantilever_elastic(const Config& cfg) {
   Check c{"elastic cantilever tip deflection", "m"};
-  c.tolerance = 0.02;
+  c.tolerance = 0.005;
   const double L = cfg.wire.length, EI = theory_EI(cfg);
   const double P = 0.02 * theory_Me(cfg) / L;  // 2 % of the load that first yields the root
   WireScene sc = cantilever();
@@ -188,6 +221,30 @@ Check check_section_bending(const Config& cfg) {
       c.detail =
           "monotone loading in 600 increments, perfect plasticity; worst at kappa = " + format_number(kappa / ke) +
           " kappa_e; theory: closed form of an elastic-perfectly-plastic circle";
+    }
+  }
+  return finish(c);
+}
+
+Check check_section_hardening(const Config& cfg) {
+  Check c{"moment of a section, hardening law, 1..30 kappa_e", "N m"};
+  c.tolerance = 0.005;
+  const double ke = theory_kappa_e(cfg);
+  BentSection b(cfg.material, cfg, 0.0, 0);
+  double worst = -1;
+  for (int i = 1; i <= 120; ++i) {
+    const double kappa = 30.0 * ke * i / 120;
+    const double M = b.at(kappa).moment;
+    b.cache = b.sec.commit(b.ep.data(), kappa);
+    if (kappa < ke) continue;
+    const double T = monotone_section_moment(cfg.material, cfg.wire.radius, kappa);
+    const double err = std::abs(M - T) / std::abs(T);
+    if (err > worst) {
+      worst = err;
+      c.model = M;
+      c.theory = T;
+      c.detail = "hardening '" + cfg.material.hardening + "', monotone loading in 120 increments; worst at kappa = " +
+                 format_number(kappa / ke) + " kappa_e; theory: the configured tensile curve integrated over the circle";
     }
   }
   return finish(c);
@@ -407,9 +464,9 @@ std::vector<Check> check_mesh_objectivity(const Config& cfg) {
 }
 
 std::vector<Check> run_checks(const Config& cfg) {
-  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),      check_springback(cfg),
-                            check_reverse_yield(cfg),      check_hardening_cantilever(cfg), check_buckling(cfg),
-                            check_buckling_gravity(cfg),   check_circle_curvature(cfg)};
+  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),   check_section_hardening(cfg),
+                            check_springback(cfg),         check_reverse_yield(cfg),     check_hardening_cantilever(cfg),
+                            check_buckling(cfg),           check_buckling_gravity(cfg), check_circle_curvature(cfg)};
   for (auto& c : check_mesh_objectivity(cfg)) out.push_back(c);
   return out;
 }

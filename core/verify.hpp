@@ -35,6 +35,9 @@ double epp_circle_moment(double E, double sigma_y, double r, double kappa);
 Check check_cantilever_elastic(const Config& cfg);
 /// One section bent monotonically (perfect plasticity) vs the closed form, kappa / kappa_e in [1, 30].
 Check check_section_bending(const Config& cfg);
+/// One section bent monotonically with the configured hardening law vs that tensile law
+/// integrated over the circle independently, kappa / kappa_e in [1, 30].
+Check check_section_hardening(const Config& cfg);
 /// Residual curvature after unloading a section from 5 kappa_e vs kappa - M(kappa) / EI.
 Check check_springback(const Config& cfg);
 /// Moment change from 5 kappa_e to the first reverse yield vs 2 M_e (Masing).

@@ -484,9 +484,18 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     small_step = alpha == 1.0 && dx_.lpNorm<Eigen::Infinity>() < kStepTolerance && st.residual < 1e-4;
   }
 
-  // a stalled line search at a tiny residual at a minimum is convergence at machine precision
-  if (!st.converged && definite && std::isfinite(st.residual) && (small_step || st.residual < 1e3 * c.sim.tolerance))
-    st.converged = st.positive_definite = true;
+  // a stalled line search (or the last iteration) at a tiny residual at a minimum is convergence
+  // at machine precision; the point is evaluated afresh, since the loop may have ended on a step
+  if (!st.converged && x.allFinite()) {
+    const bool limit_active = limit != 0;
+    fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
+    if (mode == EndMode::Free) fixed_[gx] = 0;
+    const double E = evaluate(x, true);
+    st.residual = g_.lpNorm<Eigen::Infinity>();
+    definite = std::isfinite(E) && H_.factorize();
+    if (definite && std::isfinite(st.residual) && (small_step || st.residual < 1e3 * c.sim.tolerance))
+      st.converged = st.positive_definite = true;
+  }
 
   BlowUp why = x.allFinite() && std::isfinite(st.residual) ? BlowUp::None : BlowUp::NonFinite;
   if (why == BlowUp::None && !st.converged) why = BlowUp::NotConverged;
@@ -612,19 +621,27 @@ bool WireSolver::negative_curvature_step(Eigen::VectorXd& x, double E) {
     }
   const double q = v_.dot(w_);
   if (!(q < 0)) return false;
-  double down = 0;
-  for (int i = 0; i <= m_.n; ++i) down += v_[2 * i + 1];
-  double sign = down < 0 ? 1.0 : -1.0;
-  if (down == 0)
-    for (int d = 0; d < N; ++d)
-      if (v_[d] != 0) {
-        sign = v_[d] < 0 ? 1.0 : -1.0;
-        break;
-      }
+  // the side: downhill where the gradient matters at the first trial step (a point that is not
+  // stationary), otherwise the deterministic rule above
+  const double t0 = 1e-3 * m_.l, gv = g_.dot(v_);
+  double sign = 1.0;
+  if (std::abs(gv) > 0.5 * t0 * std::abs(q)) {
+    sign = gv > 0 ? -1.0 : 1.0;
+  } else {
+    double down = 0;
+    for (int i = 0; i <= m_.n; ++i) down += v_[2 * i + 1];
+    sign = down < 0 ? 1.0 : -1.0;
+    if (down == 0)
+      for (int d = 0; d < N; ++d)
+        if (v_[d] != 0) {
+          sign = v_[d] < 0 ? 1.0 : -1.0;
+          break;
+        }
+  }
   v_ *= sign;
-  // step length: from a micro-step of 1e-3 segment lengths, doubled while the energy falls
-  double t = 1e-3 * m_.l, best_t = 0, best_E = E;
-  for (int k = 0; k < 40; ++k, t *= 2) {
+  // step length: from 1e-3 segment lengths, doubled while the energy falls, at most 16 segments
+  double best_t = 0, best_E = E;
+  for (double t = t0; t <= 16 * m_.l; t *= 2) {
     trial_ = x + t * v_;
     const double Et = evaluate(trial_, false);
     if (!(Et < best_E)) {

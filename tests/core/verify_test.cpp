@@ -50,10 +50,12 @@ TEST(Verify, ChecksHoldOverTheRangesOfLengthAndYieldStress) {
 }
 
 TEST(Verify, AWrongModelFailsItsCheck) {
-  // too few fibres: the section's moment-curvature law is off the closed form
+  // too few fibres: the section's moment-curvature law is off the closed form and off the
+  // integrated tensile curve
   Config coarse;
   coarse.material.fibres = 4;
   EXPECT_FALSE(check_section_bending(coarse).pass);
+  EXPECT_FALSE(check_section_hardening(coarse).pass);
   // the theory does not follow the model: a stiffer model wire against the configured theory
   // cannot be built through the configuration, so compare two configurations' checks instead
   Config c;
@@ -70,4 +72,15 @@ TEST(Verify, ClosedFormOfThePlasticCircle) {
   EXPECT_NEAR(epp_circle_moment(E, sy, r, ke), sy * kPi * r * r * r / 4, 1e-12);
   EXPECT_NEAR(epp_circle_moment(E, sy, r, 1e4 * ke), 4 * sy * r * r * r / 3, 1e-6 * sy * r * r * r);
   EXPECT_EQ(epp_circle_moment(E, sy, r, -3 * ke), -epp_circle_moment(E, sy, r, 3 * ke));
+}
+
+TEST(Verify, PerfectPlasticityIsNotMeshObjective) {
+  // without hardening the bend localises: the mesh checks must fail (a check that can fail)
+  Config c;
+  c.material.hardening = "perfect";
+  const auto mesh = check_mesh_objectivity(c);
+  ASSERT_EQ(mesh.size(), 3u);
+  EXPECT_FALSE(mesh[1].pass) << "peak curvature " << mesh[1].relative_error;
+  // and with it the default table converges
+  for (const Check& k : check_mesh_objectivity(Config{})) EXPECT_TRUE(k.pass) << k.name;
 }
