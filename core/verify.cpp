@@ -200,54 +200,51 @@ Check check_cantilever_elastic(const Config& cfg) {
   return finish(c);
 }
 
-Check check_section_bending(const Config& cfg) {
-  Check c{"moment of a section bent to 1..30 kappa_e", "N m"};
-  c.tolerance = 0.005;
-  const MaterialDef m = perfect(cfg.material);
+// a virgin section of material m bent monotonically to 30 kappa_e in `steps` committed
+// increments; the worst relative error of its moment against theory(kappa), kappa >= kappa_e,
+// goes into c (model, theory and where, after `what`)
+template <class Theory>
+Check worst_monotone_moment(Check c, const Config& cfg, const MaterialDef& m, int steps, Theory theory,
+                            const std::string& what) {
   const double ke = theory_kappa_e(cfg);
   BentSection b(m, cfg, 0.0, 0);
   double worst = -1;
-  for (int i = 1; i <= 600; ++i) {
-    const double kappa = 30.0 * ke * i / 600;
+  for (int i = 1; i <= steps; ++i) {
+    const double kappa = 30.0 * ke * i / steps;
     const double M = b.at(kappa).moment;
     b.cache = b.sec.commit(b.ep.data(), kappa);
     if (kappa < ke) continue;
-    const double T = epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, kappa);
+    const double T = theory(kappa);
     const double err = std::abs(M - T) / std::abs(T);
     if (err > worst) {
       worst = err;
       c.model = M;
       c.theory = T;
-      c.detail =
-          "monotone loading in 600 increments, perfect plasticity; worst at kappa = " + format_number(kappa / ke) +
-          " kappa_e; theory: closed form of an elastic-perfectly-plastic circle";
+      c.detail = what + " in " + std::to_string(steps) + " increments; worst at kappa = " + format_number(kappa / ke) +
+                 " kappa_e";
     }
   }
   return finish(c);
 }
 
+Check check_section_bending(const Config& cfg) {
+  Check c{"moment of a section bent to 1..30 kappa_e", "N m"};
+  c.tolerance = 0.005;
+  const MaterialDef m = perfect(cfg.material);
+  return worst_monotone_moment(
+      c, cfg, m, 600,
+      [&](double kappa) { return epp_circle_moment(m.youngs_modulus, m.yield_stress, cfg.wire.radius, kappa); },
+      "theory: closed form of an elastic-perfectly-plastic circle; perfect plasticity, monotone loading");
+}
+
 Check check_section_hardening(const Config& cfg) {
   Check c{"moment of a section, hardening law, 1..30 kappa_e", "N m"};
   c.tolerance = 0.005;
-  const double ke = theory_kappa_e(cfg);
-  BentSection b(cfg.material, cfg, 0.0, 0);
-  double worst = -1;
-  for (int i = 1; i <= 120; ++i) {
-    const double kappa = 30.0 * ke * i / 120;
-    const double M = b.at(kappa).moment;
-    b.cache = b.sec.commit(b.ep.data(), kappa);
-    if (kappa < ke) continue;
-    const double T = monotone_section_moment(cfg.material, cfg.wire.radius, kappa);
-    const double err = std::abs(M - T) / std::abs(T);
-    if (err > worst) {
-      worst = err;
-      c.model = M;
-      c.theory = T;
-      c.detail = "hardening '" + cfg.material.hardening + "', monotone loading in 120 increments; worst at kappa = " +
-                 format_number(kappa / ke) + " kappa_e; theory: the configured tensile curve integrated over the circle";
-    }
-  }
-  return finish(c);
+  return worst_monotone_moment(
+      c, cfg, cfg.material, 120,
+      [&](double kappa) { return monotone_section_moment(cfg.material, cfg.wire.radius, kappa); },
+      "theory: the configured tensile curve integrated over the circle; hardening '" + cfg.material.hardening +
+          "', monotone loading");
 }
 
 Check check_springback(const Config& cfg) {
@@ -464,8 +461,8 @@ std::vector<Check> check_mesh_objectivity(const Config& cfg) {
 }
 
 std::vector<Check> run_checks(const Config& cfg) {
-  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),   check_section_hardening(cfg),
-                            check_springback(cfg),         check_reverse_yield(cfg),     check_hardening_cantilever(cfg),
+  std::vector<Check> out = {check_cantilever_elastic(cfg), check_section_bending(cfg),  check_section_hardening(cfg),
+                            check_springback(cfg),         check_reverse_yield(cfg),    check_hardening_cantilever(cfg),
                             check_buckling(cfg),           check_buckling_gravity(cfg), check_circle_curvature(cfg)};
   for (auto& c : check_mesh_objectivity(cfg)) out.push_back(c);
   return out;

@@ -556,7 +556,8 @@ BlowUp WireSolver::check_state(const WireState& s0, const Eigen::VectorXd& x) co
     if (std::abs(th) > 0.9 * kPi || std::abs(th - th0) > 0.5 * kPi) return BlowUp::Wrap;
   }
   // segments crossing: sweep over segments sorted by their lowest x
-  std::vector<std::pair<double, int>> order(n);
+  std::vector<std::pair<double, int>>& order = order_;
+  order.resize(n);
   for (int i = 0; i < n; ++i) order[i] = {std::min(x[2 * i], x[2 * i + 2]), i};
   std::sort(order.begin(), order.end());
   auto cross = [](const Vector2d& p, const Vector2d& q, const Vector2d& a, const Vector2d& b) {

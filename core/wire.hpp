@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/banded.hpp"
@@ -172,6 +173,7 @@ private:
   std::vector<char> fixed_;
   // scratch
   Eigen::VectorXd g_, dx_, trial_, v_, w_;
+  mutable std::vector<std::pair<double, int>> order_;  // check_state's segments sorted by x
   BandMatrix H_, Hbase_;
 };
 
