@@ -39,6 +39,7 @@ add_library(ductile_core STATIC
   core/curvature.cpp
   core/env.cpp
   core/goal.cpp
+  core/goal_family.cpp
   core/verify.cpp
   core/baseline.cpp
   core/pendulum.cpp

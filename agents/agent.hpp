@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <thread>
 #include <string>
@@ -11,16 +12,21 @@
 
 #include "agents/nn.hpp"
 #include "agents/replay.hpp"
-#include "agents/rng.hpp"
+#include "core/rng.hpp"
 #include "core/config.hpp"
 
 namespace ductile {
 
 /// Losses and diagnostics of one gradient update.
+/// A value that was not computed in an update is NaN (the trainer averages the computed ones).
 struct UpdateStats {
-  float critic_loss = 0;
-  float actor_loss = 0;  ///< NaN when the actor was not updated this time
-  float alpha = 0;       ///< SAC's temperature (0 for the others)
+  float critic_loss = NAN;       ///< summed over the critics
+  float actor_loss = NAN;        ///< NaN when the actor was not updated this time
+  float q_mean = NAN;            ///< mean Q(s, a) of the (first) critic on the minibatch
+  float critic_grad_norm = NAN;  ///< L2 norm of the (first) critic's loss gradient
+  float actor_grad_norm = NAN;   ///< L2 norm of the actor's loss gradient (NaN when not updated)
+  float alpha = NAN;             ///< SAC's temperature
+  float entropy = NAN;           ///< SAC: -mean log pi(a | s) of the policy's samples
 };
 
 class Agent {
@@ -101,8 +107,14 @@ inline void add_exploration_noise(Eigen::VectorXf& a, double std, Rng& rng) {
     a[i] = std::clamp(a[i] + static_cast<float>(std * rng.normal()), -1.0f, 1.0f);
 }
 
-/// One Adam step of a critic on the mean squared TD error to targets y (1 x B); returns the loss.
-float fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y);
+/// What one critic step measured.
+struct CriticFit {
+  float loss = 0, q_mean = 0, grad_norm = 0;
+};
+/// One Adam step of a critic on the mean squared TD error to targets y (1 x B).
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y);
+/// L2 norm of the gradients an optimiser is about to apply.
+float grad_norm(nn::Adam& opt);
 
 /// Counters stored in checkpoints as one-element tensors.
 struct Counter {

@@ -36,9 +36,11 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   const Mat q2 = critic_t_.predict(concat_rows(b.next_obs, a2));
   const Eigen::RowVectorXf y =
       b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
-  st.critic_loss = fit_critic(critic_, critic_opt_, concat_rows(b.obs, b.act), y);
+  const CriticFit fit = fit_critic(critic_, critic_opt_, concat_rows(b.obs, b.act), y);
+  st.critic_loss = fit.loss;
+  st.q_mean = fit.q_mean;
+  st.critic_grad_norm = fit.grad_norm;
   // actor: loss = -mean Q(s, mu(s)), the deterministic policy gradient, eq. (4) of the seed paper
-  st.actor_loss = NAN;
   updates_.value += 1;
   if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
     actor_opt_.zero_grad();
@@ -46,6 +48,7 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
     st.actor_loss = -critic_.forward(concat_rows(b.obs, mu)).mean();
     const Mat dx = critic_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
+    st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     // target averaging
     actor_t_.soft_update_from(actor_, static_cast<float>(c_.tau));

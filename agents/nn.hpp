@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "agents/rng.hpp"
+#include "core/rng.hpp"
 
 namespace ductile::nn {
 

@@ -52,13 +52,24 @@ std::unique_ptr<Agent> make_agent(const std::string& algo, const AgentConfigs& c
   throw ConfigError("unknown algorithm '" + algo + "' (ddpg, td3 or sac)");
 }
 
-float fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y) {
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y) {
   const float B = static_cast<float>(y.size());
   opt.zero_grad();
-  const Eigen::RowVectorXf err = q.forward(x).row(0) - y;
+  const Eigen::RowVectorXf qv = q.forward(x).row(0);
+  const Eigen::RowVectorXf err = qv - y;
   q.backward(2.0f / B * err);
+  CriticFit f;
+  f.grad_norm = grad_norm(opt);
   opt.step();
-  return err.squaredNorm() / B;
+  f.loss = err.squaredNorm() / B;
+  f.q_mean = qv.mean();
+  return f;
+}
+
+float grad_norm(nn::Adam& opt) {
+  double s = 0;
+  for (const auto& p : opt.params()) s += Eigen::Map<const Eigen::VectorXf>(p.grad, p.size).squaredNorm();
+  return static_cast<float>(std::sqrt(s));
 }
 
 void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::string& name) {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "agents/rng.hpp"
+#include "core/rng.hpp"
 
 namespace ductile {
 

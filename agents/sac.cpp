@@ -99,9 +99,11 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
                                                                   (1.0f - b.terminated.transpose().array()) *
                                                                   (qmin.array() - alpha * next.log_prob.array());
   const Mat x = concat_rows(b.obs, b.act);
-  float loss[2] = {0, 0};
-  run_in_parallel([&] { loss[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { loss[1] = fit_critic(q2_, q2_opt_, x, y); });
-  st.critic_loss = loss[0] + loss[1];
+  CriticFit fit[2];
+  run_in_parallel([&] { fit[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { fit[1] = fit_critic(q2_, q2_opt_, x, y); });
+  st.critic_loss = fit[0].loss + fit[1].loss;
+  st.q_mean = fit[0].q_mean;
+  st.critic_grad_norm = fit[0].grad_norm;
   // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
   actor_opt_.zero_grad();
   Mat raw;
@@ -118,8 +120,10 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   Mat dmean, dls;
   squashed_gaussian_backward(cur, raw, dL_da, dL_dlogp, c_.log_std_min, c_.log_std_max, dmean, dls);
   actor_.backward(concat_rows(dmean, dls));
+  st.actor_grad_norm = grad_norm(actor_opt_);
   actor_opt_.step();
   st.actor_loss = (alpha * cur.log_prob.array() - v1.cwiseMin(v2).array()).mean();
+  st.entropy = -cur.log_prob.mean();
   // temperature: minimise -mean(log_alpha (log pi + target_entropy))
   log_alpha_grad_ = -(cur.log_prob.array() + target_entropy_).mean();
   alpha_opt_.step();

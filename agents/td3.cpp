@@ -51,10 +51,11 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
                                                                   (1.0f - b.terminated.transpose().array()) *
                                                                   qmin.array();
   const Mat x = concat_rows(b.obs, b.act);
-  float loss[2] = {0, 0};
-  run_in_parallel([&] { loss[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { loss[1] = fit_critic(q2_, q2_opt_, x, y); });
-  st.critic_loss = loss[0] + loss[1];
-  st.actor_loss = NAN;
+  CriticFit fit[2];
+  run_in_parallel([&] { fit[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { fit[1] = fit_critic(q2_, q2_opt_, x, y); });
+  st.critic_loss = fit[0].loss + fit[1].loss;
+  st.q_mean = fit[0].q_mean;
+  st.critic_grad_norm = fit[0].grad_norm;
   updates_.value += 1;
   if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
     // actor: maximise Q1(s, mu(s))
@@ -63,6 +64,7 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
     st.actor_loss = -q1_.forward(concat_rows(b.obs, mu)).mean();
     const Mat dx = q1_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
+    st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     const float tau = static_cast<float>(c_.tau);
     actor_t_.soft_update_from(actor_, tau);

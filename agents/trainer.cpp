@@ -1,5 +1,6 @@
 #include "agents/trainer.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -100,12 +101,15 @@ std::unique_ptr<Env> make_env(const RunSpec& r) {
 
 // [SECTION] evaluation
 
-EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& observer) {
+EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& observer,
+                    const std::vector<std::vector<double>>* goals) {
   EvalResult res;
   const bool wire = env.name() == "wire";
   const double threshold = wire ? static_cast<WireEnv&>(env).config().task.threshold : 0.0;
+  const bool given = wire && goals && !goals->empty();
   for (int e = 0; e < episodes; ++e) {
-    Eigen::VectorXd obs = env.reset(seed_base + e);
+    Eigen::VectorXd obs = given ? static_cast<WireEnv&>(env).reset(seed_base + e, (*goals)[e % goals->size()])
+                                : env.reset(seed_base + e);
     double ret = 0, last_L = NAN;
     int since = -1, k = 0;
     for (bool done = false; !done; ++k) {
@@ -117,7 +121,8 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
       if (observer) observer(env, e, k, a[0]);
       if (wire) {
         last_L = r.info.distance;
-        if (last_L < threshold) {
+        // a blow-up is never a success
+        if (last_L < threshold && !r.info.blowup) {
           if (since < 0) since = k;
         } else {
           since = -1;
@@ -125,10 +130,9 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
       }
     }
     res.returns.push_back(ret);
-    if (e == 0 && wire) {
-      res.final_distance = last_L;
-      res.success = since >= 0;
-      res.success_step = since;
+    if (wire) {
+      res.final_distances.push_back(last_L);
+      res.success_steps.push_back(since);
     }
   }
   double sum = 0, sq = 0;
@@ -136,14 +140,25 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
   res.mean = sum / res.returns.size();
   for (double v : res.returns) sq += (v - res.mean) * (v - res.mean);
   res.stdev = std::sqrt(sq / res.returns.size());
+  if (wire && episodes > 0) {
+    res.final_distance = res.final_distances[0];
+    res.success_step = res.success_steps[0];
+    res.success = res.success_step >= 0;
+    int n = 0;
+    double L = 0;
+    for (int e = 0; e < episodes; ++e) {
+      n += res.success_steps[e] >= 0;
+      L += res.final_distances[e];
+    }
+    res.success_rate = static_cast<double>(n) / episodes;
+    res.final_distance_mean = L / episodes;
+  }
   return res;
 }
 
 // [SECTION] checkpoints
 
 namespace {
-
-constexpr uint64_t kEvalSeedBase = 1000000000ULL;
 
 std::map<std::string, std::string> policy_metadata(const RunSpec& spec, const Agent& agent, int64_t step) {
   return {{"algo", spec.algo},
@@ -161,11 +176,46 @@ bool all_finite(const std::vector<nn::ParamRef>& ts) {
 }
 
 // training state that is not the agent's
+// interval means of the update statistics (only the values an update computed)
+struct StatMeans {
+  static constexpr int kFields = 7;
+  double sum[kFields] = {};
+  double count[kFields] = {};
+  static std::array<float, kFields> values(const UpdateStats& u) {
+    return {u.critic_loss, u.actor_loss, u.q_mean, u.critic_grad_norm, u.actor_grad_norm, u.alpha, u.entropy};
+  }
+  void add(const UpdateStats& u) {
+    const auto v = values(u);
+    for (int i = 0; i < kFields; ++i)
+      if (!std::isnan(v[i])) sum[i] += v[i], count[i] += 1;
+  }
+  // the means as CSV cells (empty where nothing was computed)
+  std::string cells() const {
+    std::string out;
+    for (int i = 0; i < kFields; ++i) {
+      char buf[32] = "";
+      if (count[i] > 0) std::snprintf(buf, sizeof buf, "%.6g", sum[i] / count[i]);
+      out += std::string(buf) + ",";
+    }
+    return out;
+  }
+  void clear() { *this = StatMeans{}; }
+};
+
 struct LoopState {
   int64_t step = 0, episode = 0, updates = 0;
   double best = -INFINITY;
   std::vector<double> recent_returns;  ///< training episode returns since the last evaluation
+  StatMeans stats;                     ///< update statistics since the last evaluation
 };
+
+// a CSV cell: empty for a value that was not computed (no training episode ended, not the wire)
+std::string cell(double v) {
+  if (std::isnan(v)) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
 
 std::string join(const std::vector<double>& v) {
   std::string s;
@@ -180,6 +230,8 @@ void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
   md["updates"] = std::to_string(ls.updates);
   md["best"] = format_number(ls.best);
   md["recent_returns"] = join(ls.recent_returns);
+  md["stat_sums"] = join(std::vector<double>(ls.stats.sum, ls.stats.sum + StatMeans::kFields));
+  md["stat_counts"] = join(std::vector<double>(ls.stats.count, ls.stats.count + StatMeans::kFields));
   md["replay_size"] = std::to_string(rb.size());
   md["replay_position"] = std::to_string(rb.position());
   const Rng::State st = rng.state();
@@ -216,6 +268,12 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
   ls.recent_returns.clear();
   std::stringstream ss(get("recent_returns"));
   for (std::string c; std::getline(ss, c, ',');) ls.recent_returns.push_back(std::stod(c));
+  for (auto [key, dst] : {std::pair{"stat_sums", ls.stats.sum}, std::pair{"stat_counts", ls.stats.count}}) {
+    std::stringstream st(get(key));
+    int i = 0;
+    for (std::string c; std::getline(st, c, ',') && i < StatMeans::kFields;) dst[i++] = std::stod(c);
+    if (i != StatMeans::kFields) throw InputError(path + ": malformed " + key);
+  }
   const int64_t n = std::stoll(get("replay_size")), pos = std::stoll(get("replay_position"));
   auto raw = [&](const char* name, void* dst, size_t bytes) {
     const auto it = ck.tensors.find(name);
@@ -252,7 +310,8 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
 
 const char* kProgressHeader =
     "env_steps,wall_time_s,eval_return_mean,eval_return_std,train_episode_return,final_L,success,success_step,"
-    "critic_loss,actor_loss,alpha,updates_per_s\n";
+    "success_rate,final_L_mean,critic_loss,actor_loss,q_mean,critic_grad_norm,actor_grad_norm,alpha,entropy,"
+    "updates_per_s\n";
 
 // keeps the scheduled rows of progress.csv up to `step` (for resume)
 std::string progress_up_to(const std::string& path, int64_t step, int64_t interval) {
@@ -294,7 +353,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
   write_file_atomic(dir + "/config.toml", run_toml(spec));
   write_file_atomic(dir + "/progress.csv", progress);
   const int eval_episodes = spec.train.eval_episodes > 0 ? spec.train.eval_episodes : (env->deterministic() ? 1 : 10);
-  UpdateStats last{NAN, NAN, NAN};
+  UpdateStats last;
   Batch batch;
   int64_t updates_since = 0;
   auto t_eval = clock::now();
@@ -322,10 +381,13 @@ int train(RunSpec spec, const TrainOptions& opt) {
       for (int u = 0; u < agent->updates_per_step(); ++u) {
         rb.sample(agent->batch_size(), rng, batch);
         last = agent->update(batch, rng);
+        ls.stats.add(last);
         ++ls.updates;
         ++updates_since;
       }
-      if (!std::isfinite(last.critic_loss) || (!std::isnan(last.actor_loss) && !std::isfinite(last.actor_loss))) {
+      bool finite = true;
+      for (float v : StatMeans::values(last)) finite = finite && !std::isinf(v);
+      if (!finite || !std::isfinite(last.critic_loss)) {
         std::fprintf(stderr,
                      "ductile: training stopped at step %lld: non-finite loss; the last good checkpoint is kept\n",
                      static_cast<long long>(ls.step));
@@ -351,15 +413,19 @@ int train(RunSpec spec, const TrainOptions& opt) {
         for (double v : ls.recent_returns) train_ret += v;
         train_ret /= ls.recent_returns.size();
       }
-      char row[512];
-      std::snprintf(row, sizeof row, "%lld,%.3f,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,%.6g,%.1f\n",
-                    static_cast<long long>(ls.step), wall, ev.mean, ev.stdev, train_ret, ev.final_distance,
-                    ev.success ? 1 : 0, ev.success_step, last.critic_loss, last.actor_loss, last.alpha, ups);
-      progress += row;
+      char row[512], tail[64];
+      std::snprintf(row, sizeof row, "%lld,%.3f,%.6g,%.6g,%s,%s,%d,%d,%s,%s,", static_cast<long long>(ls.step), wall,
+                    ev.mean, ev.stdev, cell(train_ret).c_str(), cell(ev.final_distance).c_str(), ev.success ? 1 : 0,
+                    ev.success_step, cell(ev.success_rate).c_str(), cell(ev.final_distance_mean).c_str());
+      std::snprintf(tail, sizeof tail, "%.1f\n", ups);
+      progress += row + ls.stats.cells() + tail;
       write_file_atomic(dir + "/progress.csv", progress);
       // an extra evaluation at the end of a run that is not on the schedule leaves the training
       // statistics alone, so that a resumed run continues exactly like an uninterrupted one
-      if (ls.step % spec.train.eval_interval == 0) ls.recent_returns.clear();
+      if (ls.step % spec.train.eval_interval == 0) {
+        ls.recent_returns.clear();
+        ls.stats.clear();
+      }
       updates_since = 0;
       t_eval = clock::now();
       if (ev.mean > ls.best) {

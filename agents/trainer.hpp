@@ -50,16 +50,27 @@ std::unique_ptr<Env> make_env(const RunSpec& r);
 struct EvalResult {
   std::vector<double> returns;
   double mean = 0, stdev = 0;
-  double final_distance = NAN;  ///< wire: L at the end of the (first) episode
-  bool success = false;         ///< wire: L below the threshold from some step to the end
-  int success_step = -1;        ///< wire: first step of that final stretch
+  double final_distance = NAN;  ///< wire: L at the end of the first episode
+  bool success = false;         ///< wire: L below the threshold from some step to the end (first episode)
+  int success_step = -1;        ///< wire: first step of that final stretch (first episode)
+  // wire, every episode
+  std::vector<double> final_distances;  ///< L at the end
+  std::vector<int> success_steps;       ///< first step of the final stretch below the threshold, -1: none
+  double success_rate = NAN;            ///< share of episodes with a success
+  double final_distance_mean = NAN;
 };
 
 /// Called for every step of an evaluation episode (for frame dumps): env, step index, eval index.
 using EvalObserver = std::function<void(const Env& env, int episode, int step, double action)>;
 
-/// Runs `episodes` deterministic-policy episodes.
-EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& obs = {});
+/// Runs `episodes` deterministic-policy episodes; episode e is reset with seed seed_base + e and,
+/// if `goals` is given and not empty (the wire only), goal (*goals)[e % goals->size()].
+EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& obs = {},
+                    const std::vector<std::vector<double>>* goals = nullptr);
+
+/// The seeds evaluation episodes start from during training (validation goals of the
+/// goal-conditioned task: below 2^40, so never a goal set's, see goal_set_seed()).
+inline constexpr uint64_t kEvalSeedBase = 1000000000ULL;
 
 struct TrainOptions {
   std::string out_dir;

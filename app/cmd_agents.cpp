@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -17,6 +18,7 @@
 #include "app/cli_common.hpp"
 #include "app/frames.hpp"
 #include "app/script.hpp"
+#include "core/goal_family.hpp"
 #include "core/io.hpp"
 #include "render/plot.hpp"
 
@@ -112,34 +114,58 @@ void register_train(CLI::App& app) {
 // [SECTION] eval
 void register_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, goal, out, frames;
+    std::string policy, goal, goals, out, frames;
     int episodes = 0;
+    bool json = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("eval", "evaluate a checkpoint's deterministic policy");
   cmd->add_option("--policy", o->policy, "checkpoint (best.safetensors, final.safetensors, ...)")->required();
-  cmd->add_option("--goal", o->goal, "goal file (default: the goal the policy was trained on)");
-  cmd->add_option("--episodes", o->episodes, "episodes (default: 1 for the deterministic wire, 10 otherwise)")
-      ->check(CLI::PositiveNumber);
+  auto* one = cmd->add_option("--goal", o->goal, "goal file (default: the goal the policy was trained on)");
+  auto* set = cmd->add_option("--goals", o->goals, "a folder of goal files (a goal set): episode i has goal i mod N");
+  one->excludes(set);
+  cmd->add_option("--episodes", o->episodes,
+                  "episodes (default: one per goal with --goals, else 1 for the deterministic wire and 10 otherwise)")
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--frames", o->frames, "also write the first episode's frames to this directory");
-  cmd->add_option("--out", o->out, "output directory")->required();
+  cmd->add_flag("--json", o->json, "print the summary as JSON on stdout");
+  cmd->add_option("--out", o->out, "output directory (eval.json, episodes.csv; required unless --json)");
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
+      if (o->out.empty() && !o->json) throw InputError("eval needs --out DIR or --json");
       RunSpec spec;
       std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
-      if (!o->goal.empty()) spec.goal = load_goal(o->goal, spec.wire).curvature;
+      std::vector<std::vector<double>> goals;
+      std::vector<std::string> goal_names;
+      if (!o->goal.empty()) {
+        spec.goal = load_goal(o->goal, spec.wire).curvature;
+        goals.push_back(spec.goal);
+        goal_names.push_back(o->goal);
+      }
+      if (!o->goals.empty()) {
+        if (spec.env != "wire") throw InputError("--goals: the policy was trained on " + spec.env + ", not the wire");
+        try {
+          goal_names = goal_files_in(o->goals);
+        } catch (const InputError& e) {
+          throw InputError(std::string("--goals: ") + (std::strchr(e.what(), ' ') + 1));
+        }
+        for (const auto& f : goal_names) goals.push_back(load_goal(f, spec.wire).curvature);
+      }
       std::unique_ptr<Env> env = make_env(spec);
       if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
         throw InputError(o->policy + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
                          std::to_string(agent->act_dim()) + " do not match the environment's " +
                          std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()));
-      ensure_output_dir(o->out);
-      const int episodes = o->episodes > 0 ? o->episodes : (env->deterministic() ? 1 : 10);
+      if (!o->out.empty()) ensure_output_dir(o->out);
+      const int episodes = o->episodes > 0      ? o->episodes
+                           : !o->goals.empty()  ? static_cast<int>(goals.size())
+                           : env->deterministic() ? 1
+                                                  : 10;
       std::unique_ptr<FrameDumper> dump;
       EvalObserver observer;
       if (!o->frames.empty() && spec.env == "wire") {
         dump = std::make_unique<FrameDumper>(o->frames, 640, 480, "",
-                                             o->goal.empty() ? Eigen::MatrixXd() : load_goal(o->goal, spec.wire).wire);
+                                             goal_names.empty() ? Eigen::MatrixXd() : load_goal(goal_names[0], spec.wire).wire);
         observer = [&](const Env& e, int episode, int, double action) {
           if (episode != 0) return;
           const auto& w = static_cast<const WireEnv&>(e);
@@ -147,27 +173,59 @@ void register_eval(CLI::App& app) {
           dump->frame(w, nullptr, action);
         };
       }
-      const EvalResult ev = evaluate(*agent, *env, episodes, 1000000000ULL, observer);
+      const EvalResult ev = evaluate(*agent, *env, episodes, kEvalSeedBase, observer, &goals);
       if (dump) dump->finish();
+      const bool wire = spec.env == "wire";
+      nlohmann::json j = {{"policy", o->policy},
+                          {"algo", agent->algo()},
+                          {"episodes", episodes},
+                          {"return_mean", ev.mean},
+                          {"return_std", ev.stdev}};
       std::ostringstream csv;
-      csv << "episode,return\n";
-      for (size_t i = 0; i < ev.returns.size(); ++i) csv << i << "," << num(ev.returns[i]) << "\n";
-      write_file_atomic(o->out + "/episodes.csv", csv.str());
-      nlohmann::json j = {{"episodes", episodes}, {"return_mean", ev.mean}, {"return_std", ev.stdev}};
-      if (spec.env == "wire") {
-        // the first episode again, recorded step by step like `ductile rollout`
-        auto& w = static_cast<WireEnv&>(*env);
-        w.reset(1000000000ULL);
-        ActionScript script;
-        script.policy = agent;
-        const EpisodeSummary sum = record_episode(w, script, w.config().task.episode_steps, o->out);
-        j["final_L"] = sum.final_distance;
-        j["success"] = sum.success_step >= 0;
-        j["success_step"] = sum.success_step;
+      csv << "episode,return" << (wire ? ",goal,final_L,success_step" : "") << "\n";
+      for (int i = 0; i < episodes; ++i) {
+        csv << i << "," << num(ev.returns[i]);
+        if (wire)
+          csv << "," << (goal_names.empty() ? std::string("trained") : goal_names[i % goal_names.size()]) << ","
+              << num(ev.final_distances[i]) << "," << ev.success_steps[i];
+        csv << "\n";
       }
-      write_file_atomic(o->out + "/eval.json", j.dump(2) + "\n");
-      std::printf("%d episode(s): return %.3f +/- %.3f%s -> %s/\n", episodes, ev.mean, ev.stdev,
-                  spec.env == "wire" ? (ev.success ? ", success" : ", no success") : "", o->out.c_str());
+      if (wire) {
+        const double threshold = static_cast<WireEnv&>(*env).config().task.threshold;
+        int successes = 0;
+        for (int s : ev.success_steps) successes += s >= 0;
+        j["threshold"] = threshold;
+        j["goals"] = goal_names.empty() ? nlohmann::json("the training goal") : nlohmann::json(goal_names.size());
+        j["success_rate"] = ev.success_rate;
+        j["successes"] = successes;
+        j["final_L_mean"] = ev.final_distance_mean;
+        j["final_L"] = ev.final_distance;
+        j["success"] = ev.success;
+        j["success_step"] = ev.success_step;
+      }
+      if (!o->out.empty()) {
+        write_file_atomic(o->out + "/episodes.csv", csv.str());
+        if (wire) {
+          // the first episode again, recorded step by step like `ductile rollout`
+          auto& w = static_cast<WireEnv&>(*env);
+          if (goals.empty())
+            w.reset(kEvalSeedBase);
+          else
+            w.reset(kEvalSeedBase, goals[0]);
+          ActionScript script;
+          script.policy = agent;
+          record_episode(w, script, w.config().task.episode_steps, o->out);
+        }
+        write_file_atomic(o->out + "/eval.json", j.dump(2) + "\n");
+      }
+      if (o->json) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else if (wire) {
+        std::printf("%d episode(s): return %.3f +/- %.3f, success rate %.3f, mean final L %.4f -> %s/\n", episodes,
+                    ev.mean, ev.stdev, ev.success_rate, ev.final_distance_mean, o->out.c_str());
+      } else {
+        std::printf("%d episode(s): return %.3f +/- %.3f -> %s/\n", episodes, ev.mean, ev.stdev, o->out.c_str());
+      }
       return 0;
     });
   });
@@ -420,8 +478,9 @@ void register_bench_agents(CLI::App& app) {
         while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
           const Eigen::VectorXf act = agent->act_explore(obs.cast<float>(), false, rng);
           const StepResult r = env.step(act.cast<double>());
-          rb.add(obs.cast<float>(), act, static_cast<float>(r.reward), r.observation.cast<float>(), false, r.truncated);
-          obs = r.truncated ? env.reset(0) : r.observation;
+          rb.add(obs.cast<float>(), act, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated,
+                 r.truncated);
+          obs = r.truncated || r.terminated ? env.reset(steps) : r.observation;
           rb.sample(agent->batch_size(), rng, batch);
           agent->update(batch, rng);
           ++steps;

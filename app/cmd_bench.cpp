@@ -42,7 +42,7 @@ SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps) {
     a[0] = std::clamp(0.9 * a[0] + 0.3 * uniform(), -1.0, 1.0);
     const StepResult r = env.step(a);
     ++steps;
-    if (r.truncated) env.reset(0);
+    if (r.truncated || r.terminated) env.reset(steps);
   }
   const double total = seconds_since(t0);
   SimFigures f;

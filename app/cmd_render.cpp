@@ -65,8 +65,9 @@ void register_render(CLI::App& app) {
         a[0] = script.action(env, k);
         const StepResult r = env.step(a);
         dump.record(r.info.distance);
-        if ((k + 1) % o->every == 0 || r.truncated || k + 1 == steps) dump.frame(env, &r, a[0]);
-        if (r.truncated) break;
+        const bool end = r.truncated || r.terminated;
+        if ((k + 1) % o->every == 0 || end || k + 1 == steps) dump.frame(env, &r, a[0]);
+        if (end) break;
       }
       const int frames = dump.finish();
       std::printf("wrote %d frames of %dx%d to %s/\n", frames, w, h, o->out.c_str());

@@ -1,4 +1,4 @@
-// ductile — subcommands on the wire: curvature, goal, rollout, config, verify.
+// ductile — subcommands on the wire: curvature, goal, goals, rollout, config, verify.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +12,7 @@
 #include "core/curvature.hpp"
 #include "core/env.hpp"
 #include "core/goal.hpp"
+#include "core/goal_family.hpp"
 #include "core/io.hpp"
 #include "core/verify.hpp"
 
@@ -77,6 +78,68 @@ void register_goal(CLI::App& app) {
       std::vector<double> straight(g.curvature.size(), 0.0);
       std::printf("wrote %s: %zu curvature values, L(straight, goal) = %.4f, %zu control steps\n", o->out.c_str(),
                   g.curvature.size(), curvature_distance(straight, g.curvature), g.actions.size());
+      return 0;
+    });
+  });
+}
+
+// [SECTION] goals
+void register_goals(CLI::App& app) {
+  struct Opts {
+    ConfigOptions cfg;
+    std::string family, out;
+    int count = 0;
+    uint64_t seed = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("goals", "draw a set of goals from a goal family and write them with an index");
+  cmd->add_option("--family", o->family,
+                  "TOML file with the family's [goals] keys (default: the goal-conditioned task's training family)");
+  cmd->add_option("--count", o->count, "goals to draw (1 .. 10000)")->required()->check(CLI::Range(1, 10000));
+  cmd->add_option("--seed", o->seed, "seed of the set (goal i is drawn with goal_set_seed(seed, i))");
+  o->cfg.add_to(cmd);
+  cmd->add_option("--out", o->out, "directory to write goal_0000.json ... and index.json to")->required();
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      Config cfg = o->cfg.resolve();
+      if (!o->family.empty()) {
+        load_config_file(cfg, o->family);
+        validate(cfg);
+      }
+      if (o->seed >= (1ULL << 20)) throw InputError("--seed: " + std::to_string(o->seed) + " is not below 2^20");
+      if (std::filesystem::exists(o->out + "/index.json"))
+        throw InputError("--out: " + o->out + " already holds a goal set (index.json); choose another directory");
+      ensure_output_dir(o->out);
+      const GoalFamily family(cfg);
+      nlohmann::json index = {{"format", "ductile-goal-set"}, {"version", 1}, {"count", o->count}, {"seed", o->seed}};
+      nlohmann::json fam = nlohmann::json::object();
+      for (const auto& f : config_fields())
+        if (f.key.rfind("goals.", 0) == 0) fam[f.key] = nlohmann::json::parse(get_text(cfg, f.key));
+      index["family"] = fam;
+      index["goals"] = nlohmann::json::array();
+      double Lmin = INFINITY, Lmax = 0;
+      for (int i = 0; i < o->count; ++i) {
+        const uint64_t seed = goal_set_seed(o->seed, i);
+        const EpisodeDraw d = family.draw(seed);
+        char name[32];
+        std::snprintf(name, sizeof name, "goal_%04d.json", i);
+        save_goal(d.goal, o->out + "/" + name);
+        const double L = curvature_distance(d.goal.curvature, family.straight());
+        Lmin = std::min(Lmin, L);
+        Lmax = std::max(Lmax, L);
+        nlohmann::json e = {{"file", name}, {"seed", seed}, {"L_straight", L}, {"redraws", d.redraws}};
+        if (d.goal_file >= 0)
+          e["source"] = family.files()[d.goal_file];
+        else
+          e["sine"] = {{"amplitude", d.goal.sine.amplitude},
+                       {"period", d.goal.sine.period},
+                       {"duration", d.goal.sine.duration}};
+        index["goals"].push_back(e);
+      }
+      // the index last: a set without one is unfinished
+      write_file_atomic(o->out + "/index.json", index.dump(1) + "\n");
+      std::printf("wrote %d goals to %s/ (L from the straight wire %.3f .. %.3f)\n", o->count, o->out.c_str(), Lmin,
+                  Lmax);
       return 0;
     });
   });
@@ -179,6 +242,7 @@ void register_verify(CLI::App& app) {
 void register_sim_commands(CLI::App& app) {
   register_curvature(app);
   register_goal(app);
+  register_goals(app);
   register_rollout(app);
   register_config(app);
   register_verify(app);

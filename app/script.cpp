@@ -53,7 +53,7 @@ double ActionScript::action(const WireEnv& env, int k) const {
 EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int steps, const std::string& dir,
                               const std::function<void(const StepResult&, double)>& on_step) {
   const Config& cfg = env.config();
-  const int nk = env.observation_size() - 6;
+  const int nk = cfg.task.tracked_points - 2;  // the goal-conditioned observation also holds the goal
   std::ostringstream traj;
   traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
   for (int i = 0; i < nk; ++i) traj << ",kappa_" << i;
@@ -79,8 +79,8 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
     if (on_step) on_step(r, a[0]);
     sum.blowup = r.info.blowup;
     if (r.info.blowup) sum.blowup_reason = blowup_name(r.info.blowup_kind);
-    if (r.truncated) {
-      sum.truncated = true;
+    if (r.truncated || r.terminated) {
+      sum.truncated = r.truncated;
       break;
     }
   }

@@ -308,6 +308,26 @@ void bind(Settings& s, Config& c) {
   s.add("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
   s.add("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m",
         "gripper torque is observed as tau / torque_scale");
+  s.add("task.mode", c.task.mode, {"paper", "goal_conditioned"},
+        "paper: one goal; goal_conditioned: a goal per episode from [goals], observed");
+  s.add("task.blowup_penalty", c.task.blowup_penalty, 0.0, 1e9, "-",
+        "a blow-up terminates the episode with reward -blowup_penalty");
+  s.add("goals.amplitude", c.goals.amplitude, 0.0, 10.0, 2, 2, "m", "range [min, max] of the goal sine's amplitude");
+  s.add("goals.period", c.goals.period, 1e-3, 1e4, 2, 2, "s", "range [min, max] of the goal sine's period");
+  s.add("goals.duration", c.goals.duration, 0.0, 1e3, 2, 2, "s", "range [min, max] of the goal sine's duration");
+  s.add("goals.min_distance", c.goals.min_distance, 0.0, 1e6, "-",
+        "goals nearer than this to the straight wire (L) are drawn again");
+  s.add("goals.folder", c.goals.folder, {}, "folder of goal files to draw goals from (empty: the sine family)");
+  s.add("goals.bent_start", c.goals.bent_start, 0.0, 1.0, "-",
+        "probability that an episode starts from a wire bent by a random push");
+  s.add("goals.bent_push", c.goals.bent_push, 0.0, 1.0, 2, 2, "L", "range [min, max] of that push's depth");
+  s.add("domain.randomize", c.domain.randomize, 0, 1, "-", "scale material and grip values every episode");
+  s.add("domain.yield_stress_scale", c.domain.yield_stress_scale, 0.1, 10.0, 2, 2, "-",
+        "range [min, max] of the factor on material.yield_stress");
+  s.add("domain.youngs_modulus_scale", c.domain.youngs_modulus_scale, 0.1, 10.0, 2, 2, "-",
+        "range [min, max] of the factor on material.youngs_modulus");
+  s.add("domain.grip_stiffness_scale", c.domain.grip_stiffness_scale, 0.0, 100.0, 2, 2, "-",
+        "range [min, max] of the factor on grip.stiffness");
 }
 
 const std::vector<FieldInfo>& config_fields() {
@@ -346,6 +366,18 @@ void validate(const Config& c) {
   if (std::lround(n) < 2 || std::lround(n) > 100000)
     throw ConfigError("wire.segments_per_metre: wire.length * segments_per_metre = " + format_number(n) +
                       " segments, allowed [2, 100000]");
+  const std::pair<const char*, const std::vector<double>*> ranges[] = {
+      {"goals.amplitude", &c.goals.amplitude},
+      {"goals.period", &c.goals.period},
+      {"goals.duration", &c.goals.duration},
+      {"goals.bent_push", &c.goals.bent_push},
+      {"domain.yield_stress_scale", &c.domain.yield_stress_scale},
+      {"domain.youngs_modulus_scale", &c.domain.youngs_modulus_scale},
+      {"domain.grip_stiffness_scale", &c.domain.grip_stiffness_scale}};
+  for (const auto& [key, r] : ranges)
+    if ((*r)[0] > (*r)[1])
+      throw ConfigError(std::string(key) + ": the range [" + format_number((*r)[0]) + ", " + format_number((*r)[1]) +
+                        "] has its minimum above its maximum");
   if (c.wire.radius * 4 > c.wire.length)
     throw ConfigError("wire.radius: " + format_number(c.wire.radius) + " m is too thick for a wire of " +
                       format_number(c.wire.length) + " m (at most length / 4)");

@@ -71,6 +71,33 @@ struct TaskDef {
   double reward_clip = 1.5;       ///< rewards are clipped to [-reward_clip, reward_clip]
   int episode_steps = 1000;       ///< control steps per episode (time limit: a truncation)
   double torque_scale = 1e-3;     ///< N m, gripper torque is observed as tau / torque_scale
+  /// "paper": one goal, observation [kappa, F, tau] (section III-C); "goal_conditioned": every
+  /// episode draws its goal from the family in [goals] and the goal curvature is observed too
+  std::string mode = "paper";
+  /// -, a blow-up ends the episode as a termination with reward -blowup_penalty; the default is
+  /// reward_clip / (1 - 0.99), the worst return of continuing for ever at the agents' discount
+  double blowup_penalty = 150.0;
+};
+
+/// Where the goal-conditioned task draws its goals and start states from (one family).
+struct GoalFamilyDef {
+  std::vector<double> amplitude = {0.01, 0.04};  ///< m, range of the sine's amplitude A
+  std::vector<double> period = {6.0, 12.0};      ///< s, range of the sine's period P
+  std::vector<double> duration = {1.0, 6.0};     ///< s, range of the sine's duration D
+  /// -, a drawn goal nearer than this to the straight wire (L) is drawn again (up to 100 times)
+  double min_distance = 0.12;
+  std::string folder;  ///< a folder of goal files to draw from instead of the sine family (empty: sines)
+  double bent_start = 0.0;  ///< -, probability that an episode starts from a wire bent by a random push
+  std::vector<double> bent_push = {0.05, 0.25};  ///< L, range of that push's depth (in wire lengths)
+};
+
+/// Domain randomisation: every episode scales material and grip values by factors drawn uniformly
+/// from these ranges (the goal is made with the unscaled values).
+struct DomainDef {
+  bool randomize = false;
+  std::vector<double> yield_stress_scale = {0.9, 1.1};    ///< -, multiplies material.yield_stress
+  std::vector<double> youngs_modulus_scale = {0.95, 1.05}; ///< -, multiplies material.youngs_modulus
+  std::vector<double> grip_stiffness_scale = {0.5, 2.0};  ///< -, multiplies grip.stiffness
 };
 
 /// The whole configuration: the immutable model of one wire, gripper and task.
@@ -81,6 +108,8 @@ struct Config {
   GripperDef gripper;
   SimDef sim;
   TaskDef task;
+  GoalFamilyDef goals;
+  DomainDef domain;
 };
 
 /// Configuration error: the message names the key and what is allowed. Maps to exit code 2.

@@ -46,14 +46,36 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
 }
 
 WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
-    : solver_(WireModel::build(cfg)), n_kappa_(cfg.task.tracked_points - 2) {
+    : base_(cfg),
+      goal_conditioned_(cfg.task.mode == "goal_conditioned"),
+      solver_(WireModel::build(cfg)),
+      n_kappa_(cfg.task.tracked_points - 2) {
   if (cfg.task.tracked_points > solver_.model().n + 1)
     throw ConfigError("task.tracked_points: " + std::to_string(cfg.task.tracked_points) + " exceeds the wire's " +
                       std::to_string(solver_.model().n + 1) + " nodes");
   set_goal(std::move(goal));
   initial_ = solver_.initial_state();
   chain_ = std::make_unique<Box2DChain>(solver_.model());
-  reset(0);
+  if (goal_conditioned_) {
+    family_ = std::make_unique<GoalFamily>(cfg);
+    const std::vector<double> first = goal_;
+    reset(0, first);  // a valid state until the first real reset; no goal is made
+  } else {
+    reset(0);
+  }
+}
+
+void WireEnv::apply_scales(double yield, double modulus, double grip) {
+  const Config& now = config();
+  Config c = base_;
+  c.material.yield_stress *= yield;
+  c.material.youngs_modulus *= modulus;
+  c.grip.stiffness *= grip;
+  if (c.material.yield_stress == now.material.yield_stress && c.material.youngs_modulus == now.material.youngs_modulus &&
+      c.grip.stiffness == now.grip.stiffness)
+    return;
+  solver_ = WireSolver(WireModel::build(c));
+  initial_ = solver_.initial_state();
 }
 
 void WireEnv::set_goal(std::vector<double> goal) {
@@ -69,15 +91,28 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
   const GripLoad load = solver_.grip_load(state_);
   Eigen::VectorXd o(observation_size());
   for (int i = 0; i < n_kappa_; ++i) o[i] = kappa[i];
-  o.tail<6>() << load.force.x(), load.force.y(), 0.0, 0.0, 0.0, load.torque / config().task.torque_scale;
+  o.segment<6>(n_kappa_) << load.force.x(), load.force.y(), 0.0, 0.0, 0.0, load.torque / config().task.torque_scale;
+  if (goal_conditioned_)
+    for (int i = 0; i < n_kappa_; ++i) o[n_kappa_ + 6 + i] = goal_[i];
   if (kappa_out) *kappa_out = kappa;
   return o;
 }
 
-Eigen::VectorXd WireEnv::reset(uint64_t) {
+Eigen::VectorXd WireEnv::start_episode() {
   state_ = initial_;
   steps_ = 0;
   return_ = 0;
+  if (episode_.bent_depth > 0) {
+    // the start bent by a push at full speed to the drawn depth, then three steps at rest
+    const Config& c = config();
+    const double tc = c.sim.dt * c.sim.action_repeat;
+    const int push = std::max(1, static_cast<int>(std::lround(episode_.bent_depth * c.wire.length /
+                                                              (c.gripper.max_speed * tc))));
+    for (int k = 0; k < (push + 3) * c.sim.action_repeat && !state_.blown_up; ++k)
+      solver_.step(state_, k < push * c.sim.action_repeat ? -c.gripper.max_speed : 0.0);
+    if (state_.blown_up) state_ = initial_;  // the straight start instead
+    state_.time = 0;
+  }
   chain_->sync(state_, 0.0);
   std::vector<double> kappa;
   obs_ = observe(&kappa);
@@ -85,8 +120,26 @@ Eigen::VectorXd WireEnv::reset(uint64_t) {
   return obs_;
 }
 
+Eigen::VectorXd WireEnv::reset(uint64_t seed) {
+  if (!goal_conditioned_) return start_episode();
+  episode_ = family_->draw(seed);
+  apply_scales(episode_.yield_scale, episode_.modulus_scale, episode_.grip_scale);
+  set_goal(episode_.goal.curvature);
+  return start_episode();
+}
+
+Eigen::VectorXd WireEnv::reset(uint64_t seed, const std::vector<double>& goal) {
+  if (goal_conditioned_) {
+    episode_ = family_->draw(seed, false);
+    apply_scales(episode_.yield_scale, episode_.modulus_scale, episode_.grip_scale);
+  }
+  set_goal(goal);
+  return start_episode();
+}
+
 void WireEnv::restore(const Snapshot& s) {
   state_ = s.wire;
+  goal_ = s.goal;
   steps_ = s.steps;
   return_ = s.episode_return;
   obs_ = s.observation;
@@ -103,17 +156,31 @@ std::vector<double> WireEnv::save_state() const {
                      state_.motor_force, state_.blown_up ? 1.0 : 0.0, static_cast<double>(state_.blowup),
                      static_cast<double>(steps_), return_, distance_});
   v.insert(v.end(), obs_.data(), obs_.data() + obs_.size());
+  // the episode's goal and randomisation factors (goal-conditioned mode)
+  v.insert(v.end(), goal_.begin(), goal_.end());
+  v.insert(v.end(), {episode_.yield_scale, episode_.modulus_scale, episode_.grip_scale});
   return v;
 }
 
 void WireEnv::load_state(const std::vector<double>& v) {
   const size_t N = state_.x.size(), J = state_.plastic.size(), P = state_.eps_p.size();
-  const size_t expected = 2 * N + P + 2 * J + 9 + static_cast<size_t>(obs_.size());
+  const size_t G = goal_.size();
+  const size_t expected = 2 * N + P + 2 * J + 9 + static_cast<size_t>(obs_.size()) + G + 3;
   if (v.size() != expected)
     throw std::invalid_argument("wire state has " + std::to_string(v.size()) + " values, expected " +
                                 std::to_string(expected));
   for (double x : v)
     if (!std::isfinite(x)) throw std::invalid_argument("wire state holds a non-finite value");
+  const double* tail = v.data() + v.size() - 3;
+  for (int i = 0; i < 3; ++i)
+    if (!(tail[i] >= 0 && tail[i] <= 100)) throw std::invalid_argument("wire state: bad randomisation factor");
+  if (!goal_conditioned_ && (tail[0] != 1 || tail[1] != 1 || tail[2] != 1))
+    throw std::invalid_argument("wire state: randomisation factors in the paper's mode");
+  episode_.yield_scale = tail[0];
+  episode_.modulus_scale = tail[1];
+  episode_.grip_scale = tail[2];
+  apply_scales(tail[0], tail[1], tail[2]);
+  goal_.assign(tail - G, tail);
   size_t k = 0;
   for (size_t i = 0; i < N; ++i) state_.x[i] = v[k++];
   for (size_t i = 0; i < N; ++i) state_.v[i] = v[k++];
@@ -155,11 +222,11 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   timing_.solver_s += std::chrono::duration<double>(t1 - t0).count();
   ++steps_;
   if (state_.blown_up) {
-    // the state is the last valid substep's; the episode ends as truncated with the flag set
+    // the state is the last valid substep's; the episode terminates (nothing to bootstrap from)
     r.info.blowup = true;
     r.info.blowup_kind = state_.blowup;
-    r.truncated = true;
-    r.reward = -c.task.reward_clip;
+    r.terminated = true;
+    r.reward = -c.task.blowup_penalty;
   } else {
     std::vector<double> kappa;
     obs_ = observe(&kappa);

@@ -1,9 +1,13 @@
 // ductile — the shape-control task (section III-C of the seed paper) in the usual RL shape.
 //
 //   observation  s = [kappa * curvature_scale, F (N), tau / torque_scale]   (n_kappa + 3 + 3)
+//                task.mode = goal_conditioned appends the goal: [..., kappa_goal * curvature_scale]
+//                (offsets n_kappa + 6 .. 2 n_kappa + 5)
 //   action       a in [-1, 1], the grip's target speed a * gripper.max_speed
 //   reward       eq. (5): -L if L >= threshold, else r_max - |a|, clipped to +/- reward_clip
 //   L            || kappa - kappa_goal ||, in the observed (scaled) units
+//   episode      task.episode_steps control steps (a truncation); a blow-up terminates it with
+//                reward -task.blowup_penalty
 #pragma once
 
 #include <Eigen/Core>
@@ -14,6 +18,7 @@
 
 #include "core/box2d_chain.hpp"
 #include "core/config.hpp"
+#include "core/goal_family.hpp"
 #include "core/wire.hpp"
 
 namespace ductile {
@@ -24,7 +29,7 @@ struct StepInfo {
   double gripper_position = 0;        ///< m, distance between the grips along the axis
   double max_plastic_rotation = 0;    ///< rad, largest |rest angle|
   double motor_force = 0;             ///< N, force of the motor on the grip
-  bool blowup = false;                ///< the simulation failed for good (the episode is truncated)
+  bool blowup = false;                ///< the simulation failed for good (the episode terminates)
   BlowUp blowup_kind = BlowUp::None;  ///< why
   int solver_iterations = 0;          ///< Newton iterations of the last substep
 };
@@ -33,8 +38,8 @@ struct StepInfo {
 struct StepResult {
   Eigen::VectorXd observation;
   double reward = 0;
-  bool terminated = false;  ///< the MDP ended (never, for the wire: infinite horizon)
-  bool truncated = false;   ///< the time limit was reached or the simulation blew up
+  bool terminated = false;  ///< the MDP ended: for the wire only a blow-up (no bootstrapping from it)
+  bool truncated = false;   ///< the time limit was reached
   StepInfo info;
 };
 
@@ -70,14 +75,24 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s);
 class WireEnv final : public Env {
 public:
   /// Throws ConfigError for a bad configuration or std::invalid_argument for a goal whose size
-  /// does not match task.tracked_points.
+  /// does not match task.tracked_points. In the goal-conditioned mode `goal_curvature` is only
+  /// the goal until the first reset.
   WireEnv(const Config& cfg, std::vector<double> goal_curvature);
 
-  int observation_size() const override { return n_kappa_ + 6; }
+  int observation_size() const override { return n_kappa_ * (goal_conditioned_ ? 2 : 1) + 6; }
   int action_size() const override { return 1; }
+  /// The paper's mode: the one start and goal (the seed is not used). Goal-conditioned: the
+  /// episode GoalFamily::draw(seed) gives.
   Eigen::VectorXd reset(uint64_t seed) override;
+  /// The same, with `goal` in place of the drawn goal (start and randomisation still drawn).
+  Eigen::VectorXd reset(uint64_t seed, const std::vector<double>& goal);
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) override;
-  bool deterministic() const override { return true; }
+  bool deterministic() const override { return !goal_conditioned_; }
+  bool goal_conditioned() const { return goal_conditioned_; }
+  /// What the last reset drew (goal-conditioned mode; default values otherwise).
+  const EpisodeDraw& episode() const { return episode_; }
+  /// Offset of the goal in the observation (-1 in the paper's mode).
+  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + 6 : -1; }
   std::string name() const override { return "wire"; }
 
   /// Exact copy of everything that changes during an episode.
@@ -87,8 +102,10 @@ public:
     double episode_return = 0;
     Eigen::VectorXd observation;
     double distance = 0;
+    std::vector<double> goal;
   };
-  Snapshot snapshot() const { return {state_, steps_, return_, obs_, distance_}; }
+  /// Within one episode (the randomisation factors are not part of it).
+  Snapshot snapshot() const { return {state_, steps_, return_, obs_, distance_, goal_}; }
   void restore(const Snapshot& s);
   std::vector<double> save_state() const override;
   void load_state(const std::vector<double>& state) override;
@@ -114,7 +131,13 @@ public:
 
 private:
   Eigen::VectorXd observe(std::vector<double>* kappa_out) const;
+  Eigen::VectorXd start_episode();
+  void apply_scales(double yield, double modulus, double grip);
 
+  Config base_;  ///< the configuration as given (domain randomisation scales a copy)
+  bool goal_conditioned_ = false;
+  std::unique_ptr<GoalFamily> family_;
+  EpisodeDraw episode_;
   WireSolver solver_;
   WireState initial_, state_;
   std::vector<double> goal_;

@@ -49,7 +49,10 @@ double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
 }
 
 Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state) {
-  WireEnv env(cfg, {});
+  Config plain = cfg;  // from the straight wire, unscaled, whatever the task's mode
+  plain.task.mode = "paper";
+  plain.domain.randomize = false;
+  WireEnv env(plain, {});
   Goal g;
   g.sine = s;
   g.config = cfg;

@@ -139,7 +139,7 @@ FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire
   f.model = &env.model();
   f.state = &env.state();
   f.goal_wire = goal_wire;
-  const int nk = env.observation_size() - 6;
+  const int nk = env.config().task.tracked_points - 2;
   f.kappa.assign(env.observation().data(), env.observation().data() + nk);
   f.goal_kappa = env.goal();
   f.distance_history = history;

@@ -106,7 +106,7 @@ TEST(Env, SavedStateRestoresIntoAFreshEnvironment) {
   EXPECT_THROW(b.load_state({1.0, 2.0}), std::invalid_argument);
 }
 
-TEST(Env, BlowUpTruncatesWithTheFlagAndNoNaN) {
+TEST(Env, BlowUpTerminatesWithThePenaltyAndNoNaN) {
   // a tolerance no Newton iteration can reach with one iteration allowed forces a failure
   Config c;
   c.sim.max_iterations = 1;
@@ -123,7 +123,9 @@ TEST(Env, BlowUpTruncatesWithTheFlagAndNoNaN) {
     flagged = r.info.blowup;
   }
   EXPECT_TRUE(flagged);
-  EXPECT_TRUE(r.truncated);
+  EXPECT_TRUE(r.terminated);  // nothing to bootstrap from
+  EXPECT_FALSE(r.truncated);
+  EXPECT_EQ(r.reward, -c.task.blowup_penalty);
 }
 
 TEST(Env, RejectsBadActionsAndGoals) {
