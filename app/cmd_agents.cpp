@@ -233,77 +233,153 @@ void register_eval(CLI::App& app) {
 
 // [SECTION] experiment
 struct Progress {
-  std::vector<double> steps, eval;
-  std::vector<int> success;
+  std::vector<double> steps, eval, success, success_rate;  ///< success_rate: NaN in older files
 };
 
+// progress.csv, read by column name (files from before success_rate was logged still read)
 Progress read_progress(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open (is the run finished?)");
   Progress p;
   std::string line;
   std::getline(in, line);
+  std::map<std::string, size_t> col;
+  {
+    std::stringstream ss(line);
+    size_t i = 0;
+    for (std::string x; std::getline(ss, x, ',');) col[x] = i++;
+  }
+  for (const char* need : {"env_steps", "eval_return_mean", "success"})
+    if (!col.count(need)) throw InputError(path + ": no column '" + need + "' in the header");
+  const bool has_rate = col.count("success_rate") > 0;
   while (std::getline(in, line)) {
     std::vector<std::string> c;
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
-    if (c.size() < 7) throw InputError(path + ": malformed row '" + line + "'");
-    p.steps.push_back(std::stod(c[0]));
-    p.eval.push_back(std::stod(c[2]));
-    p.success.push_back(std::stoi(c[6]));
+    if (c.size() < col.size() - 1) throw InputError(path + ": malformed row '" + line + "'");
+    auto number = [&](const std::string& name) {
+      const size_t i = col.at(name);
+      return i < c.size() && !c[i].empty() ? std::stod(c[i]) : NAN;
+    };
+    p.steps.push_back(number("env_steps"));
+    p.eval.push_back(number("eval_return_mean"));
+    p.success.push_back(number("success"));
+    p.success_rate.push_back(has_rate ? number("success_rate") : p.success.back());
   }
   if (p.steps.empty()) throw InputError(path + ": no evaluations yet");
   return p;
 }
 
-void aggregate(const std::string& dir, const std::vector<std::string>& algos) {
+// mean and 95 % percentile-bootstrap interval of the mean over seeds (10,000 resamples, fixed seed)
+struct MeanCI {
+  double mean = NAN, lo = NAN, hi = NAN;
+};
+MeanCI bootstrap_mean(const std::vector<double>& v) {
+  MeanCI r;
+  if (v.empty()) return r;
+  double s = 0;
+  for (double x : v) s += x;
+  r.mean = s / v.size();
+  Rng rng(20261213);
+  std::vector<double> means(10000);
+  for (double& m : means) {
+    double t = 0;
+    for (size_t i = 0; i < v.size(); ++i) t += v[rng.below(v.size())];
+    m = t / v.size();
+  }
+  std::sort(means.begin(), means.end());
+  r.lo = means[249];
+  r.hi = means[9749];
+  return r;
+}
+
+// the held-out evaluation of one trial's checkpoint: cached next to it as test_<name>.json
+nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, const std::string& goals_dir) {
+  const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
+  if (fs::exists(cache)) {
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
+    if (j.is_object() && j.value("goals_dir", "") == goals_dir) return j;
+  }
+  RunSpec spec;
+  std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
+  std::vector<std::vector<double>> goals;
+  for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire).curvature);
+  std::unique_ptr<Env> env = make_env(spec);
+  const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
+  const nlohmann::json j = {{"goals_dir", goals_dir},        {"checkpoint", checkpoint},
+                            {"episodes", goals.size()},      {"success_rate", ev.success_rate},
+                            {"final_L_mean", ev.final_distance_mean}, {"return_mean", ev.mean}};
+  write_file_atomic(cache.string(), j.dump(2) + "\n");
+  return j;
+}
+
+void aggregate(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals) {
   std::ostringstream summary;
-  summary << "algo,trials,max_return,final_return_mean,final_return_std,first_success_steps_mean,successful_trials\n";
+  summary << "algo,trials,max_return,final_return_mean,final_return_ci_lo,final_return_ci_hi,"
+             "final_success_rate_mean,final_success_rate_ci_lo,final_success_rate_ci_hi,"
+             "first_success_steps_mean,successful_trials";
+  if (!test_goals.empty()) summary << ",test_success_rate_mean,test_success_rate_ci_lo,test_success_rate_ci_hi,"
+                                      "test_final_L_mean,test_success_rates";
+  summary << "\n";
   PlotSpec plot;
-  plot.title = "mean evaluation return (band: +/- half a standard deviation)";
+  plot.title = "mean evaluation return (band: 95 % bootstrap interval over trials)";
   plot.x_label = "environment steps";
   plot.y_label = "return";
   const Color palette[] = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255}, {214, 39, 40, 255}};
   int ci = 0;
   for (const auto& algo : algos) {
     std::vector<Progress> runs;
+    std::vector<fs::path> trials;
     if (!fs::is_directory(dir + "/" + algo)) throw InputError(dir + "/" + algo + ": no trials of " + algo);
-    for (const auto& e : fs::directory_iterator(dir + "/" + algo)) {
-      if (!e.is_directory() || !fs::exists(e.path() / "progress.csv")) continue;
-      runs.push_back(read_progress((e.path() / "progress.csv").string()));
-    }
+    for (const auto& e : fs::directory_iterator(dir + "/" + algo))
+      if (e.is_directory() && fs::exists(e.path() / "progress.csv")) trials.push_back(e.path());
+    std::sort(trials.begin(), trials.end());
+    for (const auto& t : trials) runs.push_back(read_progress((t / "progress.csv").string()));
     if (runs.empty()) throw InputError(dir + "/" + algo + ": no finished trials");
-    double best = -INFINITY, fsum = 0, fsq = 0, succ_sum = 0;
+    double best = -INFINITY, succ_sum = 0;
     int succ_n = 0;
     size_t len = runs[0].steps.size();
+    std::vector<double> finals, final_rates;
     for (const auto& r : runs) {
       len = std::min(len, r.steps.size());
       for (double v : r.eval) best = std::max(best, v);
-      fsum += r.eval.back();
+      finals.push_back(r.eval.back());
+      final_rates.push_back(r.success_rate.back());
       for (size_t i = 0; i < r.success.size(); ++i)
-        if (r.success[i]) {
+        if (r.success_rate[i] > 0) {
           succ_sum += r.steps[i];
           ++succ_n;
           break;
         }
     }
-    const double fmean = fsum / runs.size();
-    for (const auto& r : runs) fsq += (r.eval.back() - fmean) * (r.eval.back() - fmean);
-    summary << algo << "," << runs.size() << "," << num(best) << "," << num(fmean) << ","
-            << num(std::sqrt(fsq / runs.size())) << "," << (succ_n ? num(succ_sum / succ_n) : "") << "," << succ_n
-            << "\n";
+    const MeanCI fr = bootstrap_mean(finals), sr = bootstrap_mean(final_rates);
+    summary << algo << "," << runs.size() << "," << num(best) << "," << num(fr.mean) << "," << num(fr.lo) << ","
+            << num(fr.hi) << "," << num(sr.mean) << "," << num(sr.lo) << "," << num(sr.hi) << ","
+            << (succ_n ? num(succ_sum / succ_n) : "") << "," << succ_n;
+    if (!test_goals.empty()) {
+      std::vector<double> rates, Ls;
+      std::string each;
+      for (const auto& t : trials) {
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        rates.push_back(j["success_rate"].get<double>());
+        Ls.push_back(j["final_L_mean"].get<double>());
+        each += (each.empty() ? "" : " ") + num(rates.back());
+      }
+      const MeanCI tr = bootstrap_mean(rates);
+      summary << "," << num(tr.mean) << "," << num(tr.lo) << "," << num(tr.hi) << "," << num(bootstrap_mean(Ls).mean)
+              << "," << each;
+    }
+    summary << "\n";
     PlotSeries s{algo};
     s.color = palette[ci++ % 4];
     for (size_t i = 0; i < len; ++i) {
-      double m = 0, q = 0;
-      for (const auto& r : runs) m += r.eval[i];
-      m /= runs.size();
-      for (const auto& r : runs) q += (r.eval[i] - m) * (r.eval[i] - m);
-      const double sd = std::sqrt(q / runs.size());
+      std::vector<double> at;
+      for (const auto& r : runs) at.push_back(r.eval[i]);
+      const MeanCI m = bootstrap_mean(at);
       s.x.push_back(runs[0].steps[i]);
-      s.y.push_back(m);
-      s.lo.push_back(m - 0.5 * sd);
-      s.hi.push_back(m + 0.5 * sd);
+      s.y.push_back(m.mean);
+      s.lo.push_back(m.lo);
+      s.hi.push_back(m.hi);
     }
     plot.series.push_back(s);
   }
@@ -328,7 +404,7 @@ std::vector<std::string> split_list(const std::string& s) {
 
 void register_experiment(CLI::App& app) {
   struct Opts {
-    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config;
+    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config, test_goals;
     std::vector<std::string> overrides;
     int trials = 5, steps = 0, jobs = 0;
     bool print = false;
@@ -346,15 +422,19 @@ void register_experiment(CLI::App& app) {
   cli::add_set_option(cmd, o->overrides, "override passed to every trial (repeatable)");
   cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
   cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
+  cmd->add_option("--test-goals", o->test_goals,
+                  "held-out goal set: evaluate every trial's best.safetensors on it (summary.csv's test_ columns)");
   cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const auto algos = split_list(o->algos);
+      if (algos.empty()) throw InputError("--algos: no algorithm given");
+      if (!o->test_goals.empty()) goal_files_in(o->test_goals);  // refuse a bad set before training
       for (const auto& a : algos)
         if (std::find(algorithm_names().begin(), algorithm_names().end(), a) == algorithm_names().end())
           throw InputError("--algos: unknown algorithm '" + a + "'");
       if (!o->aggregate_dir.empty()) {
-        aggregate(o->aggregate_dir, algos);
+        aggregate(o->aggregate_dir, algos, o->test_goals);
         std::printf("wrote %s/summary.csv and %s/figure3.png\n", o->aggregate_dir.c_str(), o->aggregate_dir.c_str());
         return 0;
       }
@@ -414,7 +494,7 @@ void register_experiment(CLI::App& app) {
         failed += !ok;
         std::fprintf(stderr, "%s %s\n", ok ? "finished" : "FAILED", names[done].c_str());
       }
-      aggregate(o->out, algos);
+      aggregate(o->out, algos, o->test_goals);
       std::printf("%zu trials (%d failed); wrote %s/summary.csv and %s/figure3.png\n", commands.size(), failed,
                   o->out.c_str(), o->out.c_str());
       return failed ? 1 : 0;

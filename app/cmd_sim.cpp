@@ -1,4 +1,4 @@
-// ductile — subcommands on the wire: curvature, goal, goals, rollout, config, verify.
+// ductile — subcommands on the wire: curvature, goal, goals, baseline, rollout, config, verify.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +9,7 @@
 
 #include "app/cli_common.hpp"
 #include "app/script.hpp"
+#include "core/baseline.hpp"
 #include "core/curvature.hpp"
 #include "core/env.hpp"
 #include "core/goal.hpp"
@@ -145,6 +146,78 @@ void register_goals(CLI::App& app) {
   });
 }
 
+// [SECTION] baseline
+void register_baseline(CLI::App& app) {
+  struct Opts {
+    ConfigOptions cfg;
+    std::string goal, goals, out;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand(
+      "baseline", "scripted baselines per goal: the best monotone push and the best two-phase push-then-pull");
+  auto* one = cmd->add_option("--goal", o->goal, "one goal file");
+  auto* set = cmd->add_option("--goals", o->goals, "a folder of goal files (a goal set)");
+  one->excludes(set);
+  o->cfg.add_to(cmd);
+  cmd->add_flag("--json", o->json, "print the summary as JSON on stdout");
+  cmd->add_option("--out", o->out, "directory for baselines.csv and baselines.json");
+  cmd->callback([o] {
+    cli::exit_code() = guarded([&] {
+      if (o->goal.empty() && o->goals.empty()) throw InputError("baseline needs --goal FILE or --goals DIR");
+      Config cfg = o->cfg.resolve();
+      cfg.task.mode = "paper";  // scripts see no goal; every episode starts straight
+      cfg.domain.randomize = false;
+      const std::vector<std::string> files = o->goal.empty() ? goal_files_in(o->goals) : std::vector{o->goal};
+      std::vector<Goal> goals;
+      for (const auto& f : files) goals.push_back(load_goal(f, cfg));
+      if (!o->out.empty()) ensure_output_dir(o->out);
+      const std::vector<Push> pushes = monotone_pushes(cfg, default_push_speeds());
+      const std::vector<TwoPhaseShape> grid = two_phase_grid(cfg);
+      std::ostringstream csv;
+      csv << "goal,push_speed,push_steps,push_final_L,push_return,push_success_step,two_phase_push,two_phase_pull,"
+             "two_phase_final_L,two_phase_return,two_phase_success_step\n";
+      int push_ok = 0, two_ok = 0;
+      double push_L = 0, two_L = 0;
+      for (size_t i = 0; i < goals.size(); ++i) {
+        const std::vector<double>& g = goals[i].curvature;
+        const NearestPush np = nearest_push(pushes, g);
+        std::vector<double> pa(np.push.steps, -np.push.speed);
+        const ScriptOutcome po = run_script(cfg, g, pa);
+        const NearestTwoPhase nt = nearest_two_phase(cfg, grid, g);
+        const ScriptOutcome to = run_script(cfg, g, two_phase_actions(nt.script, cfg.task.episode_steps));
+        push_ok += po.success_step >= 0;
+        two_ok += to.success_step >= 0;
+        push_L += po.final_distance;
+        two_L += to.final_distance;
+        csv << files[i] << "," << num(np.push.speed) << "," << np.push.steps << "," << num(po.final_distance) << ","
+            << num(po.episode_return) << "," << po.success_step << "," << num(nt.script.push) << ","
+            << num(nt.script.pull) << "," << num(to.final_distance) << "," << num(to.episode_return) << ","
+            << to.success_step << "\n";
+        if (!o->json)
+          std::fprintf(stderr, "%s: push L %.4f%s, two-phase (%.3f, %.3f) L %.4f%s\n", files[i].c_str(),
+                       po.final_distance, po.success_step >= 0 ? " (success)" : "", nt.script.push, nt.script.pull,
+                       to.final_distance, to.success_step >= 0 ? " (success)" : "");
+      }
+      const double n = static_cast<double>(goals.size());
+      const nlohmann::json j = {{"goals", goals.size()},
+                                {"threshold", cfg.task.threshold},
+                                {"monotone_push", {{"success_rate", push_ok / n}, {"final_L_mean", push_L / n}}},
+                                {"two_phase", {{"success_rate", two_ok / n}, {"final_L_mean", two_L / n}}}};
+      if (!o->out.empty()) {
+        write_file_atomic(o->out + "/baselines.csv", csv.str());
+        write_file_atomic(o->out + "/baselines.json", j.dump(2) + "\n");
+      }
+      if (o->json)
+        std::printf("%s\n", j.dump(2).c_str());
+      else
+        std::printf("%zu goal(s): monotone push success rate %.3f (mean final L %.4f), two-phase %.3f (%.4f)\n",
+                    goals.size(), push_ok / n, push_L / n, two_ok / n, two_L / n);
+      return 0;
+    });
+  });
+}
+
 // [SECTION] rollout
 void register_rollout(CLI::App& app) {
   struct Opts {
@@ -243,6 +316,7 @@ void register_sim_commands(CLI::App& app) {
   register_curvature(app);
   register_goal(app);
   register_goals(app);
+  register_baseline(app);
   register_rollout(app);
   register_config(app);
   register_verify(app);

@@ -2,7 +2,9 @@
 //
 // The monotone push is the simplest open-loop script: drive the grip inward at one constant
 // speed for some number of control steps, then stop. If a goal is reachable this way, it does not
-// need the paper's manoeuvre (moving away from the goal to reach it).
+// need the paper's manoeuvre (moving away from the goal to reach it). The two-phase script is
+// that manoeuvre as an open-loop plan: in at full speed, out at full speed, stop; its two lengths
+// are searched per goal on the simulator, which a feedback policy does not have.
 #pragma once
 
 #include <vector>
@@ -32,5 +34,42 @@ NearestPush nearest_push(const std::vector<Push>& family, const std::vector<doub
 
 /// The speeds scanned by default: 1, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1.
 std::vector<double> default_push_speeds();
+
+/// Push in at full speed for `push` control steps, pull out at full speed for `pull` steps, then
+/// rest. Lengths are real: a fractional last step runs at that fraction of full speed.
+struct TwoPhase {
+  double push = 0, pull = 0;
+};
+/// The script's actions for `steps` control steps (zeros after the two phases).
+std::vector<double> two_phase_actions(const TwoPhase& s, int steps);
+
+/// A scripted episode's outcome on the task.
+struct ScriptOutcome {
+  double distance = 0;       ///< L at the end of the episode (as final_distance)
+  double episode_return = 0; ///< over task.episode_steps
+  double final_distance = 0; ///< L at the end of the episode
+  int success_step = -1;     ///< first step of the final stretch below the threshold (-1: none)
+};
+/// Runs `actions` (then zeros) for a whole episode from the straight wire against `goal`.
+ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions);
+
+/// The shapes of every two-phase script with whole-step lengths (push 1 .. the travel limit, pull
+/// 0 .. until the grips are back at their start), each after `settle_steps` at rest: the
+/// goal-independent grid a per-goal search starts from.
+struct TwoPhaseShape {
+  TwoPhase script;
+  std::vector<double> curvature;
+};
+std::vector<TwoPhaseShape> two_phase_grid(const Config& cfg, int settle_steps = 3);
+
+/// The two-phase script nearest to `goal`: the nearest grid point, refined by a pattern search on
+/// the real lengths down to 1/64 of a step. Returns the script and its L after settling.
+struct NearestTwoPhase {
+  TwoPhase script;
+  double distance = 0;
+  int evaluations = 0;  ///< simulated scripts beyond the grid
+};
+NearestTwoPhase nearest_two_phase(const Config& cfg, const std::vector<TwoPhaseShape>& grid,
+                                  const std::vector<double>& goal, int settle_steps = 3);
 
 }  // namespace ductile
