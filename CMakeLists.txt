@@ -108,6 +108,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/box2d_chain_test.cpp
     tests/core/env_test.cpp
     tests/core/goal_test.cpp
+    tests/core/goal_family_test.cpp
     tests/core/verify_test.cpp
     tests/core/baseline_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)

@@ -37,6 +37,7 @@ void bind(Settings& s, AgentConfigs& c) {
          a.hidden1, a.hidden2);
   s.add("sac.initial_alpha", a.initial_alpha, 1e-8, 1e8, "-", "starting temperature");
   s.add("sac.pretrain_std", a.pretrain_std, 0.0, 10.0, "-", "exploration std before learning starts");
+  s.add("sac.reward_scale", a.reward_scale, 0.0, 1e6, "-", "rewards are multiplied by this in the critics' targets");
 }
 
 const std::vector<std::string>& algorithm_names() {

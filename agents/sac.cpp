@@ -95,9 +95,9 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   const SquashedSample next = sample(b.next_obs, rng, nullptr);
   const Mat x2 = concat_rows(b.next_obs, next.action);
   const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
-  const Eigen::RowVectorXf y = b.reward.transpose().array() + static_cast<float>(c_.discount) *
-                                                                  (1.0f - b.terminated.transpose().array()) *
-                                                                  (qmin.array() - alpha * next.log_prob.array());
+  const Eigen::RowVectorXf y = static_cast<float>(c_.reward_scale) * b.reward.transpose().array() +
+                               static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) *
+                                   (qmin.array() - alpha * next.log_prob.array());
   const Mat x = concat_rows(b.obs, b.act);
   CriticFit fit[2];
   run_in_parallel([&] { fit[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { fit[1] = fit_critic(q2_, q2_opt_, x, y); });

@@ -16,6 +16,7 @@ struct SacConfig {
   double critic_lr = 3e-4;           ///< Adam learning rate of the critics and of log(alpha)
   int hidden1 = 256, hidden2 = 256;  ///< hidden layer sizes
   double initial_alpha = 1.0;        ///< starting temperature
+  double reward_scale = 1.0;         ///< rewards are multiplied by this in the critics' targets
   double target_entropy = NAN;       ///< NaN: -dim(A)
   double log_std_min = -20.0;        ///< clamp of the policy's log std
   double log_std_max = 2.0;

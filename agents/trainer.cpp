@@ -108,8 +108,8 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
   const double threshold = wire ? static_cast<WireEnv&>(env).config().task.threshold : 0.0;
   const bool given = wire && goals && !goals->empty();
   for (int e = 0; e < episodes; ++e) {
-    Eigen::VectorXd obs = given ? static_cast<WireEnv&>(env).reset(seed_base + e, (*goals)[e % goals->size()])
-                                : env.reset(seed_base + e);
+    Eigen::VectorXd obs =
+        given ? static_cast<WireEnv&>(env).reset(seed_base + e, (*goals)[e % goals->size()]) : env.reset(seed_base + e);
     double ret = 0, last_L = NAN;
     int since = -1, k = 0;
     for (bool done = false; !done; ++k) {

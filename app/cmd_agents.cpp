@@ -157,15 +157,15 @@ void register_eval(CLI::App& app) {
                          std::to_string(agent->act_dim()) + " do not match the environment's " +
                          std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()));
       if (!o->out.empty()) ensure_output_dir(o->out);
-      const int episodes = o->episodes > 0      ? o->episodes
-                           : !o->goals.empty()  ? static_cast<int>(goals.size())
+      const int episodes = o->episodes > 0        ? o->episodes
+                           : !o->goals.empty()    ? static_cast<int>(goals.size())
                            : env->deterministic() ? 1
                                                   : 10;
       std::unique_ptr<FrameDumper> dump;
       EvalObserver observer;
       if (!o->frames.empty() && spec.env == "wire") {
-        dump = std::make_unique<FrameDumper>(o->frames, 640, 480, "",
-                                             goal_names.empty() ? Eigen::MatrixXd() : load_goal(goal_names[0], spec.wire).wire);
+        dump = std::make_unique<FrameDumper>(
+            o->frames, 640, 480, "", goal_names.empty() ? Eigen::MatrixXd() : load_goal(goal_names[0], spec.wire).wire);
         observer = [&](const Env& e, int episode, int, double action) {
           if (episode != 0) return;
           const auto& w = static_cast<const WireEnv&>(e);
@@ -306,9 +306,12 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire).curvature);
   std::unique_ptr<Env> env = make_env(spec);
   const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
-  const nlohmann::json j = {{"goals_dir", goals_dir},        {"checkpoint", checkpoint},
-                            {"episodes", goals.size()},      {"success_rate", ev.success_rate},
-                            {"final_L_mean", ev.final_distance_mean}, {"return_mean", ev.mean}};
+  const nlohmann::json j = {{"goals_dir", goals_dir},
+                            {"checkpoint", checkpoint},
+                            {"episodes", goals.size()},
+                            {"success_rate", ev.success_rate},
+                            {"final_L_mean", ev.final_distance_mean},
+                            {"return_mean", ev.mean}};
   write_file_atomic(cache.string(), j.dump(2) + "\n");
   return j;
 }
@@ -318,8 +321,9 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
   summary << "algo,trials,max_return,final_return_mean,final_return_ci_lo,final_return_ci_hi,"
              "final_success_rate_mean,final_success_rate_ci_lo,final_success_rate_ci_hi,"
              "first_success_steps_mean,successful_trials";
-  if (!test_goals.empty()) summary << ",test_success_rate_mean,test_success_rate_ci_lo,test_success_rate_ci_hi,"
-                                      "test_final_L_mean,test_success_rates";
+  if (!test_goals.empty())
+    summary << ",test_success_rate_mean,test_success_rate_ci_lo,test_success_rate_ci_hi,"
+               "test_final_L_mean,test_success_rates";
   summary << "\n";
   PlotSpec plot;
   plot.title = "mean evaluation return (band: 95 % bootstrap interval over trials)";

@@ -132,9 +132,8 @@ void register_goals(CLI::App& app) {
         if (d.goal_file >= 0)
           e["source"] = family.files()[d.goal_file];
         else
-          e["sine"] = {{"amplitude", d.goal.sine.amplitude},
-                       {"period", d.goal.sine.period},
-                       {"duration", d.goal.sine.duration}};
+          e["sine"] = {
+              {"amplitude", d.goal.sine.amplitude}, {"period", d.goal.sine.period}, {"duration", d.goal.sine.duration}};
         index["goals"].push_back(e);
       }
       // the index last: a set without one is unfinished

@@ -110,7 +110,8 @@ std::vector<TwoPhaseShape> two_phase_grid(const Config& cfg, int settle_steps) {
       if (!ok) break;
       const WireEnv::Snapshot pulled = env.snapshot();
       for (int r = 0; r < settle_steps && ok; ++r) ok = !env.step(rest).info.blowup;
-      if (ok) out.push_back({{static_cast<double>(p), static_cast<double>(q)}, observed_curvature(env.model(), env.state())});
+      if (ok)
+        out.push_back({{static_cast<double>(p), static_cast<double>(q)}, observed_curvature(env.model(), env.state())});
       env.restore(pulled);
       // pulled back to where the push started, or to the far travel limit
       if (cfg.wire.length - env.state().x[2 * env.model().n] <= -0.001 * cfg.wire.length || env.state().at_limit > 0 ||
@@ -138,7 +139,8 @@ NearestTwoPhase nearest_two_phase(const Config& cfg, const std::vector<TwoPhaseS
     for (bool improved = true; improved;) {
       improved = false;
       const TwoPhase c = best.script;
-      const TwoPhase trials[4] = {{c.push + h, c.pull}, {c.push - h, c.pull}, {c.push, c.pull + h}, {c.push, c.pull - h}};
+      const TwoPhase trials[4] = {
+          {c.push + h, c.pull}, {c.push - h, c.pull}, {c.push, c.pull + h}, {c.push, c.pull - h}};
       for (const TwoPhase& t : trials) {
         if (t.push <= 0 || t.pull < 0) continue;
         const double d = script_distance(env, t, goal, settle_steps);

@@ -45,10 +45,10 @@ std::vector<double> two_phase_actions(const TwoPhase& s, int steps);
 
 /// A scripted episode's outcome on the task.
 struct ScriptOutcome {
-  double distance = 0;       ///< L at the end of the episode (as final_distance)
-  double episode_return = 0; ///< over task.episode_steps
-  double final_distance = 0; ///< L at the end of the episode
-  int success_step = -1;     ///< first step of the final stretch below the threshold (-1: none)
+  double distance = 0;        ///< L at the end of the episode (as final_distance)
+  double episode_return = 0;  ///< over task.episode_steps
+  double final_distance = 0;  ///< L at the end of the episode
+  int success_step = -1;      ///< first step of the final stretch below the threshold (-1: none)
 };
 /// Runs `actions` (then zeros) for a whole episode from the straight wire against `goal`.
 ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions);

@@ -86,7 +86,7 @@ struct GoalFamilyDef {
   std::vector<double> duration = {1.0, 6.0};     ///< s, range of the sine's duration D
   /// -, a drawn goal nearer than this to the straight wire (L) is drawn again (up to 100 times)
   double min_distance = 0.12;
-  std::string folder;  ///< a folder of goal files to draw from instead of the sine family (empty: sines)
+  std::string folder;       ///< a folder of goal files to draw from instead of the sine family (empty: sines)
   double bent_start = 0.0;  ///< -, probability that an episode starts from a wire bent by a random push
   std::vector<double> bent_push = {0.05, 0.25};  ///< L, range of that push's depth (in wire lengths)
 };
@@ -95,9 +95,9 @@ struct GoalFamilyDef {
 /// from these ranges (the goal is made with the unscaled values).
 struct DomainDef {
   bool randomize = false;
-  std::vector<double> yield_stress_scale = {0.9, 1.1};    ///< -, multiplies material.yield_stress
-  std::vector<double> youngs_modulus_scale = {0.95, 1.05}; ///< -, multiplies material.youngs_modulus
-  std::vector<double> grip_stiffness_scale = {0.5, 2.0};  ///< -, multiplies grip.stiffness
+  std::vector<double> yield_stress_scale = {0.9, 1.1};      ///< -, multiplies material.yield_stress
+  std::vector<double> youngs_modulus_scale = {0.95, 1.05};  ///< -, multiplies material.youngs_modulus
+  std::vector<double> grip_stiffness_scale = {0.5, 2.0};    ///< -, multiplies grip.stiffness
 };
 
 /// The whole configuration: the immutable model of one wire, gripper and task.

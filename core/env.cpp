@@ -71,8 +71,8 @@ void WireEnv::apply_scales(double yield, double modulus, double grip) {
   c.material.yield_stress *= yield;
   c.material.youngs_modulus *= modulus;
   c.grip.stiffness *= grip;
-  if (c.material.yield_stress == now.material.yield_stress && c.material.youngs_modulus == now.material.youngs_modulus &&
-      c.grip.stiffness == now.grip.stiffness)
+  if (c.material.yield_stress == now.material.yield_stress &&
+      c.material.youngs_modulus == now.material.youngs_modulus && c.grip.stiffness == now.grip.stiffness)
     return;
   solver_ = WireSolver(WireModel::build(c));
   initial_ = solver_.initial_state();
@@ -106,8 +106,8 @@ Eigen::VectorXd WireEnv::start_episode() {
     // the start bent by a push at full speed to the drawn depth, then three steps at rest
     const Config& c = config();
     const double tc = c.sim.dt * c.sim.action_repeat;
-    const int push = std::max(1, static_cast<int>(std::lround(episode_.bent_depth * c.wire.length /
-                                                              (c.gripper.max_speed * tc))));
+    const int push =
+        std::max(1, static_cast<int>(std::lround(episode_.bent_depth * c.wire.length / (c.gripper.max_speed * tc))));
     for (int k = 0; k < (push + 3) * c.sim.action_repeat && !state_.blown_up; ++k)
       solver_.step(state_, k < push * c.sim.action_repeat ? -c.gripper.max_speed : 0.0);
     if (state_.blown_up) state_ = initial_;  // the straight start instead

@@ -52,8 +52,9 @@ EpisodeDraw GoalFamily::draw(uint64_t seed, bool with_goal) const {
   } else {
     for (;; ++d.redraws) {
       if (d.redraws == 100)
-        throw std::runtime_error("goals: 100 sine goals in a row were nearer than goals.min_distance to the "
-                                 "straight wire or blew up; widen goals.amplitude or goals.duration");
+        throw std::runtime_error(
+            "goals: 100 sine goals in a row were nearer than goals.min_distance to the "
+            "straight wire or blew up; widen goals.amplitude or goals.duration");
       SineSpec s;
       s.amplitude = rng.uniform(g.amplitude[0], g.amplitude[1]);
       s.period = rng.uniform(g.period[0], g.period[1]);

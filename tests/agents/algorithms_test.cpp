@@ -188,3 +188,60 @@ TEST(Sac, TemperatureFallsWhenTheEntropyIsAboveTarget) {
   const UpdateStats s = agent.update(b, rng);
   EXPECT_NEAR(s.alpha, std::exp(-3e-4f), 1e-6);
 }
+
+namespace {
+
+// every transition goes back to a state like it with reward 1 and terminated = 0, so Q(s, a)
+// must approach 1 / (1 - gamma) = 2 at gamma 0.5; with terminated = 1 it must stay at 1
+double learned_value(const std::string& algo, bool terminated) {
+  AgentConfigs c = small_configs();
+  c.ddpg.discount = c.td3.discount = c.sac.discount = 0.5;
+  c.sac.initial_alpha = 1e-6;  // the soft value is the plain value
+  auto agent = make_agent(algo, c, 1, 1, 3);
+  ReplayBuffer rb(1, 1, 4000);
+  Rng rng(8);
+  for (int i = 0; i < 4000; ++i) {
+    const Eigen::VectorXf o = Eigen::VectorXf::Constant(1, static_cast<float>(rng.uniform(-1, 1)));
+    const Eigen::VectorXf a = Eigen::VectorXf::Constant(1, static_cast<float>(rng.uniform(-1, 1)));
+    rb.add(o, a, 1.0f, Eigen::VectorXf::Constant(1, static_cast<float>(rng.uniform(-1, 1))), terminated, false);
+  }
+  Batch b;
+  double q = 0;
+  int n = 0;
+  for (int u = 0; u < 3000; ++u) {
+    rb.sample(64, rng, b);
+    const UpdateStats st = agent->update(b, rng);
+    EXPECT_TRUE(std::isfinite(st.critic_loss) && std::isfinite(st.q_mean) && std::isfinite(st.critic_grad_norm));
+    if (!std::isnan(st.actor_loss)) EXPECT_TRUE(std::isfinite(st.actor_grad_norm));
+    if (u >= 2900) q += st.q_mean, ++n;
+  }
+  return q / n;
+}
+
+}  // namespace
+
+TEST(Learning, NonTerminalTransitionsBootstrapInEveryAlgorithm) {
+  for (const std::string algo : {"ddpg", "td3", "sac"}) {
+    EXPECT_NEAR(learned_value(algo, false), 2.0, 0.2) << algo;
+    EXPECT_NEAR(learned_value(algo, true), 1.0, 0.1) << algo;
+  }
+}
+
+TEST(Learning, StatisticsAreComputedWhereTheyApply) {
+  auto agent = make_agent("sac", small_configs(), 1, 1, 3);
+  ReplayBuffer rb(1, 1, 500);
+  Rng rng(2);
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::VectorXf o = Eigen::VectorXf::Constant(1, static_cast<float>(rng.uniform(-1, 1)));
+    rb.add(o, agent->act_explore(o, true, rng), 0.1f, o, false, false);
+  }
+  Batch b;
+  rb.sample(64, rng, b);
+  const UpdateStats s = agent->update(b, rng);
+  for (float v : {s.critic_loss, s.actor_loss, s.q_mean, s.critic_grad_norm, s.actor_grad_norm, s.alpha, s.entropy})
+    EXPECT_TRUE(std::isfinite(v));
+  auto td3 = make_agent("td3", small_configs(), 1, 1, 3);
+  const UpdateStats t = td3->update(b, rng);  // the first update is critic-only (policy delay 2)
+  EXPECT_TRUE(std::isnan(t.actor_loss) && std::isnan(t.actor_grad_norm) && std::isnan(t.entropy));
+  EXPECT_TRUE(std::isfinite(t.critic_loss) && std::isfinite(t.q_mean));
+}

@@ -130,3 +130,46 @@ TEST(Trainer, PendulumMatchesGymnasium) {
     EXPECT_EQ(s.truncated, k == 199);
   }
 }
+
+namespace {
+
+// holds the grip still: the wire stays straight
+struct StillPolicy final : Agent {
+  StillPolicy() : Agent(15, 1, DdpgConfig{}) {}
+  std::string algo() const override { return "still"; }
+  Eigen::VectorXf act_deterministic(const Eigen::Ref<const Eigen::VectorXf>&) override {
+    return Eigen::VectorXf::Zero(1);
+  }
+  Eigen::VectorXf act_explore(const Eigen::Ref<const Eigen::VectorXf>&, bool, Rng&) override {
+    return Eigen::VectorXf::Zero(1);
+  }
+  UpdateStats update(const Batch&, Rng&) override { return {}; }
+  std::vector<nn::ParamRef> tensors() override { return {}; }
+  std::vector<nn::ParamRef> policy_tensors() override { return {}; }
+};
+
+}  // namespace
+
+TEST(Trainer, EvaluationOverAGoalSetCountsSuccesses) {
+  Config c;
+  c.wire.segments_per_metre = 300;
+  c.task.episode_steps = 20;
+  WireEnv env(c, {});
+  const Eigen::VectorXd o = env.reset(0);
+  const std::vector<double> straight(o.data(), o.data() + c.task.tracked_points - 2);
+  Eigen::VectorXd a(1);
+  a << -1.0;
+  for (int k = 0; k < 20; ++k) env.step(a);
+  const std::vector<double> bent = observed_curvature(env.model(), env.state());
+  const std::vector<std::vector<double>> goals = {straight, bent, straight};
+  StillPolicy still;
+  const EvalResult r = evaluate(still, env, 5, kEvalSeedBase, {}, &goals);  // goals 0 1 2 0 1
+  ASSERT_EQ(r.success_steps.size(), 5u);
+  EXPECT_EQ(r.success_steps, (std::vector<int>{0, -1, 0, 0, -1}));
+  EXPECT_DOUBLE_EQ(r.success_rate, 0.6);
+  EXPECT_LT(r.final_distances[0], 1e-6);  // the straight wire settles a little under gravity
+  EXPECT_GT(r.final_distances[1], 0.1);
+  EXPECT_NEAR(r.final_distance_mean, (r.final_distances[0] * 3 + 2 * r.final_distances[1]) / 5, 1e-12);
+  EXPECT_EQ(r.returns.size(), 5u);
+  EXPECT_DOUBLE_EQ(r.returns[0], 20 * c.task.reward_max);  // r_max - |0| every step
+}

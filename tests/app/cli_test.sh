@@ -27,7 +27,7 @@ expect() {
 
 # help and usage
 expect 0 "curvature" "$bin" --help
-for sub in curvature goal rollout config verify "bench sim" "bench formulations"; do
+for sub in curvature goal goals baseline rollout config verify "bench sim" "bench formulations"; do
   expect 0 "Usage|Options" "$bin" $sub --help
 done
 expect 2 "" "$bin"
@@ -182,6 +182,26 @@ cp "$tmp/run/progress.csv" "$tmp/agg/sac/seed_0/"
 expect 0 "figure3" "$bin" experiment --algos sac --aggregate "$tmp/agg"
 [ -s "$tmp/agg/figure3.png" ] && [ -s "$tmp/agg/summary.csv" ] || { echo "FAIL: aggregate"; fails=$((fails + 1)); }
 expect 2 "no finished trials|cannot open|sac" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
+
+# the goal-conditioned task: goal sets, baselines, evaluation over a set
+coarse="--set wire.segments_per_metre=300 --set task.episode_steps=30"
+expect 0 "wrote 3 goals" "$bin" goals --count 3 --seed 2 $coarse --out "$tmp/gset"
+[ -s "$tmp/gset/index.json" ] && [ -s "$tmp/gset/goal_0002.json" ] || { echo "FAIL: goals wrote no set"; fails=$((fails + 1)); }
+expect 2 "already holds a goal set" "$bin" goals --count 3 $coarse --out "$tmp/gset"
+expect 2 "goals.amplitude.*minimum above its maximum" "$bin" goals --count 3 --set goals.amplitude=[0.04,0.01] --out "$tmp/bad"
+expect 2 "task.mode" "$bin" config --set task.mode=\"random\"
+expect 0 "two_phase" "$bin" baseline --goals "$tmp/gset" $coarse --json
+expect 2 "not a directory" "$bin" baseline --goals "$tmp/nothing" $coarse
+gsmall="--config $src/assets/tasks/goal_conditioned.toml $coarse --set sac.hidden1=16 --set sac.hidden2=16 --set sac.min_steps_learn=20 --set train.eval_interval=30 --set train.eval_episodes=2"
+expect 0 "done" "$bin" train --algo sac --steps 60 $gsmall --out "$tmp/grun"
+expect 0 "success_rate" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --json
+grep -q '"episodes": 3' "$tmp/out" || { echo "FAIL: eval --goals should run one episode per goal"; fails=$((fails + 1)); }
+expect 0 "success rate" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --episodes 4 --out "$tmp/gev"
+[ "$(wc -l <"$tmp/gev/episodes.csv")" = 5 ] || { echo "FAIL: eval --goals episodes.csv rows"; fails=$((fails + 1)); }
+expect 2 "needs --out DIR or --json" "$bin" eval --policy "$tmp/grun/best.safetensors"
+expect 2 "goal was made with a different configuration" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$src/assets/goals/test" --json
+head -1 "$tmp/grun/progress.csv" | grep -q "success_rate,final_L_mean,critic_loss,actor_loss,q_mean" ||
+  { echo "FAIL: progress.csv columns"; fails=$((fails + 1)); }
 
 # gui, headless
 printf '0 jog_speed 0.5\n2 key_down left\n60 key_up left\n70 preview 0.02,8,3\n71 set_goal\n75 screenshot\n' >"$tmp/gui.txt"

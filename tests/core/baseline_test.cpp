@@ -68,3 +68,52 @@ TEST(Baseline, SineGoalsAreMoreThanOnePushDepth) {
   EXPECT_GT(farthest, 0.1);
   EXPECT_GT(worst_strain, 0.01);  // the goals are plastic, not elastic
 }
+
+TEST(Baseline, TwoPhaseActionsHaveTheirLengths) {
+  const std::vector<double> a = two_phase_actions({2.5, 1.25}, 7);
+  const std::vector<double> expect = {-1, -1, -0.5, 1, 0.25, 0, 0};
+  EXPECT_EQ(a, expect);
+  EXPECT_EQ(two_phase_actions({3, 0}, 2), (std::vector<double>{-1, -1}));
+}
+
+TEST(Baseline, TwoPhaseSearchFindsAKnownScript) {
+  // goals made by a two-phase script, one on the grid and one between its points, are found again
+  Config c;
+  c.wire.segments_per_metre = 500;
+  c.task.episode_steps = 200;
+  const std::vector<TwoPhaseShape> grid = two_phase_grid(c);
+  ASSERT_GT(grid.size(), 500u);
+  for (const TwoPhase known : {TwoPhase{30, 12}, TwoPhase{41.3, 17.6}}) {
+    WireEnv env(c, {});
+    Eigen::VectorXd a(1);
+    for (double v : two_phase_actions(known, static_cast<int>(std::ceil(known.push) + std::ceil(known.pull)) + 3)) {
+      a[0] = v;
+      env.step(a);
+    }
+    const std::vector<double> goal = observed_curvature(env.model(), env.state());
+    const NearestTwoPhase n = nearest_two_phase(c, grid, goal);
+    EXPECT_LT(n.distance, 0.01) << known.push << "," << known.pull;
+    EXPECT_NEAR(n.script.push, known.push, 0.5);
+    EXPECT_NEAR(n.script.pull, known.pull, 0.5);
+    // and the whole episode with it succeeds and holds
+    const ScriptOutcome o = run_script(c, goal, two_phase_actions(n.script, c.task.episode_steps));
+    EXPECT_GE(o.success_step, 0);
+    EXPECT_LT(o.final_distance, c.task.threshold);
+  }
+}
+
+TEST(Baseline, TheMonotonePushScriptReachesAPushGoal) {
+  const Config c;
+  const std::vector<Push> family = monotone_pushes(c, {1.0});
+  WireEnv env(c, {});
+  Eigen::VectorXd a(1);
+  a << -1.0;
+  for (int k = 0; k < 25; ++k) env.step(a);
+  const std::vector<double> goal = observed_curvature(env.model(), env.state());
+  const NearestPush n = nearest_push(family, goal);
+  const ScriptOutcome o = run_script(c, goal, std::vector<double>(n.push.steps, -n.push.speed));
+  EXPECT_EQ(n.push.steps, 25);
+  EXPECT_LT(o.final_distance, 0.01);
+  EXPECT_GE(o.success_step, 0);
+  EXPECT_LT(o.success_step, 30);
+}
