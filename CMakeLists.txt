@@ -127,6 +127,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/agents/checkpoint_test.cpp
     tests/agents/trainer_test.cpp)
   target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
+  target_compile_definitions(agents_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_executable(app_tests tests/app/gui_test.cpp)
   target_link_libraries(app_tests PRIVATE ductile_gui GTest::gtest_main)
   include(GoogleTest)

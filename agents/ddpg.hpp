@@ -1,4 +1,4 @@
-// ductile — DDPG (Lillicrap et al. 2016) with rlpyt's defaults.
+// ductile — DDPG (Lillicrap et al. 2016); defaults: rlpyt's MuJoCo example configuration (agents/presets/).
 #pragma once
 
 #include "agents/agent.hpp"

@@ -1,5 +1,5 @@
 // ductile — SAC (Haarnoja et al. 2018, with the learned temperature of the follow-up paper) with
-// rlpyt's defaults: tanh-squashed Gaussian policy, twin critics, automatic entropy tuning.
+// rlpyt's class defaults (agents/presets/): tanh-squashed Gaussian policy, twin critics, automatic entropy tuning.
 #pragma once
 
 #include "agents/agent.hpp"

@@ -1,4 +1,4 @@
-// ductile — TD3 (Fujimoto et al. 2018) with rlpyt's defaults (and its actor learning rate used).
+// ductile — TD3 (Fujimoto et al. 2018); defaults: rlpyt's MuJoCo example configuration (agents/presets/).
 #pragma once
 
 #include "agents/agent.hpp"

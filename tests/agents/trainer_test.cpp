@@ -173,3 +173,21 @@ TEST(Trainer, EvaluationOverAGoalSetCountsSuccesses) {
   EXPECT_EQ(r.returns.size(), 5u);
   EXPECT_DOUBLE_EQ(r.returns[0], 20 * c.task.reward_max);  // r_max - |0| every step
 }
+
+TEST(Presets, TheMujocoPresetIsTheBuiltInDefaultsBarSacRewardScale) {
+  // what README and the preset files say about the hyper-parameters
+  RunSpec builtin, mujoco, classes;
+  Settings a, b, c;
+  bind(a, builtin);
+  bind(b, mujoco);
+  bind(c, classes);
+  b.load_file(std::string(DUCTILE_SOURCE_DIR) + "/agents/presets/rlpyt_mujoco.toml");
+  c.load_file(std::string(DUCTILE_SOURCE_DIR) + "/agents/presets/rlpyt_defaults.toml");
+  std::vector<std::string> differ_mujoco, differ_classes;
+  for (const auto& f : a.fields()) {
+    if (a.text(f.key) != b.text(f.key)) differ_mujoco.push_back(f.key);
+    if (a.text(f.key) != c.text(f.key)) differ_classes.push_back(f.key);
+  }
+  EXPECT_EQ(differ_mujoco, (std::vector<std::string>{"sac.reward_scale"}));
+  EXPECT_EQ(differ_classes, (std::vector<std::string>{"ddpg.batch_size", "ddpg.actor_lr", "td3.actor_lr"}));
+}
