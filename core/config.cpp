@@ -291,6 +291,11 @@ void bind(Settings& s, Config& c) {
         "nearest allowed distance between the grips, in wire lengths");
   s.add("gripper.travel_max", c.gripper.travel_max, 1.0, 2.0, "L",
         "farthest allowed distance between the grips, in wire lengths");
+  s.add("gripper.max_angular_speed", c.gripper.max_angular_speed, 1e-6, 100.0, "rad/s",
+        "target angular speed of the grip at |action| = 1 (angular action modes)");
+  s.add("gripper.max_torque", c.gripper.max_torque, 1e-9, 1e3, "N m", "torque limit of the grip's rotation motor");
+  s.add("gripper.stiffness_range", c.gripper.stiffness_range, 1e-6, 1e6, 2, 2, "N m/rad",
+        "range [min, max] of the commanded grip stiffness (log-uniform in the action)");
   s.add("sim.dt", c.sim.dt, 1e-5, 1.0, "s", "simulation step");
   s.add("sim.substeps", c.sim.substeps, 1, 1000, "-", "implicit solves per simulation step");
   s.add("sim.action_repeat", c.sim.action_repeat, 1, 1000, "-", "simulation steps per control step");
@@ -310,6 +315,8 @@ void bind(Settings& s, Config& c) {
         "gripper torque is observed as tau / torque_scale");
   s.add("task.mode", c.task.mode, {"paper", "goal_conditioned"},
         "paper: one goal; goal_conditioned: a goal per episode from [goals], observed");
+  s.add("task.action", c.task.action, {"linear", "linear_angular", "linear_angular_compliance"},
+        "what the policy commands: the grip's speed, also its angular speed, also its stiffness");
   s.add("task.blowup_penalty", c.task.blowup_penalty, 0.0, 1e9, "-",
         "a blow-up terminates the episode with reward -blowup_penalty");
   s.add("goals.amplitude", c.goals.amplitude, 0.0, 10.0, 2, 2, "m", "range [min, max] of the goal sine's amplitude");
@@ -371,6 +378,7 @@ void validate(const Config& c) {
       {"goals.period", &c.goals.period},
       {"goals.duration", &c.goals.duration},
       {"goals.bent_push", &c.goals.bent_push},
+      {"gripper.stiffness_range", &c.gripper.stiffness_range},
       {"domain.yield_stress_scale", &c.domain.yield_stress_scale},
       {"domain.youngs_modulus_scale", &c.domain.youngs_modulus_scale},
       {"domain.grip_stiffness_scale", &c.domain.grip_stiffness_scale}};

@@ -48,6 +48,11 @@ struct GripperDef {
   double mass = 0.1;          ///< kg, moving mass of the gripper
   double travel_min = 0.5;    ///< wire lengths, nearest allowed distance between the grips
   double travel_max = 1.005;  ///< wire lengths, farthest allowed distance between the grips
+  // the paper's harder action modes (task.action): the grip also rotates about its hinge axis
+  double max_angular_speed = 0.5;  ///< rad/s, target angular speed of the grip at |action| = 1
+  double max_torque = 0.005;       ///< N m, torque limit of the grip's rotation motor (2.5 M_p)
+  /// N m/rad, range of the commanded grip stiffness (linear_angular_compliance), log-uniform in the action
+  std::vector<double> stiffness_range = {0.002, 0.05};
 };
 
 /// Time integration.
@@ -74,6 +79,9 @@ struct TaskDef {
   /// "paper": one goal, observation [kappa, F, tau] (section III-C); "goal_conditioned": every
   /// episode draws its goal from the family in [goals] and the goal curvature is observed too
   std::string mode = "paper";
+  /// what the policy commands: "linear" (the grip's speed, the paper's experiments),
+  /// "linear_angular" (also its angular speed) or "linear_angular_compliance" (also its stiffness)
+  std::string action = "linear";
   /// -, a blow-up ends the episode as a termination with reward -blowup_penalty; the default is
   /// reward_clip / (1 - 0.99), the worst return of continuing for ever at the agents' discount
   double blowup_penalty = 150.0;

@@ -48,6 +48,7 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
 WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
     : base_(cfg),
       goal_conditioned_(cfg.task.mode == "goal_conditioned"),
+      action_dims_(cfg.task.action == "linear" ? 1 : cfg.task.action == "linear_angular" ? 2 : 3),
       solver_(WireModel::build(cfg)),
       n_kappa_(cfg.task.tracked_points - 2) {
   if (cfg.task.tracked_points > solver_.model().n + 1)
@@ -92,14 +93,29 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
   Eigen::VectorXd o(observation_size());
   for (int i = 0; i < n_kappa_; ++i) o[i] = kappa[i];
   o.segment<6>(n_kappa_) << load.force.x(), load.force.y(), 0.0, 0.0, 0.0, load.torque / config().task.torque_scale;
+  int k = n_kappa_ + 6;
+  if (action_dims_ >= 2) o[k++] = state_.grip_angle;
+  if (action_dims_ >= 3)
+    o[k++] = stiffness_action(std::isfinite(state_.grip_stiffness) ? state_.grip_stiffness : config().grip.stiffness);
   if (goal_conditioned_)
-    for (int i = 0; i < n_kappa_; ++i) o[n_kappa_ + 6 + i] = goal_[i];
+    for (int i = 0; i < n_kappa_; ++i) o[k + i] = goal_[i];
   if (kappa_out) *kappa_out = kappa;
   return o;
 }
 
+double WireEnv::commanded_stiffness(double a2) const {
+  const auto& r = config().gripper.stiffness_range;
+  return r[0] * std::pow(r[1] / r[0], 0.5 * (std::clamp(a2, -1.0, 1.0) + 1.0));
+}
+
+double WireEnv::stiffness_action(double k) const {
+  const auto& r = config().gripper.stiffness_range;
+  return r[1] > r[0] ? 2.0 * std::log(k / r[0]) / std::log(r[1] / r[0]) - 1.0 : 0.0;
+}
+
 Eigen::VectorXd WireEnv::start_episode() {
   state_ = initial_;
+  solver_.set_angular_speed(0.0);
   steps_ = 0;
   return_ = 0;
   if (episode_.bent_depth > 0) {
@@ -158,6 +174,7 @@ std::vector<double> WireEnv::save_state() const {
   v.insert(v.end(), obs_.data(), obs_.data() + obs_.size());
   // the episode's goal and randomisation factors (goal-conditioned mode)
   v.insert(v.end(), goal_.begin(), goal_.end());
+  v.insert(v.end(), {state_.grip_angle, std::isfinite(state_.grip_stiffness) ? state_.grip_stiffness : -1.0});
   v.insert(v.end(), {episode_.yield_scale, episode_.modulus_scale, episode_.grip_scale});
   return v;
 }
@@ -165,7 +182,7 @@ std::vector<double> WireEnv::save_state() const {
 void WireEnv::load_state(const std::vector<double>& v) {
   const size_t N = state_.x.size(), J = state_.plastic.size(), P = state_.eps_p.size();
   const size_t G = goal_.size();
-  const size_t expected = 2 * N + P + 2 * J + 9 + static_cast<size_t>(obs_.size()) + G + 3;
+  const size_t expected = 2 * N + P + 2 * J + 9 + static_cast<size_t>(obs_.size()) + G + 5;
   if (v.size() != expected)
     throw std::invalid_argument("wire state has " + std::to_string(v.size()) + " values, expected " +
                                 std::to_string(expected));
@@ -180,7 +197,10 @@ void WireEnv::load_state(const std::vector<double>& v) {
   episode_.modulus_scale = tail[1];
   episode_.grip_scale = tail[2];
   apply_scales(tail[0], tail[1], tail[2]);
-  goal_.assign(tail - G, tail);
+  goal_.assign(tail - 2 - G, tail - 2);
+  state_.grip_angle = tail[-2];
+  if (!(tail[-1] == -1.0 || tail[-1] > 0)) throw std::invalid_argument("wire state: bad grip stiffness");
+  state_.grip_stiffness = tail[-1] > 0 ? tail[-1] : std::nan("");
   size_t k = 0;
   for (size_t i = 0; i < N; ++i) state_.x[i] = v[k++];
   for (size_t i = 0; i < N; ++i) state_.v[i] = v[k++];
@@ -207,10 +227,19 @@ void WireEnv::load_state(const std::vector<double>& v) {
 }
 
 StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
-  if (action.size() != 1) throw std::invalid_argument("the wire takes one action value");
-  if (!std::isfinite(action[0])) throw std::invalid_argument("action is not finite");
+  if (action.size() != action_dims_)
+    throw std::invalid_argument("the wire takes " + std::to_string(action_dims_) + " action value(s) (task.action = " +
+                                config().task.action + "), got " + std::to_string(action.size()));
+  if (!action.allFinite()) throw std::invalid_argument("action is not finite");
   const double a = std::clamp(action[0], -1.0, 1.0);
   const Config& c = config();
+  double motion = std::abs(a);
+  if (action_dims_ >= 2) {
+    const double w = std::clamp(action[1], -1.0, 1.0);
+    solver_.set_angular_speed(w * c.gripper.max_angular_speed);
+    motion = std::max(motion, std::abs(w));
+  }
+  if (action_dims_ >= 3) state_.grip_stiffness = commanded_stiffness(action[2]);
   StepResult r;
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -231,7 +260,7 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
     std::vector<double> kappa;
     obs_ = observe(&kappa);
     distance_ = curvature_distance(kappa, goal_);
-    r.reward = shape_reward(distance_, a, c.task);
+    r.reward = shape_reward(distance_, motion, c.task);
     r.truncated = steps_ >= c.task.episode_steps;
     const auto t2 = clock::now();
     chain_->sync(state_, a * c.gripper.max_speed);

@@ -1,10 +1,14 @@
 // ductile — the shape-control task (section III-C of the seed paper) in the usual RL shape.
 //
 //   observation  s = [kappa * curvature_scale, F (N), tau / torque_scale]   (n_kappa + 3 + 3)
-//                task.mode = goal_conditioned appends the goal: [..., kappa_goal * curvature_scale]
-//                (offsets n_kappa + 6 .. 2 n_kappa + 5)
-//   action       a in [-1, 1], the grip's target speed a * gripper.max_speed
-//   reward       eq. (5): -L if L >= threshold, else r_max - |a|, clipped to +/- reward_clip
+//                the angular action modes append the grip's angle (rad), the compliance mode then
+//                its stiffness as the action that commands it; task.mode = goal_conditioned then
+//                appends the goal [kappa_goal * curvature_scale] (offset goal_offset())
+//   action       a in [-1, 1]^d: the grip's target speed a0 * gripper.max_speed; with
+//                task.action = linear_angular also its angular speed a1 * max_angular_speed;
+//                with linear_angular_compliance also its stiffness, log-uniform in stiffness_range
+//   reward       eq. (5): -L if L >= threshold, else r_max - |a|, clipped to +/- reward_clip,
+//                |a| the largest speed command (|a0|, |a1|)
 //   L            || kappa - kappa_goal ||, in the observed (scaled) units
 //   episode      task.episode_steps control steps (a truncation); a blow-up terminates it with
 //                reward -task.blowup_penalty
@@ -79,8 +83,8 @@ public:
   /// the goal until the first reset.
   WireEnv(const Config& cfg, std::vector<double> goal_curvature);
 
-  int observation_size() const override { return n_kappa_ * (goal_conditioned_ ? 2 : 1) + 6; }
-  int action_size() const override { return 1; }
+  int observation_size() const override { return n_kappa_ * (goal_conditioned_ ? 2 : 1) + 6 + action_dims_ - 1; }
+  int action_size() const override { return action_dims_; }
   /// The paper's mode: the one start and goal (the seed is not used). Goal-conditioned: the
   /// episode GoalFamily::draw(seed) gives.
   Eigen::VectorXd reset(uint64_t seed) override;
@@ -92,7 +96,10 @@ public:
   /// What the last reset drew (goal-conditioned mode; default values otherwise).
   const EpisodeDraw& episode() const { return episode_; }
   /// Offset of the goal in the observation (-1 in the paper's mode).
-  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + 6 : -1; }
+  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + 6 + action_dims_ - 1 : -1; }
+  /// The grip stiffness action a2 commands (N m/rad), and back.
+  double commanded_stiffness(double a2) const;
+  double stiffness_action(double k) const;
   std::string name() const override { return "wire"; }
 
   /// Exact copy of everything that changes during an episode.
@@ -136,6 +143,7 @@ private:
 
   Config base_;  ///< the configuration as given (domain randomisation scales a copy)
   bool goal_conditioned_ = false;
+  int action_dims_ = 1;
   std::unique_ptr<GoalFamily> family_;
   EpisodeDraw episode_;
   WireSolver solver_;

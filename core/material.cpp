@@ -262,29 +262,45 @@ SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const
     return r;
   }
   if (law.grip == 0) return r;  // a free hinge transmits nothing
-  // grip spring in series: the wire takes the angle phi with kg (theta - phi) = M(phi / l)
-  const double kg = law.grip;
-  double phi = (kg * theta - cache.b) / (kg + sec.EI / l);  // inside the elastic range, exact
+  // grip spring in series: the wire takes the angle phi with Ms(theta - phi) = M(phi / l), where
+  // the spring's moment Ms(d) = kg d saturates at +/- grip_limit (its energy a Huber function)
+  const double kg = law.grip, cap = law.grip_limit, dmax = cap / kg;
+  const auto spring = [&](double d, double& energy, double& moment, double& tangent) {
+    if (std::abs(d) <= dmax) {
+      energy = 0.5 * kg * d * d;
+      moment = kg * d;
+      tangent = kg;
+    } else {
+      energy = cap * std::abs(d) - 0.5 * cap * dmax;
+      moment = std::copysign(cap, d);
+      tangent = 0;
+    }
+  };
+  double phi = (kg * theta - cache.b) / (kg + sec.EI / l);  // inside both elastic ranges, exact
   SectionResponse s = sec.evaluate(ep, cache, phi / l);
-  if (!(phi / l >= cache.lo && phi / l <= cache.hi)) {
-    // Newton on f(phi) = kg (theta - phi) - M(phi / l), strictly decreasing, kept in a bracket
+  double se = 0, sm = 0, st = 0;
+  spring(theta - phi, se, sm, st);
+  if (!(phi / l >= cache.lo && phi / l <= cache.hi) || st == 0) {
+    // Newton on f(phi) = Ms(theta - phi) - M(phi / l), decreasing, kept in a bracket
     double a = -kInf, b = kInf;
     for (int it = 0; it < 200; ++it) {
-      const double f = kg * (theta - phi) - s.moment;
+      const double f = sm - s.moment;
       if (f > 0) a = std::max(a, phi);
       if (f < 0) b = std::min(b, phi);
       if (f == 0) break;
-      double next = phi + f / (kg + s.tangent / l);
+      const double slope = st + s.tangent / l;  // 0 only with both saturated: step by the elastic estimate
+      double next = phi + f / (slope > 0 ? slope : 0.5 * (kg + sec.EI / l));
       if (!(next > a && next < b)) next = std::isfinite(a) && std::isfinite(b) ? 0.5 * (a + b) : next;
       if (next == phi || next == a || next == b) break;
       phi = next;
       s = sec.evaluate(ep, cache, phi / l);
+      spring(theta - phi, se, sm, st);
     }
   }
   const double t = s.tangent / l;
-  r.energy = 0.5 * kg * (theta - phi) * (theta - phi) + l * s.energy;
-  r.moment = kg * (theta - phi);
-  r.tangent = kg * t / (kg + t);
+  r.energy = se + l * s.energy;
+  r.moment = sm;
+  r.tangent = st + t > 0 ? st * t / (st + t) : 0.0;
   if (wire_angle) *wire_angle = phi;
   return r;
 }

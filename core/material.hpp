@@ -22,6 +22,8 @@
 // called once per accepted substep (trial state vs committed state).
 #pragma once
 
+#include <limits>
+
 #include <cmath>
 #include <vector>
 
@@ -124,6 +126,9 @@ struct JointLaw {
   double grip = -1;      ///< N m/rad, series grip spring; < 0: none (inner joint); inf: clamped
   double damping = 0;    ///< N m s/rad, Kelvin-Voigt damping on the joint angle
   double stiffness = 0;  ///< N m/rad, elastic stiffness (EI / l_j, in series with the grip spring)
+  /// N m, the grip spring's moment saturates here: the torque limit of a motor that rotates the
+  /// grip, which slips beyond it (a series slip element; inf: no motor, the grip's axis is fixed)
+  double grip_limit = std::numeric_limits<double>::infinity();
 };
 
 /// Incremental potential of a joint at angle theta; `wire_angle`, if given, receives the share of

@@ -49,6 +49,17 @@ inline double huber_d2(double s, double eps) { return std::abs(s) > eps ? 0.0 : 
 
 }  // namespace
 
+// the joint of a grip of stiffness kg: the half segment of wire it holds in series with its spring,
+// whose moment the moving grip's rotation motor limits in the angular action modes
+static JointLaw grip_joint_law(const WireModel& m, double kg, bool moving = false) {
+  const double EI = m.section.EI, td = m.cfg.material.damping;
+  const double kw = 2.0 * EI / m.l;
+  const double k = std::isinf(kg) ? kw : kg * kw / (kg + kw);
+  JointLaw law{0.5 * m.l, kg, m.cfg.grip.damping + td * k, k};
+  if (moving && m.angular) law.grip_limit = m.cfg.gripper.max_torque;
+  return law;
+}
+
 WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   validate(cfg);
   WireModel m;
@@ -67,13 +78,9 @@ WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   m.inner = {m.l, -1.0, td * EI / m.l, EI / m.l};
   const double ka = scene.grip_a_stiffness < 0 ? cfg.grip.stiffness : scene.grip_a_stiffness;
   const double kb = scene.grip_b_stiffness < 0 ? cfg.grip.stiffness : scene.grip_b_stiffness;
-  auto grip = [&](double kg) {
-    const double kw = 2.0 * EI / m.l;  // the half segment of wire the grip holds
-    const double k = std::isinf(kg) ? kw : kg * kw / (kg + kw);
-    return JointLaw{0.5 * m.l, kg, cfg.grip.damping + td * k, k};
-  };
-  m.grip_a = grip(ka);
-  m.grip_b = grip(kb);
+  m.grip_a = grip_joint_law(m, ka);
+  m.angular = cfg.task.action != "linear" && scene.end_mode == EndMode::Motor;
+  m.grip_b = grip_joint_law(m, kb, true);
   m.has_joint_a = ka > 0;
   m.has_joint_b = scene.end_mode != EndMode::Free && kb > 0;
   return m;
@@ -113,19 +120,27 @@ WireState WireSolver::initial_state() const {
 double WireSolver::joint_angle(const WireState& s, int j) const {
   const int n = m_.n;
   if (j == 0) return std::atan2(s.x[3] - s.x[1], s.x[2] - s.x[0]);
-  if (j == n) return -std::atan2(s.x[2 * n + 1] - s.x[2 * n - 1], s.x[2 * n] - s.x[2 * n - 2]);
+  if (j == n) {
+    const double t = -std::atan2(s.x[2 * n + 1] - s.x[2 * n - 1], s.x[2 * n] - s.x[2 * n - 2]);
+    return m_.angular ? s.grip_angle + t : t;
+  }
   return signed_angle(node(s.x, j) - node(s.x, j - 1), node(s.x, j + 1) - node(s.x, j));
+}
+
+JointLaw WireSolver::law(const WireState& s, int j) const {
+  if (j != m_.n || !std::isfinite(s.grip_stiffness)) return m_.law(j);
+  return grip_joint_law(m_, s.grip_stiffness, true);
 }
 
 double WireSolver::joint_moment(const WireState& s, int j) const {
   if (!m_.has_joint(j)) return 0.0;
-  return evaluate_joint(m_.section, m_.law(j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j)).moment;
+  return evaluate_joint(m_.section, law(s, j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j)).moment;
 }
 
 double WireSolver::joint_curvature(const WireState& s, int j) const {
   if (!m_.has_joint(j)) return 0.0;
   double phi = 0;
-  evaluate_joint(m_.section, m_.law(j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j), &phi);
+  evaluate_joint(m_.section, law(s, j), joint_fibres(s, j), s.plastic[j].cache, joint_angle(s, j), &phi);
   return phi / m_.law(j).length;
 }
 
@@ -215,8 +230,9 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
 
   // elastoplastic joints with Kelvin-Voigt damping
   const int S = m_.section.state_size();
+  const JointLaw grip_b = law(*s0_, n);  // the moving grip's, as commanded
   auto joint_energy = [&](int j, double theta, double& moment, double& tangent) {
-    const JointLaw& law = m_.law(j);
+    const JointLaw& law = j == n ? grip_b : m_.law(j);
     const SectionResponse r =
         evaluate_joint(m_.section, law, s0_->eps_p.data() + static_cast<size_t>(j) * S, s0_->plastic[j].cache, theta);
     const double dth = theta - theta0_[j];
@@ -251,7 +267,8 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
   // grip joints: angle between the grip's axis (+x) and the end segment
   auto grip_term = [&](int j, int first_node, double sign) {
     const Vector2d e = node(x, first_node + 1) - node(x, first_node);
-    const double theta = sign * std::atan2(e.y(), e.x());
+    double theta = sign * std::atan2(e.y(), e.x());
+    if (j == n && m_.angular) theta += psi_ref_;
     double mom, tan;
     E += joint_energy(j, theta, mom, tan);
     if (!hessian) return;
@@ -297,6 +314,7 @@ void WireSolver::begin_substep(const WireState& s, double h, double command) {
   command_ = command;
   s0_ = &s;
   motor_x0_ = s.x[2 * m_.n];
+  psi_ref_ = s.grip_angle + h * omega_;  // the rotation motor's target for the end of the substep
   for (int j = 0; j <= m_.n; ++j) theta0_[j] = joint_angle(s, j);
   pred_ = s.x + h * s.v;
 }
@@ -510,6 +528,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   }
   s.v = (x - s.x) / h;
   s.x.swap(x);
+  if (m_.angular) s.grip_angle = psi_ref_;  // commit() takes off what the grip slipped
   commit(s);
   if (mode == EndMode::Motor) {
     const double slip = s.x[gx] - motor_x0_ - h * command;
@@ -529,8 +548,15 @@ void WireSolver::commit(WireState& s) const {
     JointPlastic& p = s.plastic[j];
     double* ep = s.eps_p.data() + static_cast<size_t>(j) * m_.section.state_size();
     double phi = 0;
-    const SectionResponse resp = evaluate_joint(m_.section, m_.law(j), ep, p.cache, joint_angle(s, j), &phi);
-    const double kappa = phi / m_.law(j).length;
+    const JointLaw lw = law(s, j);
+    const double theta = joint_angle(s, j);
+    const SectionResponse resp = evaluate_joint(m_.section, lw, ep, p.cache, theta, &phi);
+    const double kappa = phi / lw.length;
+    if (j == m_.n && m_.angular) {
+      // the grip's axis lags its target by the slip beyond the spring's saturated deflection
+      const double d = theta - phi, dmax = lw.grip_limit / lw.grip;
+      s.grip_angle -= d - std::clamp(d, -dmax, dmax);
+    }
     p.flowing = kappa < p.cache.lo || kappa > p.cache.hi;
     if (p.flowing) {
       p.cache = m_.section.commit(ep, kappa);
@@ -550,6 +576,7 @@ BlowUp WireSolver::check_state(const WireState& s0, const Eigen::VectorXd& x) co
   }
   WireState probe;
   probe.x = x;
+  probe.grip_angle = m_.angular ? psi_ref_ : 0.0;
   for (int j = 0; j <= n; ++j) {
     if (!m_.has_joint(j) && (j == 0 || j == n)) continue;
     const double th = joint_angle(probe, j), th0 = joint_angle(s0, j);

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -56,6 +57,7 @@ struct WireModel {
   JointLaw inner;               ///< inner joints 1 .. n-1 (length l)
   JointLaw grip_a, grip_b;      ///< the grip joints 0 and n (length l / 2, in series with the grip spring)
   bool has_joint_a = true, has_joint_b = true;
+  bool angular = false;  ///< the moving grip rotates under its motor (task.action is not "linear")
 
   /// Builds the model. Throws ConfigError for an invalid configuration.
   static WireModel build(const Config& cfg, const WireScene& scene = {});
@@ -97,6 +99,9 @@ struct WireState {
   double motor_force = 0;             ///< N, force of the motor on the grip in the last substep
   bool blown_up = false;              ///< a substep failed for good; the state is the last valid one
   BlowUp blowup = BlowUp::None;       ///< why
+  // the moving grip's own degrees of freedom in the angular action modes (0 and NaN otherwise)
+  double grip_angle = 0;                  ///< rad, rotation of the grip's hinge axis from +x (counter-clockwise)
+  double grip_stiffness = std::nan("");  ///< N m/rad, commanded grip stiffness (NaN: grip.stiffness)
 };
 
 /// Diagnostics of the last substep.
@@ -130,6 +135,12 @@ public:
 
   /// Advances one simulation step (sim.dt) in sim.substeps substeps.
   SolveStats step(WireState& s, double command);
+  /// The grip rotation motor's target angular speed (rad/s) for the following substeps: the grip's
+  /// axis turns by h * omega a substep while the torque stays below gripper.max_torque, and slips
+  /// beyond it. Only in the angular action modes (task.action); 0 by default.
+  void set_angular_speed(double omega) { omega_ = omega; }
+  /// The law of joint j in state s (the moving grip's commanded stiffness and torque limit).
+  JointLaw law(const WireState& s, int j) const;
 
   /// The incremental potential Pi(x) of a substep from state s (no degrees of freedom fixed),
   /// with its gradient and Hessian ((2n + 2) x (2n + 2)) if asked. For derivative tests.
@@ -167,7 +178,7 @@ private:
 
   WireModel m_;
   // per-substep context
-  double h_ = 0, command_ = 0, motor_x0_ = 0;
+  double h_ = 0, command_ = 0, motor_x0_ = 0, omega_ = 0, psi_ref_ = 0;
   const WireState* s0_ = nullptr;
   Eigen::VectorXd pred_, theta0_;
   std::vector<char> fixed_;

@@ -395,3 +395,84 @@ TEST(Wire, StateCheckFindsCrossingAndWrappedSegments) {
   EXPECT_EQ(s.check_state(st, y), BlowUp::Wrap);
   EXPECT_EQ(s.check_state(st, st.x), BlowUp::None);
 }
+
+TEST(Wire, RotatingGripDerivativesMatchFiniteDifferencesAlsoWhenItSlips) {
+  // the moving grip's axis turned by the rotation motor, with its spring below and at its limit
+  Config c;
+  c.wire.segments_per_metre = 100;
+  c.task.action = "linear_angular";
+  for (double limit : {1.0, 2e-4}) {  // N m: never reached, and reached (the grip slips)
+    c.gripper.max_torque = limit;
+    WireSolver solver(WireModel::build(c));
+    ASSERT_TRUE(solver.model().angular);
+    WireState s = solver.initial_state();
+    solver.set_angular_speed(0.5);
+    drive(solver, s, -0.02, 0.2);
+    EXPECT_GT(s.grip_angle, limit > 0.1 ? 0.099 : 0.0);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n01;
+    Eigen::VectorXd x = s.x;
+    for (int i = 0; i < x.size(); ++i) x[i] += 1e-5 * n01(rng);
+    Eigen::VectorXd g;
+    Eigen::MatrixXd H;
+    solver.incremental_potential(s, 0.01, -0.01, x, &g, &H);
+    const double eps = 1e-8;
+    for (int i = 0; i < x.size(); ++i) {
+      Eigen::VectorXd xp = x, xm = x, gp, gm;
+      xp[i] += eps;
+      xm[i] -= eps;
+      const double fd = (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) -
+                         solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
+                        (2 * eps);
+      EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << "gradient dof " << i << ", limit " << limit;
+      const Eigen::VectorXd col = (gp - gm) / (2 * eps);
+      for (int j = 0; j < x.size(); ++j)
+        EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>())) << j << "," << i;
+    }
+  }
+}
+
+TEST(Wire, RotationMotorTurnsTheGripAndSlipsAtItsTorqueLimit) {
+  Config c;
+  c.task.action = "linear_angular";
+  c.grip.stiffness = 0.01;
+  c.gripper.max_torque = 1e-3;  // below what bending the wire plastically takes at the grip
+  WireSolver solver(WireModel::build(c));
+  WireState s = solver.initial_state();
+  solver.set_angular_speed(0.5);
+  double peak = 0;
+  for (int k = 0; k < 100; ++k) {  // 2 s: the axis is told to turn by 1 rad
+    solver.step(s, 0.0);
+    ASSERT_FALSE(s.blown_up);
+    peak = std::max(peak, std::abs(solver.grip_load(s).torque));
+    if (k == 4) EXPECT_NEAR(s.grip_angle, 0.5 * 0.1, 1e-9);  // below the limit: exactly the command
+  }
+  EXPECT_LE(peak, c.gripper.max_torque * (1 + 1e-9));
+  EXPECT_GT(peak, 0.99 * c.gripper.max_torque);
+  EXPECT_LT(s.grip_angle, 0.99);  // it slipped
+  // the torque turns the wire's end: a grip angle with the wire straight would need no torque
+  EXPECT_GT(std::abs(solver.joint_angle(s, solver.model().n)), 0.0);
+  // a linear-mode model ignores the command
+  Config lin;
+  WireSolver fixed(WireModel::build(lin));
+  WireState f = fixed.initial_state();
+  fixed.set_angular_speed(0.5);
+  for (int k = 0; k < 10; ++k) fixed.step(f, 0.0);
+  EXPECT_EQ(f.grip_angle, 0.0);
+}
+
+TEST(Wire, CommandedGripStiffnessChangesTheTorque) {
+  Config c;
+  c.task.action = "linear_angular_compliance";
+  auto torque_after_turn = [&](double k) {
+    WireSolver solver(WireModel::build(c));
+    WireState s = solver.initial_state();
+    s.grip_stiffness = k;
+    solver.set_angular_speed(0.5);
+    for (int i = 0; i < 5; ++i) solver.step(s, 0.0);  // 0.05 rad, elastic
+    return std::abs(solver.grip_load(s).torque);
+  };
+  const double soft = torque_after_turn(0.002), stiff = torque_after_turn(0.02);
+  EXPECT_GT(stiff, 3 * soft);
+  EXPECT_LT(soft, 0.002 * 0.05 * 1.001);  // at most the spring's k * angle
+}
