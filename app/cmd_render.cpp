@@ -60,9 +60,8 @@ void register_render(CLI::App& app) {
       env.reset(0);
       const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
       dump.frame(env, nullptr, 0.0);
-      Eigen::VectorXd a(1);
       for (int k = 0; k < steps; ++k) {
-        a[0] = script.action(env, k);
+        const Eigen::VectorXd a = script.action(env, k);
         const StepResult r = env.step(a);
         dump.record(r.info.distance);
         const bool end = r.truncated || r.terminated;

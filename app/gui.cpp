@@ -26,6 +26,8 @@ int key_code(const std::string& name) {
   if (name == "space") return GLFW_KEY_SPACE;
   if (name == "left") return GLFW_KEY_LEFT;
   if (name == "right") return GLFW_KEY_RIGHT;
+  if (name == "up") return GLFW_KEY_UP;
+  if (name == "down") return GLFW_KEY_DOWN;
   if (name == "r") return GLFW_KEY_R;
   if (name == "s") return GLFW_KEY_S;
   if (name == "f1") return GLFW_KEY_F1;
@@ -67,7 +69,7 @@ std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path) 
       std::string k;
       ls >> k;
       e.key = key_code(k);
-      if (e.key < 0) throw bad("unknown key '" + k + "' (space, left, right, r, s, f1, ?)");
+      if (e.key < 0) throw bad("unknown key '" + k + "' (space, left, right, up, down, r, s, f1, ?)");
     } else if (what == "preview" || what == "set_goal" || what == "load_goal" || what == "save_goal" ||
                what == "load_policy" || what == "run_policy" || what == "screenshot" || what == "reset" ||
                what == "random" || what == "jog_speed") {
@@ -157,9 +159,8 @@ void GuiApp::rebuild(const Config& c) {
   }
 }
 
-void GuiApp::control_step(double action) {
-  Eigen::VectorXd a(1);
-  a << std::clamp(action, -1.0, 1.0);
+void GuiApp::control_step(const Eigen::VectorXd& action) {
+  const Eigen::VectorXd a = action.cwiseMax(-1.0).cwiseMin(1.0);
   last = env->step(a);
   last_action = a[0];
   distance_history.push_back(last.info.distance);
@@ -180,11 +181,15 @@ void GuiApp::advance(double dt) {
   }
   int steps = 0;
   while (accumulator_ >= tc && steps < 400) {  // at most 16 s of simulation per frame
-    double a = 0;
-    if (policy && policy_running)
-      a = policy->act_deterministic(env->observation().cast<float>())[0];
-    else
-      a = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
+    // every degree of freedom the task's action mode controls: speed, angular speed, stiffness
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(env->action_size());
+    if (policy && policy_running) {
+      a = policy->act_deterministic(env->observation().cast<float>()).cast<double>();
+    } else {
+      a[0] = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
+      if (a.size() >= 2) a[1] = std::clamp(turn_buttons + turn_keys, -1, 1) * jog_fraction;
+      if (a.size() >= 3) a[2] = env->stiffness_action(grip_stiffness);
+    }
     control_step(a);
     accumulator_ -= tc;
     ++steps;
@@ -220,6 +225,8 @@ void GuiApp::apply(const GuiEvent& e) {
       if (io.WantTextInput) break;  // typing into a field
       if (e.key == GLFW_KEY_LEFT) jog_keys = down ? -1 : (jog_keys < 0 ? 0 : jog_keys);
       if (e.key == GLFW_KEY_RIGHT) jog_keys = down ? +1 : (jog_keys > 0 ? 0 : jog_keys);
+      if (e.key == GLFW_KEY_UP) turn_keys = down ? +1 : (turn_keys > 0 ? 0 : turn_keys);
+      if (e.key == GLFW_KEY_DOWN) turn_keys = down ? -1 : (turn_keys < 0 ? 0 : turn_keys);
       if (!down) break;
       if (e.key == GLFW_KEY_SPACE) playing = !playing;
       if (e.key == GLFW_KEY_R) rebuild(cfg);
@@ -308,6 +315,26 @@ void GuiApp::build_ui(int width, int height) {
     std::snprintf(label, sizeof label, "motor %.3f N of %.1f N", f, cfg.gripper.max_force);
     ImGui::ProgressBar(f / static_cast<float>(cfg.gripper.max_force), ImVec2(-1, 0), label);
     ImGui::Text("grip at %.2f mm", 1e3 * env->state().x[2 * env->model().n]);
+    if (env->action_size() >= 2) {
+      // the angular action modes: turn the grip about its hinge axis (up / down arrows)
+      ImGui::Button("turn +");
+      const bool up = ImGui::IsItemActive();
+      ImGui::SameLine();
+      ImGui::Button("turn -");
+      const bool dn = ImGui::IsItemActive();
+      turn_buttons = up ? 1 : dn ? -1 : 0;
+      const float tq = static_cast<float>(std::abs(env->solver().grip_load(env->state()).torque));
+      std::snprintf(label, sizeof label, "grip torque %.2f of %.2f mN m", 1e3 * tq, 1e3 * cfg.gripper.max_torque);
+      ImGui::ProgressBar(tq / static_cast<float>(cfg.gripper.max_torque), ImVec2(-1, 0), label);
+      ImGui::Text("grip axis at %.2f deg", env->state().grip_angle * 180.0 / kPi);
+    }
+    if (env->action_size() >= 3) {
+      float k = static_cast<float>(1e3 * grip_stiffness);
+      const auto& r = cfg.gripper.stiffness_range;
+      if (ImGui::SliderFloat("grip stiffness (mN m/rad)", &k, static_cast<float>(1e3 * r[0]),
+                             static_cast<float>(1e3 * r[1]), "%.2f", ImGuiSliderFlags_Logarithmic))
+        grip_stiffness = k * 1e-3;
+    }
   }
   // goal designer
   if (ImGui::CollapsingHeader("Goal designer", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -462,7 +489,7 @@ void GuiApp::build_ui(int width, int height) {
     ImGui::SetNextWindowPos(ImVec2(40, 60), ImGuiCond_Always);
     ImGui::Begin("Help", &show_help, ImGuiWindowFlags_AlwaysAutoResize);
     ImGui::Text(
-        "space     play / pause\nleft/right  jog the gripper in / out\nR         reset\nS         screenshot\n"
+        "space     play / pause\nleft/right  jog the gripper in / out\nup/down   turn the grip (angular action modes)\nR         reset\nS         screenshot\n"
         "F1 or ?   this help\nmouse wheel  zoom the scene, drag  pan");
     ImGui::End();
   }

@@ -64,6 +64,9 @@ public:
   float jog_fraction = 0.5f;  ///< jog speed as a fraction of gripper.max_speed
   int jog_buttons = 0;        ///< -1 / +1 while a jog button is held
   int jog_keys = 0;           ///< -1 / +1 while an arrow key is held
+  int turn_buttons = 0;       ///< -1 / +1 while a turn button is held (angular action modes)
+  int turn_keys = 0;          ///< -1 / +1 while the down / up arrow is held
+  double grip_stiffness = 0.01;  ///< N m/rad, commanded in the compliance action mode
   bool step_once = false;
   bool show_help = false;
   int color_by = 0;        ///< ColorBy: 0 permanent bend, 1 curvature, 2 peak fibre strain
@@ -78,7 +81,7 @@ public:
 private:
   void apply(const GuiEvent& e);
   void advance(double dt);
-  void control_step(double action);
+  void control_step(const Eigen::VectorXd& action);
   void build_ui(int width, int height);
   void rebuild(const Config& c);
   void set_error(const std::string& what) { error = what; }

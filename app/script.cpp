@@ -15,8 +15,9 @@ ActionScript ActionScript::parse(const std::string& sine_text, const std::string
   if (!sine_text.empty() + !actions_file.empty() + !policy_file.empty() != 1)
     throw InputError("give exactly one of --sine, --actions or --policy");
   ActionScript s;
+  const WireEnv sizes(cfg, {});
   if (!policy_file.empty()) {
-    s.policy = load_policy(policy_file, nullptr, cfg.task.tracked_points - 2 + 6, 1);
+    s.policy = load_policy(policy_file, nullptr, sizes.observation_size(), sizes.action_size());
     return s;
   }
   if (!sine_text.empty()) {
@@ -24,11 +25,18 @@ ActionScript ActionScript::parse(const std::string& sine_text, const std::string
     s.sine = parse_sine(sine_text);
     return s;
   }
-  s.actions = read_numeric_csv(actions_file, 1, 1);
+  const int d = sizes.action_size();
+  try {
+    s.actions = read_numeric_csv(actions_file, d, d);
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + " (task.action = " + cfg.task.action + " takes " + std::to_string(d) +
+                     " column" + (d > 1 ? "s" : "") + ")");
+  }
   for (Eigen::Index i = 0; i < s.actions.rows(); ++i)
-    if (std::abs(s.actions(i, 0)) > 1.0)
-      throw InputError(actions_file + ": action " + num(s.actions(i, 0)) + " in data row " + std::to_string(i + 1) +
-                       " is outside [-1, 1]");
+    for (int c = 0; c < d; ++c)
+      if (std::abs(s.actions(i, c)) > 1.0)
+        throw InputError(actions_file + ": action " + num(s.actions(i, c)) + " in data row " + std::to_string(i + 1) +
+                         " is outside [-1, 1]");
   return s;
 }
 
@@ -44,10 +52,14 @@ int ActionScript::default_steps(const Config& cfg) const {
   return is_sine || policy ? cfg.task.episode_steps : static_cast<int>(actions.rows());
 }
 
-double ActionScript::action(const WireEnv& env, int k) const {
-  if (policy) return policy->act_deterministic(env.observation().cast<float>())[0];
-  if (is_sine) return sine_action(env.config(), sine, k, env.state().x[2 * env.model().n]);
-  return k < actions.rows() ? actions(k, 0) : 0.0;
+Eigen::VectorXd ActionScript::action(const WireEnv& env, int k) const {
+  if (policy) return policy->act_deterministic(env.observation().cast<float>()).cast<double>();
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(env.action_size());
+  if (is_sine)
+    a[0] = sine_action(env.config(), sine, k, env.state().x[2 * env.model().n]);
+  else if (k < actions.rows())
+    a = actions.row(k).transpose();
+  return a;
 }
 
 EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int steps, const std::string& dir,
@@ -55,17 +67,25 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
   const Config& cfg = env.config();
   const int nk = cfg.task.tracked_points - 2;  // the goal-conditioned observation also holds the goal
   std::ostringstream traj;
-  traj << "step,time,action,gripper_position,F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
+  const int d = env.action_size();
+  traj << "step,time,action";
+  if (d >= 2) traj << ",angular_action";
+  if (d >= 3) traj << ",stiffness_action";
+  traj << ",gripper_position";
+  if (d >= 2) traj << ",grip_angle";
+  traj << ",F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
   for (int i = 0; i < nk; ++i) traj << ",kappa_" << i;
   traj << "\n";
   const double tc = cfg.sim.dt * cfg.sim.action_repeat;
   EpisodeSummary sum;
-  Eigen::VectorXd a(1);
   for (int k = 0; k < steps; ++k) {
-    a[0] = script.action(env, k);
+    const Eigen::VectorXd a = script.action(env, k);
     const StepResult r = env.step(a);
     ++sum.steps;
-    traj << k << "," << num((k + 1) * tc) << "," << num(a[0]) << "," << num(r.info.gripper_position);
+    traj << k << "," << num((k + 1) * tc);
+    for (int i = 0; i < d; ++i) traj << "," << num(a[i]);
+    traj << "," << num(r.info.gripper_position);
+    if (d >= 2) traj << "," << num(env.state().grip_angle);
     for (int i = nk; i < nk + 6; ++i)
       traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]);  // tau in N m
     traj << "," << num(r.info.distance) << "," << num(r.reward);

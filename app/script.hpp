@@ -16,7 +16,7 @@ namespace ductile {
 struct ActionScript {
   bool is_sine = false;
   SineSpec sine;
-  Eigen::MatrixXd actions;        ///< one column
+  Eigen::MatrixXd actions;        ///< one column per action value of the task (task.action)
   std::shared_ptr<Agent> policy;  ///< acts deterministically when set
 
   /// Exactly one of the three must be given; a policy must match the task's sizes (cfg).
@@ -25,8 +25,9 @@ struct ActionScript {
                             const std::string& policy_file, const Config& cfg);
   /// Steps to run when --steps is not given.
   int default_steps(const Config& cfg) const;
-  /// Action at control step k for the environment's current state.
-  double action(const WireEnv& env, int k) const;
+  /// Action at control step k for the environment's current state (env.action_size() values;
+  /// a sine drives the grip's speed only, the other values 0).
+  Eigen::VectorXd action(const WireEnv& env, int k) const;
 };
 
 /// The --sine / --actions / --policy options of the commands that run a scripted episode.

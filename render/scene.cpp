@@ -72,6 +72,12 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
                    t.gripper);
     dl.circle_filled(p, 4.5f, Color{245, 245, 245, 255}, 16);
   }
+  if (m.angular) {
+    // the moving grip's hinge axis, turned by its rotation motor (screen y points down)
+    const float psi = static_cast<float>(s.grip_angle);
+    const Vector2f p = pts[n];
+    dl.line(p, {p.x() - 30 * std::cos(psi), p.y() + 30 * std::sin(psi)}, 3, t.gripper);
+  }
   // scale bar: 10 mm
   const float bar = 0.01f * v.pixels_per_metre;
   const Vector2f b0{v.min.x() + 16, v.max.y() - 16};
