@@ -52,6 +52,7 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state
   Config plain = cfg;  // from the straight wire, unscaled, whatever the task's mode
   plain.task.mode = "paper";
   plain.domain.randomize = false;
+  plain.task.action = "linear";  // the sine drives the grip along its axis only
   WireEnv env(plain, {});
   Goal g;
   g.sine = s;
