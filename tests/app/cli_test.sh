@@ -203,10 +203,20 @@ expect 2 "goal was made with a different configuration" "$bin" eval --policy "$t
 head -1 "$tmp/grun/progress.csv" | grep -q "success_rate,final_L_mean,critic_loss,actor_loss,q_mean" ||
   { echo "FAIL: progress.csv columns"; fails=$((fails + 1)); }
 
+# action modes: one CSV column per action value
+printf '0.5,1\n-1,0\n' >"$tmp/a2.csv"
+expect 0 "steps" "$bin" rollout --actions "$tmp/a2.csv" --set 'task.action="linear_angular"' --out "$tmp/ro2"
+head -1 "$tmp/ro2/trajectory.csv" | grep -q "action,angular_action,gripper_position,grip_angle" ||
+  { echo "FAIL: angular rollout columns"; fails=$((fails + 1)); }
+expect 2 "takes 1 column" "$bin" rollout --actions "$tmp/a2.csv" --out "$tmp/bad"
+expect 2 "task.action" "$bin" config --set 'task.action="spin"'
+
 # gui, headless
 printf '0 jog_speed 0.5\n2 key_down left\n60 key_up left\n70 preview 0.02,8,3\n71 set_goal\n75 screenshot\n' >"$tmp/gui.txt"
 expect 0 "frames per second" "$bin" gui --headless-frames 80 --size 640x400 --script "$tmp/gui.txt" --out "$tmp/gui"
 [ -s "$tmp/gui/gui_000001.png" ] || { echo "FAIL: gui screenshots"; fails=$((fails + 1)); }
+printf '0 key_down up\n20 key_up up\n25 screenshot\n' >"$tmp/turn.txt"
+expect 0 "frames per second" "$bin" gui --headless-frames 30 --set 'task.action="linear_angular_compliance"' --script "$tmp/turn.txt" --out "$tmp/gui_turn"
 expect 2 "needs --out" "$bin" gui --headless-frames 5
 printf '0 dance\n' >"$tmp/badgui.txt"
 expect 2 "badgui.txt:1" "$bin" gui --headless-frames 5 --script "$tmp/badgui.txt" --out "$tmp/gui2"

@@ -152,3 +152,42 @@ TEST(Env, Box2DChainMirrorsTheJointAngles) {
   EXPECT_NEAR(chain.axis()->GetJointTranslation() / Box2DScale::length,
               env.state().x[2 * env.model().n] - c.wire.length, 1e-6);
 }
+
+TEST(Env, ActionModesSizeTheActionAndTheObservation) {
+  Config c;
+  c.wire.segments_per_metre = 300;
+  const int n = c.task.tracked_points - 2;
+  for (const auto& [mode, d] : {std::pair{"linear", 1}, {"linear_angular", 2}, {"linear_angular_compliance", 3}}) {
+    c.task.action = mode;
+    c.task.mode = "paper";
+    WireEnv env(c, {});
+    EXPECT_EQ(env.action_size(), d) << mode;
+    EXPECT_EQ(env.observation_size(), n + 6 + d - 1) << mode;
+    EXPECT_THROW(env.step(Eigen::VectorXd::Zero(d + 1)), std::invalid_argument);
+    c.task.mode = "goal_conditioned";
+    WireEnv gc(c, {});
+    EXPECT_EQ(gc.goal_offset(), n + 6 + d - 1) << mode;
+    EXPECT_EQ(gc.observation_size(), 2 * n + 6 + d - 1) << mode;
+  }
+  // turning the grip: the observed angle follows the command, the reward counts the largest speed
+  c.task.mode = "paper";
+  c.task.action = "linear_angular_compliance";
+  WireEnv env(c, {});
+  Eigen::VectorXd a(3);
+  a << 0.0, 1.0, 0.0;
+  StepResult r;
+  for (int k = 0; k < 3; ++k) r = env.step(a);
+  EXPECT_NEAR(r.observation[n + 6], 3 * c.gripper.max_angular_speed * c.sim.dt * c.sim.action_repeat, 1e-12);
+  EXPECT_NEAR(r.observation[n + 7], 0.0, 1e-12);  // a2 = 0: the range's geometric mean
+  EXPECT_NEAR(env.commanded_stiffness(0.0), std::sqrt(0.002 * 0.05), 1e-15);
+  EXPECT_NEAR(env.stiffness_action(env.commanded_stiffness(0.37)), 0.37, 1e-12);
+  EXPECT_EQ(r.reward, shape_reward(r.info.distance, 1.0, c.task));
+  // a saved state restores the grip's angle and commanded stiffness
+  a << -0.5, 0.3, 0.8;
+  env.step(a);
+  WireEnv other(c, {});
+  other.load_state(env.save_state());
+  EXPECT_EQ(other.state().grip_angle, env.state().grip_angle);
+  EXPECT_EQ(other.state().grip_stiffness, env.state().grip_stiffness);
+  EXPECT_EQ(other.step(a).observation, env.step(a).observation);
+}
