@@ -202,6 +202,11 @@ expect 2 "needs --out DIR or --json" "$bin" eval --policy "$tmp/grun/best.safete
 expect 2 "goal was made with a different configuration" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$src/assets/goals/test" --json
 head -1 "$tmp/grun/progress.csv" | grep -q "success_rate,final_L_mean,critic_loss,actor_loss,q_mean" ||
   { echo "FAIL: progress.csv columns"; fails=$((fails + 1)); }
+mkdir -p "$tmp/gagg/sac" && cp -r "$tmp/grun" "$tmp/gagg/sac/seed_0"
+expect 0 "summary.csv" "$bin" experiment --algos sac --aggregate "$tmp/gagg" --test-goals "$tmp/gset"
+head -1 "$tmp/gagg/summary.csv" | grep -q "test_success_rate_mean" && [ -s "$tmp/gagg/sac/seed_0/test_best.json" ] ||
+  { echo "FAIL: experiment --test-goals"; fails=$((fails + 1)); }
+expect 2 "no algorithm" "$bin" experiment --algos '' --aggregate "$tmp/gagg"
 
 # action modes: one CSV column per action value
 printf '0.5,1\n-1,0\n' >"$tmp/a2.csv"
