@@ -274,8 +274,11 @@ Progress read_progress(const std::string& path) {
 struct MeanCI {
   double mean = NAN, lo = NAN, hi = NAN;
 };
-MeanCI bootstrap_mean(const std::vector<double>& v) {
+MeanCI bootstrap_mean(const std::vector<double>& all) {
   MeanCI r;
+  std::vector<double> v;  // the values that were computed (NaN: not, e.g. Pendulum's success rate)
+  for (double x : all)
+    if (!std::isnan(x)) v.push_back(x);
   if (v.empty()) return r;
   double s = 0;
   for (double x : v) s += x;
@@ -296,9 +299,16 @@ MeanCI bootstrap_mean(const std::vector<double>& v) {
 // the held-out evaluation of one trial's checkpoint: cached next to it as test_<name>.json
 nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, const std::string& goals_dir) {
   const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
+  // the cache is valid for this checkpoint file and these goal files only
+  const std::vector<std::string> files = goal_files_in(goals_dir);
+  std::string key = std::to_string(fs::file_size(trial / checkpoint)) + ":" +
+                    std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count());
+  for (const auto& f : files)
+    key += "|" + fs::path(f).filename().string() + ":" + std::to_string(fs::file_size(f)) + ":" +
+           std::to_string(fs::last_write_time(f).time_since_epoch().count());
   if (fs::exists(cache)) {
     const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
-    if (j.is_object() && j.value("goals_dir", "") == goals_dir) return j;
+    if (j.is_object() && j.value("key", "") == key) return j;
   }
   RunSpec spec;
   std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
@@ -344,12 +354,16 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
     int succ_n = 0;
     size_t len = runs[0].steps.size();
     std::vector<double> finals, final_rates;
+    for (const auto& r : runs) len = std::min(len, r.steps.size());
+    for (size_t t = 0; t < runs.size(); ++t)
+      if (runs[t].steps.size() != len)
+        std::fprintf(stderr, "ductile: %s has %zu evaluations, another trial %zu: the summary uses the first %zu\n",
+                     trials[t].string().c_str(), runs[t].steps.size(), len, len);
     for (const auto& r : runs) {
-      len = std::min(len, r.steps.size());
-      for (double v : r.eval) best = std::max(best, v);
-      finals.push_back(r.eval.back());
-      final_rates.push_back(r.success_rate.back());
-      for (size_t i = 0; i < r.success.size(); ++i)
+      for (size_t i = 0; i < len; ++i) best = std::max(best, r.eval[i]);
+      finals.push_back(r.eval[len - 1]);
+      final_rates.push_back(r.success_rate[len - 1]);
+      for (size_t i = 0; i < len; ++i)
         if (r.success_rate[i] > 0) {
           succ_sum += r.steps[i];
           ++succ_n;

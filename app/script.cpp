@@ -91,7 +91,7 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
     traj << "," << num(r.info.distance) << "," << num(r.reward);
     for (int i = 0; i < nk; ++i) traj << "," << num(r.observation[i]);
     traj << "\n";
-    if (r.info.distance < cfg.task.threshold) {
+    if (r.info.distance < cfg.task.threshold && !r.info.blowup) {  // a blow-up is never a success
       if (sum.success_step < 0) sum.success_step = k;
     } else {
       sum.success_step = -1;

@@ -153,6 +153,7 @@ NearestTwoPhase nearest_two_phase(const Config& cfg, const std::vector<TwoPhaseS
           {c.push + h, c.pull}, {c.push - h, c.pull}, {c.push, c.pull + h}, {c.push, c.pull - h}};
       for (const TwoPhase& t : trials) {
         if (t.push <= 0 || t.pull < 0) continue;
+        if (std::ceil(t.push) + std::ceil(t.pull) + settle_steps > cfg.task.episode_steps) continue;  // no room
         const double d = script_distance(env, t, goal, settle_steps);
         ++best.evaluations;
         if (d < best.distance) {

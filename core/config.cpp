@@ -386,6 +386,11 @@ void validate(const Config& c) {
     if ((*r)[0] > (*r)[1])
       throw ConfigError(std::string(key) + ": the range [" + format_number((*r)[0]) + ", " + format_number((*r)[1]) +
                         "] has its minimum above its maximum");
+  if (c.task.action != "linear" && !(c.grip.stiffness > 0))
+    throw ConfigError("grip.stiffness: task.action = " + c.task.action +
+                      " turns the grip through its spring, which needs a stiffness above 0");
+  if (c.task.action != "linear" && c.domain.randomize && !(c.domain.grip_stiffness_scale[0] > 0))
+    throw ConfigError("domain.grip_stiffness_scale: task.action = " + c.task.action + " needs factors above 0");
   if (c.wire.radius * 4 > c.wire.length)
     throw ConfigError("wire.radius: " + format_number(c.wire.radius) + " m is too thick for a wire of " +
                       format_number(c.wire.length) + " m (at most length / 4)");

@@ -190,16 +190,19 @@ void WireEnv::load_state(const std::vector<double>& v) {
     if (!std::isfinite(x)) throw std::invalid_argument("wire state holds a non-finite value");
   const double* tail = v.data() + v.size() - 3;
   for (int i = 0; i < 3; ++i)
-    if (!(tail[i] >= 0 && tail[i] <= 100)) throw std::invalid_argument("wire state: bad randomisation factor");
+    if (!(tail[i] > 0 && tail[i] <= 100)) throw std::invalid_argument("wire state: bad randomisation factor");
   if (!goal_conditioned_ && (tail[0] != 1 || tail[1] != 1 || tail[2] != 1))
     throw std::invalid_argument("wire state: randomisation factors in the paper's mode");
+  if (!(tail[-1] == -1.0 || tail[-1] > 0)) throw std::invalid_argument("wire state: bad grip stiffness");
+  if (v[2 * N + P + 2 * J + 5] < 0 || v[2 * N + P + 2 * J + 5] > static_cast<double>(BlowUp::Crossing))
+    throw std::invalid_argument("wire state: bad blow-up code");
+  // everything checked: now change the environment
   episode_.yield_scale = tail[0];
   episode_.modulus_scale = tail[1];
   episode_.grip_scale = tail[2];
   apply_scales(tail[0], tail[1], tail[2]);
   goal_.assign(tail - 2 - G, tail - 2);
   state_.grip_angle = tail[-2];
-  if (!(tail[-1] == -1.0 || tail[-1] > 0)) throw std::invalid_argument("wire state: bad grip stiffness");
   state_.grip_stiffness = tail[-1] > 0 ? tail[-1] : std::nan("");
   size_t k = 0;
   for (size_t i = 0; i < N; ++i) state_.x[i] = v[k++];
@@ -216,8 +219,6 @@ void WireEnv::load_state(const std::vector<double>& v) {
   state_.motor_force = v[k++];
   state_.blown_up = v[k++] != 0;
   const double why = v[k++];
-  if (why < 0 || why > static_cast<double>(BlowUp::Crossing))
-    throw std::invalid_argument("wire state: bad blow-up code");
   state_.blowup = static_cast<BlowUp>(static_cast<int>(why));
   steps_ = static_cast<int>(v[k++]);
   return_ = v[k++];

@@ -288,8 +288,14 @@ SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const
       if (f > 0) a = std::max(a, phi);
       if (f < 0) b = std::min(b, phi);
       if (f == 0) break;
-      const double slope = st + s.tangent / l;  // 0 only with both saturated: step by the elastic estimate
-      double next = phi + f / (slope > 0 ? slope : 0.5 * (kg + sec.EI / l));
+      const double slope = st + s.tangent / l;
+      double next = phi + f / slope;
+      if (!(slope > 0)) {
+        // both flat (spring saturated, wire perfectly plastic): to the spring's kink if that is
+        // the way f points, else by the elastic estimate
+        const double d = theta - phi, kink = theta - std::copysign(dmax, d);
+        next = st == 0 && (kink - phi) * f > 0 ? kink : phi + f / (kg + sec.EI / l);
+      }
       if (!(next > a && next < b)) next = std::isfinite(a) && std::isfinite(b) ? 0.5 * (a + b) : next;
       if (next == phi || next == a || next == b) break;
       phi = next;

@@ -98,6 +98,13 @@ WireSolver::WireSolver(const WireModel& model) : m_(model) {
   fixed_.assign(N, 0);
 }
 
+// the moving grip's joint angle when its axis is turned by psi: psi - phi(e), wrapped into
+// (-pi, pi] (its derivatives in x are those of -phi(e))
+static double turned_grip_angle(const Vector2d& e, double psi) {
+  const double c = std::cos(psi), s = std::sin(psi);
+  return -std::atan2(c * e.y() - s * e.x(), c * e.x() + s * e.y());
+}
+
 WireState WireSolver::initial_state() const {
   WireState s;
   const int N = m_.num_dofs();
@@ -109,6 +116,7 @@ WireState WireSolver::initial_state() const {
   refresh_caches(s);
   // settle under gravity: the wire's inertia is negligible, so a few long substeps reach rest
   WireSolver settle(*this);
+  settle.set_angular_speed(0.0);  // the start is not turned
   for (int k = 0; k < 3; ++k)
     settle.substep(s, m_.cfg.sim.dt, m_.scene.end_mode == EndMode::Kinematic ? m_.cfg.wire.length : 0.0);
   s.v.setZero();
@@ -121,8 +129,8 @@ double WireSolver::joint_angle(const WireState& s, int j) const {
   const int n = m_.n;
   if (j == 0) return std::atan2(s.x[3] - s.x[1], s.x[2] - s.x[0]);
   if (j == n) {
-    const double t = -std::atan2(s.x[2 * n + 1] - s.x[2 * n - 1], s.x[2 * n] - s.x[2 * n - 2]);
-    return m_.angular ? s.grip_angle + t : t;
+    const Vector2d e(s.x[2 * n] - s.x[2 * n - 2], s.x[2 * n + 1] - s.x[2 * n - 1]);
+    return m_.angular ? turned_grip_angle(e, s.grip_angle) : -std::atan2(e.y(), e.x());
   }
   return signed_angle(node(s.x, j) - node(s.x, j - 1), node(s.x, j + 1) - node(s.x, j));
 }
@@ -267,8 +275,8 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
   // grip joints: angle between the grip's axis (+x) and the end segment
   auto grip_term = [&](int j, int first_node, double sign) {
     const Vector2d e = node(x, first_node + 1) - node(x, first_node);
-    double theta = sign * std::atan2(e.y(), e.x());
-    if (j == n && m_.angular) theta += psi_ref_;
+    // the moving grip's axis turned by psi: the angle relative to it, so that it never wraps
+    const double theta = j == n && m_.angular ? turned_grip_angle(e, psi_ref_) : sign * std::atan2(e.y(), e.x());
     double mom, tan;
     E += joint_energy(j, theta, mom, tan);
     if (!hessian) return;

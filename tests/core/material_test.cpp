@@ -262,6 +262,37 @@ TEST(Material, GripJointIsTheSeriesPairAndItsDerivativesMatch) {
   }
 }
 
+TEST(Material, SaturatedGripSpringLimitsTheMomentAndItsDerivativesMatch) {
+  // the rotation motor's torque limit: the spring's moment saturates, also against a perfectly
+  // plastic wire whose plastic moment is above or below the limit (both flat)
+  for (const char* hardening : {"table", "perfect"}) {
+    const MaterialDef m = material(hardening);
+    const double r = 0.35e-3, l = 5e-4, kg = 0.01;
+    const SectionLaw sec = SectionLaw::build(m, r, m.fibres);
+    const double Mp = 4.0 / 3.0 * m.yield_stress * r * r * r;
+    for (double cap : {0.3 * Mp, 0.999 * Mp, 2.0 * Mp}) {
+      JointLaw grip{l, kg, 0.0, 0.0};
+      grip.grip_limit = cap;
+      std::vector<double> ep(sec.state_size(), 0.0);
+      const SectionCache c = sec.cache(ep.data());
+      for (double th : {-1.0, -0.2, -0.01, 0.0, 0.005, 0.05, 0.3, 1.5}) {
+        double phi;
+        const SectionResponse s = evaluate_joint(sec, grip, ep.data(), c, th, &phi);
+        EXPECT_LE(std::abs(s.moment), cap * (1 + 1e-12)) << hardening << " " << th;
+        // equilibrium of the pair: the wire carries the spring's moment (or its own limit)
+        const double Mw = sec.evaluate(ep.data(), c, phi / l).moment;
+        EXPECT_NEAR(Mw, s.moment, 1e-6 * Mp) << hardening << " cap " << cap / Mp << " theta " << th;
+        const double d = 1e-7;
+        const double dW = (evaluate_joint(sec, grip, ep.data(), c, th + d).energy -
+                           evaluate_joint(sec, grip, ep.data(), c, th - d).energy) /
+                          (2 * d);
+        EXPECT_NEAR(s.moment, dW, 1e-5 * Mp) << hardening << " cap " << cap / Mp << " theta " << th;
+        if (std::abs(th) >= 0.3 && cap < Mp) EXPECT_NEAR(std::abs(s.moment), cap, 1e-9 * Mp);
+      }
+    }
+  }
+}
+
 TEST(Material, BadCurvesAreRefusedNamingTheKey) {
   auto error_of = [](MaterialDef m) {
     try {
