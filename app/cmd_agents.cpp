@@ -301,6 +301,11 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
   // the cache is valid for this checkpoint file and these goal files only
   const std::vector<std::string> files = goal_files_in(goals_dir);
+  if (!fs::exists(trial / checkpoint) && fs::exists(cache)) {
+    // a committed result without its checkpoint: the recorded evaluation is all there is
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
+    if (j.is_object() && j.contains("success_rate")) return j;
+  }
   std::string key = std::to_string(fs::file_size(trial / checkpoint)) + ":" +
                     std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count());
   for (const auto& f : files)

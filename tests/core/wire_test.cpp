@@ -51,6 +51,32 @@ uint64_t hash_state(const WireState& s) {
   return h;
 }
 
+// gradient and Hessian of a substep's incremental potential at a point near state s against
+// central finite differences
+void expect_derivatives_match(WireSolver& solver, const WireState& s, unsigned seed, const std::string& what) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01;
+  Eigen::VectorXd x = s.x;
+  for (int i = 0; i < x.size(); ++i) x[i] += 1e-5 * n01(rng);
+  Eigen::VectorXd g;
+  Eigen::MatrixXd H;
+  solver.incremental_potential(s, 0.01, -0.01, x, &g, &H);
+  const double eps = 1e-8;
+  for (int i = 0; i < x.size(); ++i) {
+    Eigen::VectorXd xp = x, xm = x, gp, gm;
+    xp[i] += eps;
+    xm[i] -= eps;
+    const double fd =
+        (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) - solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
+        (2 * eps);
+    EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << what << ": gradient dof " << i;
+    const Eigen::VectorXd col = (gp - gm) / (2 * eps);
+    for (int j = 0; j < x.size(); ++j)
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>())) << what << ": hessian " << j << ","
+                                                                                      << i;
+  }
+}
+
 }  // namespace
 
 TEST(Wire, ModelDerivesJointConstantsFromTheSection) {
@@ -79,26 +105,7 @@ TEST(Wire, GradientAndHessianMatchFiniteDifferences) {
     WireSolver solver(WireModel::build(c));
     WireState s = solver.initial_state();
     drive(solver, s, -0.02, 0.2);  // a buckled, partly plastic state with nonzero velocity
-    std::mt19937 rng(3);
-    std::normal_distribution<double> n01;
-    Eigen::VectorXd x = s.x;
-    for (int i = 0; i < x.size(); ++i) x[i] += 1e-5 * n01(rng);
-    Eigen::VectorXd g;
-    Eigen::MatrixXd H;
-    solver.incremental_potential(s, 0.01, -0.01, x, &g, &H);
-    const double eps = 1e-8;
-    for (int i = 0; i < x.size(); ++i) {
-      Eigen::VectorXd xp = x, xm = x, gp, gm;
-      xp[i] += eps;
-      xm[i] -= eps;
-      const double fd = (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) -
-                         solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
-                        (2 * eps);
-      EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << "gradient dof " << i;
-      const Eigen::VectorXd col = (gp - gm) / (2 * eps);
-      for (int j = 0; j < x.size(); ++j)
-        EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>())) << "hessian " << j << "," << i;
-    }
+    expect_derivatives_match(solver, s, 3, law);
   }
 }
 
@@ -409,26 +416,7 @@ TEST(Wire, RotatingGripDerivativesMatchFiniteDifferencesAlsoWhenItSlips) {
     solver.set_angular_speed(0.5);
     drive(solver, s, -0.02, 0.2);
     EXPECT_GT(s.grip_angle, limit > 0.1 ? 0.099 : 0.0);
-    std::mt19937 rng(5);
-    std::normal_distribution<double> n01;
-    Eigen::VectorXd x = s.x;
-    for (int i = 0; i < x.size(); ++i) x[i] += 1e-5 * n01(rng);
-    Eigen::VectorXd g;
-    Eigen::MatrixXd H;
-    solver.incremental_potential(s, 0.01, -0.01, x, &g, &H);
-    const double eps = 1e-8;
-    for (int i = 0; i < x.size(); ++i) {
-      Eigen::VectorXd xp = x, xm = x, gp, gm;
-      xp[i] += eps;
-      xm[i] -= eps;
-      const double fd = (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) -
-                         solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
-                        (2 * eps);
-      EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << "gradient dof " << i << ", limit " << limit;
-      const Eigen::VectorXd col = (gp - gm) / (2 * eps);
-      for (int j = 0; j < x.size(); ++j)
-        EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>())) << j << "," << i;
-    }
+    expect_derivatives_match(solver, s, 5, limit > 0.1 ? "below the limit" : "slipping");
   }
 }
 
