@@ -191,3 +191,24 @@ TEST(Presets, TheMujocoPresetIsTheBuiltInDefaultsBarSacRewardScale) {
   EXPECT_EQ(differ_mujoco, (std::vector<std::string>{"sac.reward_scale"}));
   EXPECT_EQ(differ_classes, (std::vector<std::string>{"ddpg.batch_size", "ddpg.actor_lr", "td3.actor_lr"}));
 }
+
+TEST(Trainer, EveryAlgorithmTrainsOnEveryActionMode) {
+  for (const char* mode : {"linear_angular", "linear_angular_compliance"})
+    for (const std::string algo : {"ddpg", "td3", "sac"}) {
+      RunSpec r = small_pendulum_run(algo, 60);
+      r.env = "wire";
+      r.wire.wire.segments_per_metre = 300;
+      r.wire.task.action = mode;
+      r.wire.task.mode = "goal_conditioned";
+      r.wire.task.episode_steps = 25;
+      r.train.eval_interval = 30;
+      r.agents.ddpg.min_steps_learn = r.agents.td3.min_steps_learn = r.agents.sac.min_steps_learn = 20;
+      TrainOptions o;
+      o.out_dir = dir(std::string("modes_") + mode + "_" + algo);
+      ASSERT_EQ(train(r, o), 0) << mode << " " << algo;
+      RunSpec back;
+      auto agent = load_policy(o.out_dir + "/final.safetensors", &back);
+      EXPECT_EQ(agent->act_dim(), std::string(mode) == "linear_angular" ? 2 : 3);
+      EXPECT_EQ(back.wire.task.action, mode);
+    }
+}
