@@ -489,7 +489,8 @@ void GuiApp::build_ui(int width, int height) {
     ImGui::SetNextWindowPos(ImVec2(40, 60), ImGuiCond_Always);
     ImGui::Begin("Help", &show_help, ImGuiWindowFlags_AlwaysAutoResize);
     ImGui::Text(
-        "space     play / pause\nleft/right  jog the gripper in / out\nup/down   turn the grip (angular action modes)\nR         reset\nS         screenshot\n"
+        "space     play / pause\nleft/right  jog the gripper in / out\nup/down   turn the grip (angular action "
+        "modes)\nR         reset\nS         screenshot\n"
         "F1 or ?   this help\nmouse wheel  zoom the scene, drag  pan");
     ImGui::End();
   }

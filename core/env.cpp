@@ -48,7 +48,9 @@ std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
 WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
     : base_(cfg),
       goal_conditioned_(cfg.task.mode == "goal_conditioned"),
-      action_dims_(cfg.task.action == "linear" ? 1 : cfg.task.action == "linear_angular" ? 2 : 3),
+      action_dims_(cfg.task.action == "linear"           ? 1
+                   : cfg.task.action == "linear_angular" ? 2
+                                                         : 3),
       solver_(WireModel::build(cfg)),
       n_kappa_(cfg.task.tracked_points - 2) {
   if (cfg.task.tracked_points > solver_.model().n + 1)

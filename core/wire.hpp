@@ -100,7 +100,7 @@ struct WireState {
   bool blown_up = false;              ///< a substep failed for good; the state is the last valid one
   BlowUp blowup = BlowUp::None;       ///< why
   // the moving grip's own degrees of freedom in the angular action modes (0 and NaN otherwise)
-  double grip_angle = 0;                  ///< rad, rotation of the grip's hinge axis from +x (counter-clockwise)
+  double grip_angle = 0;                 ///< rad, rotation of the grip's hinge axis from +x (counter-clockwise)
   double grip_stiffness = std::nan("");  ///< N m/rad, commanded grip stiffness (NaN: grip.stiffness)
 };
 

@@ -66,14 +66,14 @@ void expect_derivatives_match(WireSolver& solver, const WireState& s, unsigned s
     Eigen::VectorXd xp = x, xm = x, gp, gm;
     xp[i] += eps;
     xm[i] -= eps;
-    const double fd =
-        (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) - solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
-        (2 * eps);
+    const double fd = (solver.incremental_potential(s, 0.01, -0.01, xp, &gp) -
+                       solver.incremental_potential(s, 0.01, -0.01, xm, &gm)) /
+                      (2 * eps);
     EXPECT_NEAR(g[i], fd, 1e-6 * (1 + std::abs(g[i]))) << what << ": gradient dof " << i;
     const Eigen::VectorXd col = (gp - gm) / (2 * eps);
     for (int j = 0; j < x.size(); ++j)
-      EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>())) << what << ": hessian " << j << ","
-                                                                                      << i;
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>()))
+          << what << ": hessian " << j << "," << i;
   }
 }
 
