@@ -164,9 +164,7 @@ void register_baseline(CLI::App& app) {
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       if (o->goal.empty() && o->goals.empty()) throw InputError("baseline needs --goal FILE or --goals DIR");
-      Config cfg = o->cfg.resolve();
-      cfg.task.mode = "paper";  // scripts see no goal; every episode starts straight
-      cfg.domain.randomize = false;
+      const Config cfg = scripted_task(o->cfg.resolve());  // scripts see no goal; every episode starts straight
       const std::vector<std::string> files = o->goal.empty() ? goal_files_in(o->goals) : std::vector{o->goal};
       std::vector<Goal> goals;
       for (const auto& f : files) goals.push_back(load_goal(f, cfg));

@@ -9,21 +9,11 @@
 
 namespace ductile {
 
-namespace {
-// the scripts drive the grip along its axis from the straight wire: the paper's task, linear
-Config script_task(Config c) {
-  c.task.mode = "paper";
-  c.task.action = "linear";
-  c.domain.randomize = false;
-  return c;
-}
-}  // namespace
-
 std::vector<double> default_push_speeds() { return {1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1}; }
 
 std::vector<Push> monotone_pushes(const Config& cfg, const std::vector<double>& speeds, int settle_steps) {
   std::vector<Push> out;
-  WireEnv env(script_task(cfg), {});
+  WireEnv env(scripted_task(cfg), {});
   const double stop = cfg.gripper.travel_min * cfg.wire.length;
   Eigen::VectorXd push(1), rest = Eigen::VectorXd::Zero(1);
   for (double v : speeds) {
@@ -65,7 +55,7 @@ std::vector<double> two_phase_actions(const TwoPhase& s, int steps) {
 }
 
 ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions) {
-  WireEnv env(script_task(cfg), goal);
+  WireEnv env(scripted_task(cfg), goal);
   env.reset(0, goal);
   ScriptOutcome out;
   Eigen::VectorXd a(1);
@@ -104,7 +94,7 @@ double script_distance(WireEnv& env, const TwoPhase& s, const std::vector<double
 
 std::vector<TwoPhaseShape> two_phase_grid(const Config& cfg, int settle_steps) {
   std::vector<TwoPhaseShape> out;
-  WireEnv env(script_task(cfg), {});
+  WireEnv env(scripted_task(cfg), {});
   env.reset(0, std::vector<double>(cfg.task.tracked_points - 2, 0.0));
   const double stop = cfg.gripper.travel_min * cfg.wire.length;
   Eigen::VectorXd in(1), outward(1), rest = Eigen::VectorXd::Zero(1);
@@ -144,7 +134,7 @@ NearestTwoPhase nearest_two_phase(const Config& cfg, const std::vector<TwoPhaseS
   }
   if (!std::isfinite(best.distance)) return best;
   // pattern search on the real lengths: halve the step when no neighbour is better
-  WireEnv env(script_task(cfg), goal);
+  WireEnv env(scripted_task(cfg), goal);
   for (double h = 0.5; h >= 1.0 / 64; h *= 0.5) {
     for (bool improved = true; improved;) {
       improved = false;

@@ -9,6 +9,13 @@
 
 namespace ductile {
 
+Config scripted_task(Config c) {
+  c.task.mode = "paper";
+  c.task.action = "linear";
+  c.domain.randomize = false;
+  return c;
+}
+
 double shape_reward(double distance, double action, const TaskDef& task) {
   // eq. (5) of the seed paper, then the clip of section III-C
   const double r = distance >= task.threshold ? -distance : task.reward_max - std::abs(action);

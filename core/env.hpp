@@ -64,6 +64,10 @@ public:
   virtual void load_state(const std::vector<double>& state) = 0;
 };
 
+/// The task scripts, sines and baselines drive: `c` in the paper's mode with the linear grip and
+/// no randomisation (every episode from the straight wire, unscaled).
+Config scripted_task(Config c);
+
 /// Reward of eq. (5) of the seed paper.
 double shape_reward(double distance, double action, const TaskDef& task);
 

@@ -49,10 +49,7 @@ double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
 }
 
 Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state) {
-  Config plain = cfg;  // from the straight wire, unscaled, whatever the task's mode
-  plain.task.mode = "paper";
-  plain.domain.randomize = false;
-  plain.task.action = "linear";  // the sine drives the grip along its axis only
+  const Config plain = scripted_task(cfg);  // from the straight wire, whatever the task's mode
   WireEnv env(plain, {});
   Goal g;
   g.sine = s;

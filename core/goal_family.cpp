@@ -28,10 +28,8 @@ std::vector<std::string> goal_files_in(const std::string& folder) {
 
 uint64_t goal_set_seed(uint64_t set_seed, uint64_t i) { return (1ULL << 40) + (set_seed << 20) + i; }
 
-GoalFamily::GoalFamily(const Config& cfg) : cfg_(cfg), goal_cfg_(cfg) {
+GoalFamily::GoalFamily(const Config& cfg) : cfg_(cfg), goal_cfg_(scripted_task(cfg)) {
   // goals are made with the task's unscaled model in the paper's mode (no nested family)
-  goal_cfg_.task.mode = "paper";
-  goal_cfg_.domain.randomize = false;
   WireSolver solver(WireModel::build(goal_cfg_));
   straight_ = observed_curvature(solver.model(), solver.initial_state());
   if (!cfg.goals.folder.empty()) {
