@@ -9,6 +9,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(DUCTILE_NATIVE "Optimise Release builds for this CPU (-march=native)" ON)
 option(DUCTILE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DUCTILE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DUCTILE_PYTHON "Build the Python module if pybind11 is found (never in sanitizer builds)" ON)
+set(DUCTILE_PYTHON_DIR "${CMAKE_BINARY_DIR}/python" CACHE PATH "Where the Python package is assembled")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -96,6 +98,36 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()
 
+# [SECTION] the Python module: ductile._ductile and the package around it, assembled in
+# DUCTILE_PYTHON_DIR (PYTHONPATH=build/python, or `pip install --no-build-isolation .`)
+if(DUCTILE_PYTHON AND NOT DUCTILE_SANITIZE)
+  # Debian's interpreter by default: python3-numpy, python3-pytest and python3-torch are its packages
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(pybind11_FOUND)
+  set_target_properties(ductile_core ductile_agents ductile_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  pybind11_add_module(_ductile python/src/module.cpp python/src/gym_env.cpp)
+  target_include_directories(_ductile PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(_ductile PRIVATE ductile_agents ductile_render)
+  set(pkg "${DUCTILE_PYTHON_DIR}/ductile")
+  set_target_properties(_ductile PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${pkg}")
+  file(GLOB DUCTILE_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/ductile/*.py)
+  add_custom_target(ductile_python_files ALL
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${pkg}/data/tasks"
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${DUCTILE_PY_SOURCES} "${pkg}/"
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/paper.toml
+      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/goal_conditioned.toml "${pkg}/data/tasks/"
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/assets/fonts/DejaVuSans.ttf "${pkg}/data/"
+    COMMENT "assembling the Python package in ${pkg}")
+  add_dependencies(_ductile ductile_python_files)
+elseif(DUCTILE_PYTHON AND NOT DUCTILE_SANITIZE)
+  message(STATUS "pybind11 (pybind11-dev) or python3-dev not found: the Python module is not built")
+endif()
+
 # [SECTION] tests
 if(DUCTILE_BUILD_TESTS)
   enable_testing()
@@ -135,6 +167,12 @@ if(DUCTILE_BUILD_TESTS)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(agents_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
+  if(TARGET _ductile)
+    add_test(NAME python_tests COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+      ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
+    set_tests_properties(python_tests PROPERTIES ENVIRONMENT
+      "PYTHONPATH=${DUCTILE_PYTHON_DIR};DUCTILE_EXE=$<TARGET_FILE:ductile>;DUCTILE_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}")
+  endif()
   add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
     ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

@@ -437,10 +437,14 @@ std::vector<std::string> differing_keys(const Config& a, const Config& b, const 
 }
 
 Config resolve_config(const std::string& file, const std::vector<std::string>& overrides) {
+  return resolve_config(file.empty() ? std::vector<std::string>{} : std::vector<std::string>{file}, overrides);
+}
+
+Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides) {
   Config cfg;
   Settings s;
   bind(s, cfg);
-  if (!file.empty()) s.load_file(file);
+  for (const auto& f : files) s.load_file(f);
   for (const auto& o : overrides) s.apply_override(o);
   validate(cfg);
   return cfg;

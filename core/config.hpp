@@ -204,5 +204,7 @@ std::vector<std::string> differing_keys(const Config& a, const Config& b, const 
 
 /// Convenience for the command line: defaults, then the file (if any), then overrides; validated.
 Config resolve_config(const std::string& file, const std::vector<std::string>& overrides);
+/// The same with several files, applied in order (a task preset, then the user's file).
+Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides);
 
 }  // namespace ductile

@@ -8,12 +8,20 @@
 
 namespace ductile {
 
+/// SplitMix64: advances `z` and returns the next output (seeding, and seed streams).
+inline uint64_t splitmix64(uint64_t& z) {
+  uint64_t r = (z += 0x9e3779b97f4a7c15ULL);
+  r = (r ^ (r >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  r = (r ^ (r >> 27)) * 0x94d049bb133111ebULL;
+  return r ^ (r >> 31);
+}
+
 class Rng {
 public:
   explicit Rng(uint64_t seed = 0) { reseed(seed); }
   void reseed(uint64_t seed) {
     uint64_t z = seed;
-    for (auto& w : s_) w = splitmix(z);
+    for (auto& w : s_) w = splitmix64(z);
     has_spare_ = false;
   }
   uint64_t next() {
@@ -64,12 +72,6 @@ public:
 
 private:
   static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  static uint64_t splitmix(uint64_t& z) {
-    uint64_t r = (z += 0x9e3779b97f4a7c15ULL);
-    r = (r ^ (r >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    r = (r ^ (r >> 27)) * 0x94d049bb133111ebULL;
-    return r ^ (r >> 31);
-  }
   std::array<uint64_t, 4> s_{};
   double spare_ = 0;
   bool has_spare_ = false;

@@ -1,0 +1,68 @@
+"""ductile: shape control of elastoplastic wires, as Gymnasium-style environments.
+
+    import ductile
+    env = ductile.make("WireShape-v0")                      # the paper's task
+    env = ductile.make("WireShapeGoal-v0", action="linear_angular", config={"wire.radius": 4e-4})
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    envs = ductile.make_vec("WireShapeGoal-v0", num_envs=2)  # stepped in C++ on two threads
+
+With Gymnasium installed, the environments are registered as "ductile/WireShape-v0" and
+"ductile/WireShapeGoal-v0" for ``gymnasium.make``.
+"""
+
+from __future__ import annotations
+
+from ._ductile import ConfigError, InputError
+from .envs import ACTION_MODES, TASKS, WireShapeEnv
+from .readers import Checkpoint, load_checkpoint, load_goal, sine_goal
+from .spaces import HAVE_GYMNASIUM
+from .vector import VectorWireEnv
+
+__version__ = "0.1.0"
+
+
+def make(env_id="WireShape-v0", **kwargs):
+    """A ``WireShapeEnv`` of the task ``env_id``; keyword arguments as ``WireShapeEnv``'s."""
+    return WireShapeEnv(task=env_id, **kwargs)
+
+
+def make_vec(env_id="WireShape-v0", num_envs=1, **kwargs):
+    """A ``VectorWireEnv`` of ``num_envs`` environments of ``env_id`` (``num_threads=0``: one per
+    core, at most one per environment; ``copy=False``: two reused observation buffers)."""
+    return VectorWireEnv(task=env_id, num_envs=num_envs, **kwargs)
+
+
+def register_envs():
+    """Registers the task ids with Gymnasium (done on import when Gymnasium is installed)."""
+    import gymnasium
+
+    for name in TASKS:
+        env_id = "ductile/" + name
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id,
+                entry_point="ductile.envs:WireShapeEnv",
+                kwargs={"task": name},
+                vector_entry_point="ductile.vector:VectorWireEnv",
+            )
+
+
+if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
+    register_envs()
+
+__all__ = [
+    "ACTION_MODES",
+    "TASKS",
+    "Checkpoint",
+    "ConfigError",
+    "InputError",
+    "VectorWireEnv",
+    "WireShapeEnv",
+    "load_checkpoint",
+    "load_goal",
+    "make",
+    "make_vec",
+    "register_envs",
+    "sine_goal",
+]

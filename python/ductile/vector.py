@@ -1,0 +1,195 @@
+"""N wire environments stepped together in C++ on a thread pool (the GIL released), with
+Gymnasium's vector API and its next-step autoreset.
+
+Observations are written into preallocated arrays: with ``copy=False`` (the default) ``step()``
+and ``reset()`` return one of two buffers in turn, so an array stays valid until the second call
+after the one that returned it (enough for ``obs, next_obs`` in a training loop); pass
+``copy=True`` for a new array every call.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from . import _ductile
+from .envs import WireShapeEnv, config_files, font_file, overrides, seed_value as _seed
+from .spaces import HAVE_GYMNASIUM, box
+
+if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
+    import gymnasium
+
+    _VectorBase = gymnasium.vector.VectorEnv
+    try:
+        from gymnasium.vector import AutoresetMode
+
+        _AUTORESET = AutoresetMode.NEXT_STEP
+    except ImportError:
+        _AUTORESET = "next_step"
+else:
+    _VectorBase = object
+    _AUTORESET = "next_step"
+
+_STEP_KEYS = ("distance", "is_success", "gripper_position", "max_plastic_rotation", "motor_force", "blowup",
+              "solver_iterations")
+
+
+class VectorWireEnv(_VectorBase):
+    """``num_envs`` copies of ``WireShapeEnv`` (same arguments), stepped in parallel.
+
+    Autoreset (Gymnasium's ``next_step`` mode): the step that ends an episode returns its last
+    observation; the next step resets that environment, ignores its action and returns the new
+    episode's first observation with reward 0, not terminated, not truncated. The ending step's
+    infos also hold ``final_obs`` and ``final_info`` (masks ``_final_obs``, ``_final_info``) and
+    ``episode`` = {"r": return, "l": length} (mask ``_episode``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25, "autoreset_mode": _AUTORESET}
+
+    def __init__(
+        self,
+        task="WireShape-v0",
+        num_envs=1,
+        num_threads=0,
+        copy=False,
+        config=None,
+        config_file=None,
+        goal=None,
+        action=None,
+        render_mode=None,
+        width=640,
+        height=480,
+    ):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: '{render_mode}' is not one of None, 'rgb_array'")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs: {num_envs!r} is not a positive integer")
+        self._core = _ductile.VectorEnv(
+            config_files(task, config_file),
+            overrides(config, action),
+            "" if goal is None else os.fspath(goal),
+            font_file() if render_mode == "rgb_array" else "",
+            int(width),
+            int(height),
+            int(num_envs),
+            int(num_threads),
+        )
+        self.task = task
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.copy = bool(copy)
+        n, d = self._core.observation_size, self._core.action_size
+        self.single_observation_space = box(-np.inf, np.inf, (n,), np.float64)
+        self.single_action_space = box(-1.0, 1.0, (d,), np.float32)
+        self.observation_space = box(-np.inf, np.inf, (self.num_envs, n), np.float64)
+        self.action_space = box(-1.0, 1.0, (self.num_envs, d), np.float32)
+        self._buffers = [np.zeros((self.num_envs, n)), np.zeros((self.num_envs, n))]
+        self._turn = 0
+        self._started = False
+        self._closed = False
+        self.episode_seeds = np.zeros(self.num_envs, dtype=np.uint64)
+
+    @property
+    def num_threads(self):
+        return self._core.num_threads
+
+    def reset(self, *, seed=None, options=None):
+        """Resets every environment. ``seed``: an int (environment i gets seed + i), a list of
+        ints or Nones (one per environment), or None (each continues its own stream)."""
+        self._check_open()
+        if seed is None:
+            seeds = []
+        elif isinstance(seed, (list, tuple)):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"seed: {len(seed)} seeds for {self.num_envs} environments")
+            seeds = [None if s is None else _seed(s) for s in seed]
+        else:
+            s = _seed(seed)
+            seeds = [s + i for i in range(self.num_envs)]
+        goal = None
+        for key, value in (options or {}).items():
+            if key != "goal":
+                raise ValueError(f"options: unknown key '{key}' (only 'goal')")
+            goal = np.asarray(value, dtype=np.float64)
+        obs = self._next_buffer()
+        _, _, _, _, _, _, episode_seeds = self._core.reset(obs, seeds, goal)
+        self.episode_seeds = episode_seeds
+        self._started = True
+        mask = np.ones(self.num_envs, dtype=bool)
+        return self._out(obs), {"episode_seed": episode_seeds, "_episode_seed": mask}
+
+    def step(self, actions):
+        """Steps every environment; ``actions`` is (num_envs, action size), each row finite and in
+        [-1, 1] (checked before any environment moves: ValueError naming the environment)."""
+        self._check_open()
+        if not self._started:
+            raise RuntimeError("step() before reset(): call reset() first")
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"actions: shape {a.shape} given, {self.action_space.shape} expected")
+        obs = self._next_buffer()
+        reward, term, trunc, reset, ended, info, episode_seeds = self._core.step(obs, a)
+        stepped = ~reset
+        infos = {}
+        for key in _STEP_KEYS:
+            infos[key] = info[key]
+            infos["_" + key] = stepped
+        if reset.any():
+            self.episode_seeds = np.where(reset, episode_seeds, self.episode_seeds)
+            infos["episode_seed"] = episode_seeds
+            infos["_episode_seed"] = reset
+        if ended.any():
+            final_obs = np.empty(self.num_envs, dtype=object)
+            final_info = {}
+            for i in np.flatnonzero(ended):
+                final_obs[i] = obs[i].copy()
+            for key in _STEP_KEYS:
+                final_info[key] = info[key].copy()
+                final_info["_" + key] = ended
+            infos["final_obs"], infos["_final_obs"] = final_obs, ended
+            infos["final_info"], infos["_final_info"] = final_info, ended
+            infos["episode"] = {"r": np.where(ended, info["episode_return"], 0.0),
+                                "l": np.where(ended, info["episode_length"], 0)}
+            infos["_episode"] = ended
+        return self._out(obs), reward, term, trunc, infos
+
+    def render(self):
+        """A tuple of every environment's frame (render_mode="rgb_array")."""
+        self._check_open()
+        if self.render_mode is None:
+            return None
+        return tuple(self._core.render(i) for i in range(self.num_envs))
+
+    def close(self, **kwargs):
+        if not self._closed:
+            self._core = None
+            self._closed = True
+
+    @property
+    def unwrapped(self):
+        return self
+
+    def _next_buffer(self):
+        self._turn ^= 1
+        return self._buffers[self._turn]
+
+    def _out(self, obs):
+        return obs.copy() if self.copy else obs
+
+    def _check_open(self):
+        if self._closed:
+            raise RuntimeError("the vector environment is closed")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __repr__(self):
+        return f"<VectorWireEnv {self.task} x {self.num_envs}>"
+
+
+__all__ = ["VectorWireEnv", "WireShapeEnv"]

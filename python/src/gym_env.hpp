@@ -1,0 +1,141 @@
+// ductile — the wire environment with Gymnasium's semantics, for the Python module: seeding,
+// strict action checks, rgb_array frames, and a vector of environments stepped on a thread pool
+// with next-step autoreset. Nothing here knows Python: module.cpp binds it.
+#pragma once
+
+#include <Eigen/Core>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/config.hpp"
+#include "core/env.hpp"
+
+namespace ductile {
+
+class OffscreenRenderer;
+struct Font;
+
+/// What make() is given: the preset file, then `--set`-style overrides, the goal of the paper task.
+struct GymSpec {
+  std::vector<std::string> config_files;  ///< TOML files applied in order over the defaults
+  std::vector<std::string> overrides;  ///< "section.key=value"
+  std::string goal_path;               ///< paper task: a goal file (empty: the sine goal 0.03,8,3.5)
+  std::string font_path;               ///< for rgb_array frames (empty: no rendering)
+  int width = 640, height = 480;       ///< px, rgb_array frames
+};
+
+/// One step's outcome as Gymnasium reports it.
+struct GymStep {
+  double reward = 0;
+  bool terminated = false, truncated = false;
+  StepInfo info;
+  bool success = false;  ///< L below task.threshold (and no blow-up)
+};
+
+/// The wire with Gymnasium's reset/step contract.
+///
+/// Seeding: reset(seed) starts episode `seed` exactly as WireEnv::reset(seed) (so `ductile eval`
+/// seeds and goal-set seeds carry over); reset() without a seed starts the next episode of a
+/// SplitMix64 stream begun at the last given seed, or at an entropy-drawn seed if none was given.
+class GymWire {
+public:
+  /// Throws ConfigError, InputError or std::invalid_argument (bad configuration or goal).
+  explicit GymWire(const GymSpec& spec);
+  ~GymWire();
+  GymWire(const GymWire&) = delete;
+  GymWire& operator=(const GymWire&) = delete;
+
+  int observation_size() const { return env_->observation_size(); }
+  int action_size() const { return env_->action_size(); }
+  const Config& config() const { return env_->config(); }
+  WireEnv& env() { return *env_; }
+  const WireEnv& env() const { return *env_; }
+
+  /// Starts an episode; `goal` (may be null) replaces the drawn or configured goal. Writes the
+  /// observation to `obs` (observation_size() values). Returns the episode's seed.
+  uint64_t reset(std::optional<uint64_t> seed, const std::vector<double>* goal, double* obs);
+  /// Checks `action` (action_size() values, finite, within [-1, 1]: std::invalid_argument naming
+  /// the entry otherwise), steps, writes the observation to `obs`.
+  GymStep step(const double* action, double* obs);
+  /// Throws std::invalid_argument unless `action` is a valid action (as step() does).
+  void check_action(const double* action) const;
+  bool needs_reset() const { return needs_reset_; }
+
+  /// The current frame (RGB, rows top to bottom, height x width x 3). Throws std::logic_error if
+  /// the environment was made without a font.
+  const std::vector<uint8_t>& render();
+  int width() const { return spec_.width; }
+  int height() const { return spec_.height; }
+
+private:
+  GymSpec spec_;
+  std::unique_ptr<WireEnv> env_;
+  Eigen::MatrixXd paper_goal_wire_;  ///< the paper task's goal nodes (for frames)
+  uint64_t stream_ = 0;              ///< SplitMix64 state of the episode seeds
+  bool seeded_ = false, started_ = false, needs_reset_ = true;
+  // frames
+  std::unique_ptr<Font> font_;
+  std::unique_ptr<OffscreenRenderer> renderer_;
+  std::vector<double> history_;
+  StepResult last_;
+  bool has_last_ = false;
+  double last_action_ = 0;
+  std::vector<uint8_t> rgb_;
+};
+
+/// N environments stepped together: env i on thread i % threads (the calling thread takes its
+/// share), with next-step autoreset: the step after an episode ends resets that environment
+/// (its action ignored, reward 0, not terminated, not truncated).
+class GymVector {
+public:
+  /// `threads` = 0: min(N, cores). Throws as GymWire does.
+  GymVector(const GymSpec& spec, int num_envs, int threads);
+  ~GymVector();
+  GymVector(const GymVector&) = delete;
+  GymVector& operator=(const GymVector&) = delete;
+
+  int size() const { return static_cast<int>(envs_.size()); }
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  GymWire& env(int i) { return *envs_[i]; }
+
+  /// Per-environment outputs of the last call (rows of `obs` are observation_size() long).
+  struct Outputs {
+    double* obs = nullptr;
+    double* reward = nullptr;
+    uint8_t* terminated = nullptr;
+    uint8_t* truncated = nullptr;
+    uint8_t* autoreset = nullptr;  ///< this step was a reset
+    uint8_t* ended = nullptr;      ///< this step ended an episode (terminated or truncated)
+    std::vector<GymStep>* steps = nullptr;
+    std::vector<uint64_t>* seeds = nullptr;  ///< episode seeds of the resets
+  };
+  /// Resets every environment: seeds[i] if given (`seeds` empty: each continues its stream).
+  void reset(const std::vector<std::optional<uint64_t>>& seeds, const std::vector<double>* goal, const Outputs& out);
+  /// Steps every environment with its row of `actions` (size() x action_size()); every action is
+  /// checked before any environment moves.
+  void step(const double* actions, const Outputs& out);
+
+private:
+  void run(const std::function<void(int)>& job);  ///< job(i) for every environment, in parallel
+  void worker(int t);
+
+  std::vector<std::unique_ptr<GymWire>> envs_;
+  std::vector<std::thread> workers_;
+  std::mutex mu_;
+  std::condition_variable wake_, done_;
+  const std::function<void(int)>* job_ = nullptr;
+  uint64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+  std::vector<std::exception_ptr> errors_;
+};
+
+}  // namespace ductile

@@ -1,0 +1,355 @@
+// ductile — the compiled half of the Python package (`ductile._ductile`): the wire environment and
+// its vector, checkpoints and goal files. The Gymnasium-facing classes are in python/ductile/.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstring>
+#include <optional>
+
+#include "agents/checkpoint.hpp"
+#include "agents/trainer.hpp"
+#include "core/goal.hpp"
+#include "core/io.hpp"
+#include "core/wire.hpp"
+#include "python/src/gym_env.hpp"
+
+namespace py = pybind11;
+using namespace ductile;
+
+namespace {
+
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+GymSpec make_spec(const std::vector<std::string>& config_files, const std::vector<std::string>& overrides, const std::string& goal,
+                  const std::string& font, int width, int height) {
+  GymSpec s;
+  s.config_files = config_files;
+  s.overrides = overrides;
+  s.goal_path = goal;
+  s.font_path = font;
+  s.width = width;
+  s.height = height;
+  return s;
+}
+
+py::array_t<double> to_array(const double* p, py::ssize_t n) {
+  py::array_t<double> a(n);
+  std::memcpy(a.mutable_data(), p, static_cast<size_t>(n) * sizeof(double));
+  return a;
+}
+
+py::array_t<double> to_array(const Eigen::MatrixXd& m) {
+  py::array_t<double> a({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
+  auto v = a.mutable_unchecked<2>();
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) v(i, j) = m(i, j);
+  return a;
+}
+
+py::dict step_info(const GymStep& s) {
+  py::dict d;
+  d["distance"] = s.info.distance;
+  d["is_success"] = s.success;
+  d["gripper_position"] = s.info.gripper_position;
+  d["max_plastic_rotation"] = s.info.max_plastic_rotation;
+  d["motor_force"] = s.info.motor_force;
+  d["blowup"] = s.info.blowup;
+  d["blowup_kind"] = blowup_name(s.info.blowup_kind);
+  d["solver_iterations"] = s.info.solver_iterations;
+  return d;
+}
+
+std::vector<double> goal_vector(const std::optional<DoubleArray>& goal, int expect) {
+  if (!goal) return {};
+  if (goal->ndim() != 1 || goal->shape(0) != expect)
+    throw std::invalid_argument("options[\"goal\"]: a goal curvature of " + std::to_string(expect) +
+                                " values is expected");
+  std::vector<double> g(goal->data(), goal->data() + goal->shape(0));
+  for (double v : g)
+    if (!std::isfinite(v)) throw std::invalid_argument("options[\"goal\"]: the goal curvature is not finite");
+  return g;
+}
+
+void check_matrix(const py::array& a, py::ssize_t rows, py::ssize_t cols, const char* what) {
+  if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
+    throw std::invalid_argument(std::string(what) + ": an array of shape (" + std::to_string(rows) + ", " +
+                                std::to_string(cols) + ") is expected");
+}
+
+/// A vector of environments and its per-step outputs, kept between calls.
+struct PyVector {
+  std::unique_ptr<GymVector> vec;
+  std::vector<double> reward;
+  std::vector<uint8_t> terminated, truncated, autoreset, ended;
+  std::vector<GymStep> steps;
+  std::vector<uint64_t> seeds;
+  int n_obs = 0, n_act = 0;
+
+  PyVector(const GymSpec& spec, int n, int threads) {
+    vec = std::make_unique<GymVector>(spec, n, threads);
+    reward.resize(n);
+    terminated.resize(n);
+    truncated.resize(n);
+    autoreset.resize(n);
+    ended.resize(n);
+    steps.resize(n);
+    seeds.resize(n);
+    n_obs = vec->env(0).observation_size();
+    n_act = vec->env(0).action_size();
+  }
+  GymVector::Outputs outputs(py::array_t<double>& obs) {
+    return {obs.mutable_data(), reward.data(), terminated.data(), truncated.data(), autoreset.data(), ended.data(),
+            &steps,           &seeds};
+  }
+  py::tuple results() {
+    const py::ssize_t n = vec->size();
+    py::array_t<double> r(n);
+    py::array_t<bool> term(n), trunc(n), reset(n), end(n), success(n), blowup(n);
+    py::array_t<double> dist(n), grip(n), rot(n), force(n);
+    py::array_t<int32_t> iters(n);
+    py::array_t<uint64_t> seed(n);
+    py::array_t<double> ep_return(n);
+    py::array_t<int32_t> ep_length(n);
+    for (py::ssize_t i = 0; i < n; ++i) {
+      ep_return.mutable_at(i) = vec->env(static_cast<int>(i)).env().episode_return();
+      ep_length.mutable_at(i) = vec->env(static_cast<int>(i)).env().steps();
+      const GymStep& s = steps[i];
+      r.mutable_at(i) = reward[i];
+      term.mutable_at(i) = terminated[i];
+      trunc.mutable_at(i) = truncated[i];
+      reset.mutable_at(i) = autoreset[i];
+      end.mutable_at(i) = ended[i];
+      success.mutable_at(i) = s.success;
+      blowup.mutable_at(i) = s.info.blowup;
+      dist.mutable_at(i) = s.info.distance;
+      grip.mutable_at(i) = s.info.gripper_position;
+      rot.mutable_at(i) = s.info.max_plastic_rotation;
+      force.mutable_at(i) = s.info.motor_force;
+      iters.mutable_at(i) = s.info.solver_iterations;
+      seed.mutable_at(i) = seeds[i];
+    }
+    py::dict info;
+    info["distance"] = dist;
+    info["is_success"] = success;
+    info["gripper_position"] = grip;
+    info["max_plastic_rotation"] = rot;
+    info["motor_force"] = force;
+    info["blowup"] = blowup;
+    info["solver_iterations"] = iters;
+    info["episode_return"] = ep_return;
+    info["episode_length"] = ep_length;
+    return py::make_tuple(r, term, trunc, reset, end, info, seed);
+  }
+};
+
+py::dict goal_dict(const Goal& g) {
+  py::dict d;
+  d["curvature"] = to_array(g.curvature.data(), static_cast<py::ssize_t>(g.curvature.size()));
+  d["tracked_points"] = to_array(g.points);
+  d["wire"] = to_array(g.wire);
+  d["sine"] = py::dict(py::arg("amplitude") = g.sine.amplitude, py::arg("period") = g.sine.period,
+                       py::arg("duration") = g.sine.duration);
+  d["actions"] = to_array(g.actions.data(), static_cast<py::ssize_t>(g.actions.size()));
+  d["config"] = to_toml(g.config);
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_ductile, m) {
+  m.doc() = "ductile's compiled core: the elastoplastic wire, its vector, checkpoints and goal files";
+  // ValueError subclasses: a bad key or a bad file is a bad argument
+  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+
+  py::class_<GymWire>(m, "Env")
+      .def(py::init([](const std::vector<std::string>& config_files, const std::vector<std::string>& overrides,
+                       const std::string& goal, const std::string& font, int width, int height) {
+             return std::make_unique<GymWire>(make_spec(config_files, overrides, goal, font, width, height));
+           }),
+           py::arg("config_files"), py::arg("overrides"), py::arg("goal"), py::arg("font"), py::arg("width"),
+           py::arg("height"))
+      .def_property_readonly("observation_size", &GymWire::observation_size)
+      .def_property_readonly("action_size", &GymWire::action_size)
+      .def_property_readonly("goal_conditioned", [](const GymWire& e) { return e.env().goal_conditioned(); })
+      .def_property_readonly("goal_offset", [](const GymWire& e) { return e.env().goal_offset(); })
+      .def_property_readonly("episode_steps", [](const GymWire& e) { return e.config().task.episode_steps; })
+      .def_property_readonly("threshold", [](const GymWire& e) { return e.config().task.threshold; })
+      .def_property_readonly("control_dt", [](const GymWire& e) { return e.config().sim.dt * e.config().sim.action_repeat; })
+      .def_property_readonly("goal",
+                             [](const GymWire& e) {
+                               const auto& g = e.env().goal();
+                               return to_array(g.data(), static_cast<py::ssize_t>(g.size()));
+                             })
+      .def_property_readonly("steps", [](const GymWire& e) { return e.env().steps(); })
+      .def_property_readonly("episode_return", [](const GymWire& e) { return e.env().episode_return(); })
+      .def("config_toml", [](const GymWire& e) { return to_toml(e.config()); })
+      .def("get", [](const GymWire& e, const std::string& key) { return get_text(e.config(), key); })
+      .def(
+          "reset",
+          [](GymWire& e, std::optional<uint64_t> seed, std::optional<DoubleArray> goal) {
+            const std::vector<double> g = goal_vector(goal, static_cast<int>(e.env().goal().size()));
+            py::array_t<double> obs(e.observation_size());
+            double* out = obs.mutable_data();
+            uint64_t episode;
+            {
+              py::gil_scoped_release release;
+              episode = e.reset(seed, goal ? &g : nullptr, out);
+            }
+            return py::make_tuple(obs, episode);
+          },
+          py::arg("seed"), py::arg("goal"))
+      .def(
+          "step",
+          [](GymWire& e, const DoubleArray& action) {
+            if (action.ndim() != 1 || action.shape(0) != e.action_size())
+              throw std::invalid_argument("action: an array of shape (" + std::to_string(e.action_size()) +
+                                          ",) is expected");
+            py::array_t<double> obs(e.observation_size());
+            double* out = obs.mutable_data();
+            const double* a = action.data();
+            GymStep s;
+            {
+              py::gil_scoped_release release;
+              s = e.step(a, out);
+            }
+            return py::make_tuple(obs, s.reward, s.terminated, s.truncated, step_info(s));
+          },
+          py::arg("action"))
+      .def("render", [](GymWire& e) {
+        const std::vector<uint8_t>& rgb = e.render();
+        py::array_t<uint8_t> img({e.height(), e.width(), 3});
+        std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
+        return img;
+      });
+
+  py::class_<PyVector>(m, "VectorEnv")
+      .def(py::init([](const std::vector<std::string>& config_files, const std::vector<std::string>& overrides,
+                       const std::string& goal, const std::string& font, int width, int height, int num_envs,
+                       int threads) {
+             return std::make_unique<PyVector>(make_spec(config_files, overrides, goal, font, width, height),
+                                               num_envs, threads);
+           }),
+           py::arg("config_files"), py::arg("overrides"), py::arg("goal"), py::arg("font"), py::arg("width"),
+           py::arg("height"), py::arg("num_envs"), py::arg("num_threads"))
+      .def_property_readonly("num_envs", [](const PyVector& v) { return v.vec->size(); })
+      .def_property_readonly("num_threads", [](const PyVector& v) { return v.vec->threads(); })
+      .def_property_readonly("observation_size", [](const PyVector& v) { return v.n_obs; })
+      .def_property_readonly("action_size", [](const PyVector& v) { return v.n_act; })
+      .def(
+          "reset",
+          [](PyVector& v, py::array_t<double>& obs, std::vector<std::optional<uint64_t>> seeds,
+             std::optional<DoubleArray> goal) {
+            check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
+            if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
+            const std::vector<double> g = goal_vector(goal, static_cast<int>(v.vec->env(0).env().goal().size()));
+            const GymVector::Outputs out = v.outputs(obs);
+            {
+              py::gil_scoped_release release;
+              v.vec->reset(seeds, goal ? &g : nullptr, out);
+            }
+            return v.results();
+          },
+          py::arg("obs"), py::arg("seeds"), py::arg("goal"))
+      .def(
+          "step",
+          [](PyVector& v, py::array_t<double>& obs, const DoubleArray& actions) {
+            check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
+            if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
+            check_matrix(actions, v.vec->size(), v.n_act, "actions");
+            const GymVector::Outputs out = v.outputs(obs);
+            const double* a = actions.data();
+            {
+              py::gil_scoped_release release;
+              v.vec->step(a, out);
+            }
+            return v.results();
+          },
+          py::arg("obs"), py::arg("actions"))
+      .def("render", [](PyVector& v, int i) {
+        GymWire& e = v.vec->env(i);
+        const std::vector<uint8_t>& rgb = e.render();
+        py::array_t<uint8_t> img({e.height(), e.width(), 3});
+        std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
+        return img;
+      });
+
+  // [SECTION] checkpoints
+  struct PyPolicy {
+    std::shared_ptr<Agent> agent;
+    int obs = 0, act = 0;
+  };
+  py::class_<PyPolicy>(m, "Policy")
+      .def_readonly("observation_size", &PyPolicy::obs)
+      .def_readonly("action_size", &PyPolicy::act)
+      .def("__call__", [](PyPolicy& p, const py::array_t<float, py::array::c_style | py::array::forcecast>& obs) {
+        const bool batch = obs.ndim() == 2;
+        if (!(obs.ndim() == 1 || batch) || obs.shape(obs.ndim() - 1) != p.obs)
+          throw std::invalid_argument("observation: an array of shape (" + std::to_string(p.obs) + ",) or (N, " +
+                                      std::to_string(p.obs) + ") is expected");
+        const py::ssize_t rows = batch ? obs.shape(0) : 1;
+        py::array_t<float> out = batch ? py::array_t<float>({rows, static_cast<py::ssize_t>(p.act)})
+                                       : py::array_t<float>(p.act);
+        for (py::ssize_t r = 0; r < rows; ++r) {
+          Eigen::Map<const Eigen::VectorXf> o(obs.data() + r * p.obs, p.obs);
+          if (!o.allFinite()) throw std::invalid_argument("observation: not finite");
+          const Eigen::VectorXf a = p.agent->act_deterministic(o);
+          std::memcpy(out.mutable_data() + r * p.act, a.data(), sizeof(float) * p.act);
+        }
+        return out;
+      });
+
+  m.def(
+      "load_checkpoint",
+      [](const std::string& path) {
+        const CheckpointData ck = load_checkpoint(path);
+        py::dict tensors;
+        for (const auto& [name, t] : ck.tensors) {
+          std::vector<py::ssize_t> shape(t.shape.begin(), t.shape.end());
+          py::array a = t.dtype == "F64"  ? py::array(py::dtype::of<double>(), shape)
+                        : t.dtype == "F32" ? py::array(py::dtype::of<float>(), shape)
+                                           : py::array(py::dtype::of<uint8_t>(), shape);
+          if (static_cast<size_t>(a.nbytes()) != t.bytes.size())
+            throw InputError(path + ": tensor '" + name + "' holds " + std::to_string(t.bytes.size()) +
+                             " bytes, its shape needs " + std::to_string(a.nbytes()));
+          std::memcpy(a.mutable_data(), t.bytes.data(), t.bytes.size());
+          tensors[py::str(name)] = a;
+        }
+        py::dict meta;
+        for (const auto& [k, v] : ck.metadata) meta[py::str(k)] = v;
+        return py::make_tuple(meta, tensors);
+      },
+      py::arg("path"));
+  m.def(
+      "load_policy",
+      [](const std::string& path) {
+        RunSpec spec;
+        PyPolicy p;
+        p.agent = load_policy(path, &spec);
+        p.obs = p.agent->obs_dim();
+        p.act = p.agent->act_dim();
+        return py::make_tuple(p, run_toml(spec));
+      },
+      py::arg("path"));
+
+  // [SECTION] goal files
+  m.def(
+      "load_goal",
+      [](const std::string& path, const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {
+        return goal_dict(load_goal(path, resolve_config(config_files, overrides)));
+      },
+      py::arg("path"), py::arg("config_files"), py::arg("overrides"));
+  m.def(
+      "sine_goal",
+      [](const std::string& sine, const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {
+        return goal_dict(make_sine_goal(resolve_config(config_files, overrides), parse_sine(sine)));
+      },
+      py::arg("sine"), py::arg("config_files"), py::arg("overrides"));
+  m.def(
+      "resolve_config",
+      [](const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {
+        return to_toml(resolve_config(config_files, overrides));
+      },
+      py::arg("config_files"), py::arg("overrides"));
+}
