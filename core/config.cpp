@@ -1,5 +1,6 @@
 #include "core/config.hpp"
 
+#include "core/io.hpp"
 #include "core/material.hpp"
 
 #include <algorithm>
@@ -66,11 +67,7 @@ void assign(bool& ref, const toml::node& n, const std::string& key, double, doub
 
 // [SECTION] Settings
 
-std::string format_number(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+std::string format_number(double v) { return num(v); }
 
 template <class T>
 void Settings::add_entry(const char* key, T& ref, double lo, double hi, const char* unit, const char* doc) {

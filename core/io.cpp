@@ -1,3 +1,4 @@
+#include <charconv>
 #include "core/io.hpp"
 
 #include <cerrno>
@@ -104,9 +105,9 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
 }
 
 std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest text that reads back exactly
+  return std::string(buf, r.ptr);
 }
 
 }  // namespace ductile
