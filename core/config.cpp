@@ -437,11 +437,13 @@ Config resolve_config(const std::string& file, const std::vector<std::string>& o
   return resolve_config(file.empty() ? std::vector<std::string>{} : std::vector<std::string>{file}, overrides);
 }
 
-Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides) {
+Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides,
+                      const std::vector<std::pair<std::string, std::string>>& documents) {
   Config cfg;
   Settings s;
   bind(s, cfg);
   for (const auto& f : files) s.load_file(f);
+  for (const auto& [name, text] : documents) s.apply_toml(text, name);
   for (const auto& o : overrides) s.apply_override(o);
   validate(cfg);
   return cfg;

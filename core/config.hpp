@@ -204,7 +204,9 @@ std::vector<std::string> differing_keys(const Config& a, const Config& b, const 
 
 /// Convenience for the command line: defaults, then the file (if any), then overrides; validated.
 Config resolve_config(const std::string& file, const std::vector<std::string>& overrides);
-/// The same with several files, applied in order (a task preset, then the user's file).
-Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides);
+/// The same with several files, applied in order (a task preset, then the user's file), then
+/// TOML documents given as text (`documents`: name and text), then the overrides.
+Config resolve_config(const std::vector<std::string>& files, const std::vector<std::string>& overrides,
+                      const std::vector<std::pair<std::string, std::string>>& documents = {});
 
 }  // namespace ductile

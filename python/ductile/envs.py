@@ -92,6 +92,9 @@ class WireShapeEnv(_EnvBase):
     goal: the paper task's goal file (default: the sine goal 0.03,8,3.5, as ``ductile train``).
     action: "linear", "linear_angular" or "linear_angular_compliance" (``task.action``).
     render_mode: None or "rgb_array" (``render()`` returns a height x width x 3 uint8 frame).
+    config_text: a TOML document applied after ``config_file`` (``Checkpoint.make_env`` passes
+        the run's configuration this way).
+    goal: the paper task's goal: a goal file's path, or the curvature itself (an array).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -106,20 +109,11 @@ class WireShapeEnv(_EnvBase):
         render_mode=None,
         width=640,
         height=480,
+        config_text=None,
     ):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode: '{render_mode}' is not one of None, 'rgb_array'")
-        self._files = config_files(task, config_file)
-        self._sets = overrides(config, action)
-        self._goal_file = "" if goal is None else os.fspath(goal)
         self.render_mode = render_mode
         self._core = _ductile.Env(
-            self._files,
-            self._sets,
-            self._goal_file,
-            font_file() if render_mode == "rgb_array" else "",
-            int(width),
-            int(height),
+            *core_args(task, config, config_file, config_text, goal, action, render_mode, width, height)
         )
         self.task = task
         n, d = self._core.observation_size, self._core.action_size
@@ -225,6 +219,30 @@ class WireShapeEnv(_EnvBase):
 
     def __repr__(self):
         return f"<WireShapeEnv {self.task}>"
+
+
+def core_args(task, config, config_file, config_text, goal, action, render_mode, width, height):
+    """The compiled environment's constructor arguments (shared by the single and vector envs)."""
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode: '{render_mode}' is not one of None, 'rgb_array'")
+    goal_path, goal_curvature = "", []
+    if isinstance(goal, (str, os.PathLike)):
+        goal_path = os.fspath(goal)
+    elif goal is not None:
+        goal_curvature = np.asarray(goal, dtype=np.float64)
+        if goal_curvature.ndim != 1 or goal_curvature.size == 0 or not np.all(np.isfinite(goal_curvature)):
+            raise ValueError("goal: a goal file's path or a finite 1-D curvature array is expected")
+        goal_curvature = goal_curvature.tolist()
+    return (
+        config_files(task, config_file),
+        config_text or "",
+        overrides(config, action),
+        goal_path,
+        goal_curvature,
+        font_file() if render_mode == "rgb_array" else "",
+        int(width),
+        int(height),
+    )
 
 
 def config_files(task, config_file=None):

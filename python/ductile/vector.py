@@ -9,12 +9,10 @@ after the one that returned it (enough for ``obs, next_obs`` in a training loop)
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from . import _ductile
-from .envs import WireShapeEnv, config_files, font_file, overrides, seed_value as _seed
+from .envs import WireShapeEnv, core_args, seed_value as _seed
 from .spaces import HAVE_GYMNASIUM, box
 
 if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
@@ -60,21 +58,12 @@ class VectorWireEnv(_VectorBase):
         render_mode=None,
         width=640,
         height=480,
+        config_text=None,
     ):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode: '{render_mode}' is not one of None, 'rgb_array'")
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs: {num_envs!r} is not a positive integer")
-        self._core = _ductile.VectorEnv(
-            config_files(task, config_file),
-            overrides(config, action),
-            "" if goal is None else os.fspath(goal),
-            font_file() if render_mode == "rgb_array" else "",
-            int(width),
-            int(height),
-            int(num_envs),
-            int(num_threads),
-        )
+        args = core_args(task, config, config_file, config_text, goal, action, render_mode, width, height)
+        self._core = _ductile.VectorEnv(*args, int(num_envs), int(num_threads))
         self.task = task
         self.num_envs = int(num_envs)
         self.render_mode = render_mode

@@ -19,9 +19,14 @@ namespace ductile {
 // [SECTION] one environment
 
 GymWire::GymWire(const GymSpec& spec) : spec_(spec) {
-  const Config cfg = resolve_config(spec.config_files, spec.overrides);
+  std::vector<std::pair<std::string, std::string>> docs;
+  if (!spec.config_text.empty()) docs.emplace_back("config_text", spec.config_text);
+  const Config cfg = resolve_config(spec.config_files, spec.overrides, docs);
   std::vector<double> goal;
-  if (cfg.task.mode == "paper") {
+  if (!spec.goal_curvature.empty()) {
+    if (cfg.task.mode != "paper") throw std::invalid_argument("goal: the goal-conditioned task draws its goals");
+    goal = spec.goal_curvature;  // WireEnv checks its size
+  } else if (cfg.task.mode == "paper") {
     // the paper task's one goal, as `ductile train` and `ductile eval` resolve it
     const Goal g =
         spec.goal_path.empty() ? make_sine_goal(cfg, parse_sine(kDefaultSine)) : load_goal(spec.goal_path, cfg);

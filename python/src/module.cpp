@@ -21,12 +21,15 @@ namespace {
 
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-GymSpec make_spec(const std::vector<std::string>& config_files, const std::vector<std::string>& overrides, const std::string& goal,
-                  const std::string& font, int width, int height) {
+GymSpec make_spec(const std::vector<std::string>& config_files, const std::string& config_text,
+                  const std::vector<std::string>& overrides, const std::string& goal,
+                  const std::vector<double>& goal_curvature, const std::string& font, int width, int height) {
   GymSpec s;
   s.config_files = config_files;
+  s.config_text = config_text;
   s.overrides = overrides;
   s.goal_path = goal;
+  s.goal_curvature = goal_curvature;
   s.font_path = font;
   s.width = width;
   s.height = height;
@@ -164,12 +167,14 @@ PYBIND11_MODULE(_ductile, m) {
   py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
 
   py::class_<GymWire>(m, "Env")
-      .def(py::init([](const std::vector<std::string>& config_files, const std::vector<std::string>& overrides,
-                       const std::string& goal, const std::string& font, int width, int height) {
-             return std::make_unique<GymWire>(make_spec(config_files, overrides, goal, font, width, height));
+      .def(py::init([](const std::vector<std::string>& config_files, const std::string& config_text,
+                       const std::vector<std::string>& overrides, const std::string& goal,
+                       const std::vector<double>& goal_curvature, const std::string& font, int width, int height) {
+             return std::make_unique<GymWire>(
+                 make_spec(config_files, config_text, overrides, goal, goal_curvature, font, width, height));
            }),
-           py::arg("config_files"), py::arg("overrides"), py::arg("goal"), py::arg("font"), py::arg("width"),
-           py::arg("height"))
+           py::arg("config_files"), py::arg("config_text"), py::arg("overrides"), py::arg("goal"),
+           py::arg("goal_curvature"), py::arg("font"), py::arg("width"), py::arg("height"))
       .def_property_readonly("observation_size", &GymWire::observation_size)
       .def_property_readonly("action_size", &GymWire::action_size)
       .def_property_readonly("goal_conditioned", [](const GymWire& e) { return e.env().goal_conditioned(); })
@@ -225,14 +230,17 @@ PYBIND11_MODULE(_ductile, m) {
       });
 
   py::class_<PyVector>(m, "VectorEnv")
-      .def(py::init([](const std::vector<std::string>& config_files, const std::vector<std::string>& overrides,
-                       const std::string& goal, const std::string& font, int width, int height, int num_envs,
-                       int threads) {
-             return std::make_unique<PyVector>(make_spec(config_files, overrides, goal, font, width, height),
-                                               num_envs, threads);
+      .def(py::init([](const std::vector<std::string>& config_files, const std::string& config_text,
+                       const std::vector<std::string>& overrides, const std::string& goal,
+                       const std::vector<double>& goal_curvature, const std::string& font, int width, int height,
+                       int num_envs, int threads) {
+             return std::make_unique<PyVector>(
+                 make_spec(config_files, config_text, overrides, goal, goal_curvature, font, width, height), num_envs,
+                 threads);
            }),
-           py::arg("config_files"), py::arg("overrides"), py::arg("goal"), py::arg("font"), py::arg("width"),
-           py::arg("height"), py::arg("num_envs"), py::arg("num_threads"))
+           py::arg("config_files"), py::arg("config_text"), py::arg("overrides"), py::arg("goal"),
+           py::arg("goal_curvature"), py::arg("font"), py::arg("width"), py::arg("height"), py::arg("num_envs"),
+           py::arg("num_threads"))
       .def_property_readonly("num_envs", [](const PyVector& v) { return v.vec->size(); })
       .def_property_readonly("num_threads", [](const PyVector& v) { return v.vec->threads(); })
       .def_property_readonly("observation_size", [](const PyVector& v) { return v.n_obs; })
@@ -329,17 +337,26 @@ PYBIND11_MODULE(_ductile, m) {
         p.agent = load_policy(path, &spec);
         p.obs = p.agent->obs_dim();
         p.act = p.agent->act_dim();
-        return py::make_tuple(p, run_toml(spec));
+        py::dict run;
+        run["toml"] = run_toml(spec);
+        run["env"] = spec.env;
+        run["wire"] = to_toml(spec.wire);
+        run["mode"] = spec.wire.task.mode;
+        run["goal"] = to_array(spec.goal.data(), static_cast<py::ssize_t>(spec.goal.size()));
+        return py::make_tuple(p, run);
       },
       py::arg("path"));
 
   // [SECTION] goal files
   m.def(
       "load_goal",
-      [](const std::string& path, const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {
-        return goal_dict(load_goal(path, resolve_config(config_files, overrides)));
+      [](const std::string& path, const std::vector<std::string>& config_files, const std::string& config_text,
+         const std::vector<std::string>& overrides) {
+        std::vector<std::pair<std::string, std::string>> docs;
+        if (!config_text.empty()) docs.emplace_back("config_text", config_text);
+        return goal_dict(load_goal(path, resolve_config(config_files, overrides, docs)));
       },
-      py::arg("path"), py::arg("config_files"), py::arg("overrides"));
+      py::arg("path"), py::arg("config_files"), py::arg("config_text"), py::arg("overrides"));
   m.def(
       "sine_goal",
       [](const std::string& sine, const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Load the actor of a checkpoint made by `ductile train` into a PyTorch nn.Module, and check that
+its actions match `ductile eval`'s to 1e-6 along the evaluation's first episode.
+
+    PYTHONPATH=build/python python3 examples/checkpoint_to_torch.py \
+        docs/results/goal_conditioned/checkpoints/sac_250k_seed_100_best.safetensors \
+        --goal assets/goals/test/goal_0000.json --ductile build/ductile
+
+`ductile eval --out DIR` records the first episode step by step (DIR/trajectory.csv, with the
+actions it took). This script replays that episode in the Python environment with eval's own
+actions, so that both see the same observations, and compares the nn.Module's action at every step
+with eval's. The tensors are stored [in, out] (docs/formats.md), so nn.Linear.weight is W.T.
+
+The module runs in float64; ductile's network runs in float32, whose round-off grows with the
+size of the sums it makes. The check is |a_torch - a_eval| <= tolerance * max(1, S), S the largest
+sum of |w x| over the layers' outputs at that step (the scale a float32 error bound is relative
+to); the largest absolute difference is printed too.
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+try:
+    import torch
+    from torch import nn
+except ImportError:  # Debian: apt-get install python3-torch
+    print("checkpoint_to_torch: PyTorch is not installed (Debian package python3-torch); skipped")
+    sys.exit(0)
+
+import ductile
+
+
+class Actor(nn.Module):
+    """The deterministic actor of DDPG, TD3 and SAC: an MLP with ReLU, then tanh of the first
+    act_dim outputs (SAC's last layer also outputs log_std, unused when deterministic)."""
+
+    def __init__(self, sizes, act_dim):
+        super().__init__()
+        self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        self.act_dim = act_dim
+
+    def forward(self, obs):
+        h = obs
+        for i, layer in enumerate(self.layers):
+            h = layer(h)
+            if i + 1 < len(self.layers):
+                h = torch.relu(h)
+        return torch.tanh(h[..., : self.act_dim])
+
+    def scale(self, obs):
+        """The largest sum of |w x| + |b| of any layer's output (float32 round-off is relative to it)."""
+        h, s = obs, 0.0
+        for i, layer in enumerate(self.layers):
+            s = max(s, float((h.abs() @ layer.weight.abs().T + layer.bias.abs()).max()))
+            h = layer(h)
+            if i + 1 < len(self.layers):
+                h = torch.relu(h)
+        return s
+
+    @classmethod
+    def from_checkpoint(cls, ck):
+        weights = sorted(k for k in ck.tensors if k.startswith("actor.") and k.endswith(".weight"))
+        sizes = [ck.tensors[weights[0]].shape[0]] + [ck.tensors[w].shape[1] for w in weights]
+        actor = cls(sizes, int(ck.metadata["act_dim"]))
+        with torch.no_grad():
+            for i, layer in enumerate(actor.layers):
+                layer.weight.copy_(torch.from_numpy(ck.tensors[f"actor.{i}.weight"].T.copy()))
+                layer.bias.copy_(torch.from_numpy(ck.tensors[f"actor.{i}.bias"].copy()))
+        return actor
+
+
+def eval_episode(ductile_exe, checkpoint, goal, out):
+    """`ductile eval`'s first episode: its actions, one row per step."""
+    cmd = [ductile_exe, "eval", "--policy", checkpoint, "--out", out]
+    if goal:
+        cmd += ["--goal", goal]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    lines = open(os.path.join(out, "trajectory.csv")).read().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(c) for c in ("action", "angular_action", "stiffness_action") if c in header]
+    return np.array([[float(line.split(",")[c]) for c in cols] for line in lines[1:]])
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("checkpoint")
+    p.add_argument("--goal", help="goal file (as `ductile eval --goal`)")
+    p.add_argument("--ductile", default="build/ductile", help="the ductile executable")
+    p.add_argument("--tolerance", type=float, default=1e-6, help="on |difference| / max(1, S)")
+    args = p.parse_args()
+
+    ck = ductile.load_checkpoint(args.checkpoint)
+    actor = Actor.from_checkpoint(ck).double()
+    with tempfile.TemporaryDirectory() as tmp:
+        actions = eval_episode(args.ductile, args.checkpoint, args.goal, tmp)
+
+    env = ck.make_env()
+    # the goal checked against the run's configuration, as `ductile eval --goal` checks it
+    options = {"goal": ductile.load_goal(args.goal, config_text=ck.env_config)["curvature"]} if args.goal else None
+    obs, _ = env.reset(seed=1_000_000_000, options=options)  # eval's first episode seed
+    worst = worst_scaled = 0.0
+    for k, a in enumerate(actions):
+        with torch.no_grad():
+            x = torch.from_numpy(obs.astype(np.float32).astype(np.float64))  # what ductile's network sees
+            mine = actor(x).numpy()
+            diff = float(np.max(np.abs(mine - a)))
+            worst = max(worst, diff)
+            worst_scaled = max(worst_scaled, diff / max(1.0, actor.scale(x)))
+        obs, _, term, trunc, _ = env.step(a.astype(np.float32))
+        if term or trunc:
+            break
+    steps = k + 1
+    ok = worst_scaled <= args.tolerance and steps == len(actions)
+    print(f"{ck.algo} actor {[l.in_features for l in actor.layers] + [actor.layers[-1].out_features]}: "
+          f"{steps} steps, largest |torch - ductile eval| = {worst:.3g}, relative to max(1, S) = "
+          f"{worst_scaled:.3g} ({'within' if ok else 'ABOVE'} {args.tolerance:g})")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
