@@ -2,6 +2,7 @@
 #include "python/src/gym_env.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -144,16 +145,33 @@ GymVector::~GymVector() {
   for (auto& w : workers_) w.join();
 }
 
+namespace {
+// spins up to about `us` microseconds for `ready`; true if it became ready
+template <class F>
+bool spin_for(F ready, int us) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
+  for (int k = 0;; ++k) {
+    if (ready()) return true;
+    if ((k & 63) == 63 && std::chrono::steady_clock::now() > until) return false;
+  }
+}
+constexpr int kSpinMicroseconds = 50;
+}  // namespace
+
 void GymVector::worker(int t) {
   uint64_t seen = 0;
   const int stride = threads();
   for (;;) {
     const std::function<void(int)>* job;
-    {
+    if (!spin_for([&] { return generation_.load(std::memory_order_acquire) != seen; }, kSpinMicroseconds)) {
       std::unique_lock<std::mutex> lock(mu_);
-      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      wake_.wait(lock, [&] { return stop_ || generation_.load() != seen; });
       if (stop_) return;
-      seen = generation_;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stop_) return;
+      seen = generation_.load();
       job = job_;
     }
     for (int i = t; i < size(); i += stride) {
@@ -163,9 +181,9 @@ void GymVector::worker(int t) {
         errors_[i] = std::current_exception();
       }
     }
-    {
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
       std::lock_guard<std::mutex> lock(mu_);
-      if (--pending_ == 0) done_.notify_one();
+      done_.notify_one();
     }
   }
 }
@@ -175,8 +193,8 @@ void GymVector::run(const std::function<void(int)>& job) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     job_ = &job;
-    pending_ = static_cast<int>(workers_.size());
-    ++generation_;
+    pending_.store(static_cast<int>(workers_.size()));
+    generation_.fetch_add(1, std::memory_order_release);
   }
   wake_.notify_all();
   const int stride = threads();
@@ -187,9 +205,12 @@ void GymVector::run(const std::function<void(int)>& job) {
       errors_[i] = std::current_exception();
     }
   }
-  {
+  if (!spin_for([&] { return pending_.load(std::memory_order_acquire) == 0; }, kSpinMicroseconds)) {
     std::unique_lock<std::mutex> lock(mu_);
-    done_.wait(lock, [&] { return pending_ == 0; });
+    done_.wait(lock, [&] { return pending_.load() == 0; });
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
     job_ = nullptr;
   }
   for (const auto& e : errors_)

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -131,11 +132,13 @@ private:
 
   std::vector<std::unique_ptr<GymWire>> envs_;
   std::vector<std::thread> workers_;
+  // a job is handed over by bumping generation_; both sides spin briefly before sleeping, since a
+  // step takes a few hundred microseconds and a futex wake-up costs tens
   std::mutex mu_;
   std::condition_variable wake_, done_;
   const std::function<void(int)>* job_ = nullptr;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> pending_{0};
   bool stop_ = false;
   std::vector<std::exception_ptr> errors_;
 };

@@ -222,6 +222,23 @@ PYBIND11_MODULE(_ductile, m) {
             return py::make_tuple(obs, s.reward, s.terminated, s.truncated, step_info(s));
           },
           py::arg("action"))
+      .def(
+          "step_loop",
+          [](GymWire& e, const DoubleArray& actions) {
+            // the C++ baseline of the Python step benchmark: the same steps without Python between
+            check_matrix(actions, actions.shape(0), e.action_size(), "actions");
+            std::vector<double> obs(e.observation_size());
+            const double* a = actions.data();
+            const py::ssize_t n = actions.shape(0);
+            double total = 0;
+            py::ssize_t done = 0;
+            {
+              py::gil_scoped_release release;
+              for (; done < n && !e.needs_reset(); ++done) total += e.step(a + done * e.action_size(), obs.data()).reward;
+            }
+            return py::make_tuple(done, total);
+          },
+          py::arg("actions"))
       .def("render", [](GymWire& e) {
         const std::vector<uint8_t>& rgb = e.render();
         py::array_t<uint8_t> img({e.height(), e.width(), 3});
