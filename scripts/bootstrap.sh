@@ -10,7 +10,10 @@ mode=${1:-demo}
 jobs=$(nproc 2>/dev/null || echo 2)
 
 packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-dev libtomlplusplus-dev
-  nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev libimgui-dev libglfw3-dev)
+  nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev libimgui-dev libglfw3-dev
+  python3-dev pybind11-dev python3-numpy python3-pytest python3-venv python3-pip python3-wheel)
+# the PyTorch examples and their tests (OpenBLAS: Debian's torch otherwise runs on the reference BLAS)
+if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread); fi
 
 install_missing() {
   local missing=()
@@ -52,6 +55,12 @@ case "$mode" in
     start=$(date +%s)
     build build
     (cd build && ctest --output-on-failure -j"$jobs")
+    # the Python package as a user installs it (README), then the environment checks against it
+    rm -rf build/venv
+    /usr/bin/python3 -m venv --system-site-packages build/venv
+    build/venv/bin/pip install -q --no-build-isolation . >/dev/null
+    (cd build && DUCTILE_EXE="$root/build/ductile" DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
+      -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py")
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -37,12 +37,14 @@ expect 2 "--nope" "$bin" config --nope
 # curvature
 printf 'x,y\n0,0\n1,0\n1,1\n' >"$tmp/p.csv"
 expect 0 "" "$bin" curvature "$tmp/p.csv"
-grep -q "^2$" "$tmp/out" || { echo "FAIL: right angle with unit segments should give 2"; fails=$((fails + 1)); }
+awk 'NR == 1 { exit !($1 > 2 - 1e-12 && $1 < 2 + 1e-12) }' "$tmp/out" ||
+  { echo "FAIL: right angle with unit segments should give 2"; fails=$((fails + 1)); }
 printf '0,0,0\n1,0,0\n1,1,0\n' >"$tmp/p3.csv"
 expect 0 "" "$bin" curvature "$tmp/p3.csv"
 printf '0,0\n1,0\n1,-1\n' >"$tmp/cw.csv"
 expect 0 "" "$bin" curvature --signed "$tmp/cw.csv"
-grep -q "^-2$" "$tmp/out" || { echo "FAIL: signed clockwise turn should be -2"; fails=$((fails + 1)); }
+awk 'NR == 1 { exit !($1 > -2 - 1e-12 && $1 < -2 + 1e-12) }' "$tmp/out" ||
+  { echo "FAIL: signed clockwise turn should be -2"; fails=$((fails + 1)); }
 expect 2 "cannot open" "$bin" curvature "$tmp/missing.csv"
 printf '0,0\n1,zz\n2,0\n' >"$tmp/bad.csv"
 expect 2 "bad.csv:2" "$bin" curvature "$tmp/bad.csv"

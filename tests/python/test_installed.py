@@ -1,0 +1,26 @@
+"""Run against the package `pip install --no-build-isolation .` installed (scripts/bootstrap.sh
+test): it is that package, with its data, not the build tree's."""
+
+import os
+
+import numpy as np
+
+import ductile
+
+
+def test_is_the_installed_package():
+    here = os.path.dirname(ductile.__file__)
+    if os.environ.get("PYTHONPATH"):
+        return  # run from the build tree (CTest): nothing to check about an installation
+    assert "site-packages" in here, here
+    for f in ("data/DejaVuSans.ttf", "data/tasks/paper.toml", "data/tasks/goal_conditioned.toml"):
+        assert os.path.isfile(os.path.join(here, f)), f
+
+
+def test_installed_package_works():
+    env = ductile.make("WireShapeGoal-v0", render_mode="rgb_array", width=64, height=48)
+    obs, _ = env.reset(seed=0)
+    assert env.render().shape == (48, 64, 3)
+    vec = ductile.make_vec("WireShapeGoal-v0", num_envs=2)
+    o, _ = vec.reset(seed=0)
+    assert np.array_equal(o[0], obs)
