@@ -80,7 +80,36 @@ def font_file() -> str:
     return os.path.join(DATA, "DejaVuSans.ttf")
 
 
-class WireShapeEnv(_EnvBase):
+class Closable:
+    """What the single and the vector environment share: refusing calls after close(), the
+    context manager, and the options of reset()."""
+
+    _closed = False
+    _kind = "environment"
+
+    def _check_open(self):
+        if self._closed:
+            raise RuntimeError(f"the {self._kind} is closed")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    @staticmethod
+    def _goal_option(options):
+        """The goal of reset(options={"goal": curvature}), or None."""
+        goal = None
+        for key, value in (options or {}).items():
+            if key != "goal":
+                raise ValueError(f"options: unknown key '{key}' (only 'goal')")
+            goal = np.asarray(value, dtype=np.float64)
+        return goal
+
+
+class WireShapeEnv(Closable, _EnvBase):
     """Shape control of an elastoplastic wire (one simulated wire, two grips, one moving).
 
     Parameters
@@ -134,12 +163,7 @@ class WireShapeEnv(_EnvBase):
         if seed is not None:
             seed = seed_value(seed)
             self._np_random = np.random.default_rng(seed)
-        goal = None
-        for key, value in (options or {}).items():
-            if key != "goal":
-                raise ValueError(f"options: unknown key '{key}' (only 'goal')")
-            goal = np.asarray(value, dtype=np.float64)
-        obs, self.episode_seed = self._core.reset(seed, goal)
+        obs, self.episode_seed = self._core.reset(seed, self._goal_option(options))
         return obs, {"episode_seed": self.episode_seed, "goal": self._core.goal}
 
     def step(self, action):
@@ -205,17 +229,6 @@ class WireShapeEnv(_EnvBase):
         """The resolved configuration, as ``ductile config`` prints it."""
         self._check_open()
         return self._core.config_toml()
-
-    def _check_open(self):
-        if self._closed:
-            raise RuntimeError("the environment is closed")
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
 
     def __repr__(self):
         return f"<WireShapeEnv {self.task}>"

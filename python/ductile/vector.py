@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _ductile
-from .envs import WireShapeEnv, core_args, seed_value as _seed
+from .envs import Closable, WireShapeEnv, core_args, seed_value as _seed
 from .spaces import HAVE_GYMNASIUM, box
 
 if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
@@ -33,7 +33,7 @@ _STEP_KEYS = ("distance", "is_success", "gripper_position", "max_plastic_rotatio
               "solver_iterations")
 
 
-class VectorWireEnv(_VectorBase):
+class VectorWireEnv(Closable, _VectorBase):
     """``num_envs`` copies of ``WireShapeEnv`` (same arguments), stepped in parallel.
 
     Autoreset (Gymnasium's ``next_step`` mode): the step that ends an episode returns its last
@@ -44,6 +44,7 @@ class VectorWireEnv(_VectorBase):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25, "autoreset_mode": _AUTORESET}
+    _kind = "vector environment"
 
     def __init__(
         self,
@@ -96,13 +97,8 @@ class VectorWireEnv(_VectorBase):
         else:
             s = _seed(seed)
             seeds = [s + i for i in range(self.num_envs)]
-        goal = None
-        for key, value in (options or {}).items():
-            if key != "goal":
-                raise ValueError(f"options: unknown key '{key}' (only 'goal')")
-            goal = np.asarray(value, dtype=np.float64)
         obs = self._next_buffer()
-        _, _, _, _, _, _, episode_seeds = self._core.reset(obs, seeds, goal)
+        _, _, _, _, _, _, episode_seeds = self._core.reset(obs, seeds, self._goal_option(options))
         self.episode_seeds = episode_seeds
         self._started = True
         mask = np.ones(self.num_envs, dtype=bool)
@@ -165,17 +161,6 @@ class VectorWireEnv(_VectorBase):
 
     def _out(self, obs):
         return obs.copy() if self.copy else obs
-
-    def _check_open(self):
-        if self._closed:
-            raise RuntimeError("the vector environment is closed")
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
 
     def __repr__(self):
         return f"<VectorWireEnv {self.task} x {self.num_envs}>"
