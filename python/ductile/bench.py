@@ -5,6 +5,9 @@ environment's scaling over cores.
    env.step() and by the C++ loop of the compiled module (no Python between steps). The overhead
    is the Python loop's time per step over the C++ loop's, minus one.
 2. make_vec(num_envs=2) against one environment, both from Python: environment steps per second.
+   As a control for what the machine gives two parallel loops, two environments also run their
+   C++ loops at the same time on two Python threads (the loop releases the GIL), without the
+   vector's pool: on a virtual machine two busy cores can be slower than one busy core.
 
 Each figure is the best of --repeats interleaved runs (this machine's timings vary from run to
 run); the task is the paper's (WireShape-v0) with uniform random actions of a fixed seed.
@@ -13,6 +16,7 @@ run); the task is the paper's (WireShape-v0) with uniform random actions of a fi
 import argparse
 import json
 import os
+import threading
 import time
 
 import numpy as np
@@ -40,6 +44,20 @@ def cpp_loop(env, actions):
     return time.perf_counter() - t, total
 
 
+def parallel_cpp_loops(envs, actions):
+    """Both environments' C++ loops at once, one per thread; the wall time of the pair."""
+    for e in envs:
+        e.reset(seed=0)
+    a = actions.astype(np.float64)
+    threads = [threading.Thread(target=e.unwrapped._core.step_loop, args=(a,)) for e in envs]
+    t = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    return time.perf_counter() - t
+
+
 def vector_loop(vec, actions):
     vec.reset(seed=0)
     t = time.perf_counter()
@@ -64,8 +82,10 @@ def main(argv=None):
     d = env.action_space.shape[0]
     actions = rng.uniform(-1, 1, size=(args.steps, d)).astype(np.float32)
     vec_actions = np.stack([actions, actions], axis=1)  # each environment does the single one's work
-    py_t, cpp_t, vec_t = [], [], []
+    pair = [ductile.make(args.task, config={"task.episode_steps": args.steps}) for _ in range(2)]
+    py_t, cpp_t, vec_t, pair_t = [], [], [], []
     for _ in range(args.repeats):
+        pair_t.append(parallel_cpp_loops(pair, actions))
         tp, rp = python_loop(env, actions)
         tc, rc = cpp_loop(env, actions)
         if rp != rc:
@@ -87,6 +107,8 @@ def main(argv=None):
         "cores": os.cpu_count(),
     }
     res["vector2_speedup"] = res["vector2_steps_per_s"] / res["single_steps_per_s"]
+    res["parallel_cpp_loops_steps_per_s"] = 2 * n / min(pair_t)
+    res["vector2_of_parallel_loops"] = res["vector2_steps_per_s"] / res["parallel_cpp_loops_steps_per_s"]
     if args.json:
         print(json.dumps(res, indent=2))
     else:
@@ -96,6 +118,9 @@ def main(argv=None):
         print(f"  make_vec(num_envs=2) on {res['vector2_threads']} threads ({res['cores']} cores): "
               f"{res['vector2_steps_per_s']:.0f} steps/s against {res['single_steps_per_s']:.0f} for one "
               f"environment: {res['vector2_speedup']:.2f} x")
+        print(f"  control: two C++ loops on two threads, no pool: {res['parallel_cpp_loops_steps_per_s']:.0f} "
+              f"steps/s ({res['parallel_cpp_loops_steps_per_s'] / res['single_steps_per_s']:.2f} x); the vector "
+              f"reaches {100 * res['vector2_of_parallel_loops']:.0f} % of it")
     return res
 
 
