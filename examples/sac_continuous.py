@@ -13,6 +13,7 @@ seeds `ductile train` evaluates on), and progress.csv gets a row per evaluation.
 
 import argparse
 import csv
+import json
 import os
 import sys
 import time
@@ -213,6 +214,8 @@ def main(argv=None):
     envs.close()
     if args.out:
         os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "args.json"), "w") as f:
+            json.dump(vars(args), f, indent=2)
         with open(os.path.join(args.out, "progress.csv"), "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()

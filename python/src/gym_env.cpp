@@ -37,6 +37,7 @@ GymWire::GymWire(const GymSpec& spec) : spec_(spec) {
     throw std::invalid_argument("goal: the goal-conditioned task draws its goals (give task.mode = \"paper\", or "
                                 "reset(options={\"goal\": ...}))");
   }
+  paper_goal_ = goal;
   env_ = std::make_unique<WireEnv>(cfg, goal);
   if (!spec.font_path.empty()) {
     if (spec.width < 1 || spec.height < 1 || spec.width > max_offscreen_size() || spec.height > max_offscreen_size())
@@ -63,6 +64,9 @@ uint64_t GymWire::reset(std::optional<uint64_t> seed, const std::vector<double>*
   }
   // the given seed is the first episode's; the stream continues from it
   const uint64_t episode = seed ? *seed : splitmix64(stream_);
+  // a goal given to reset() is that episode's: the paper task's next plain reset has its own again
+  if (!goal && !env_->goal_conditioned()) env_->set_goal(paper_goal_);
+  custom_goal_ = goal != nullptr;
   const Eigen::VectorXd o = goal ? env_->reset(episode, *goal) : env_->reset(episode);
   std::copy(o.data(), o.data() + o.size(), obs);
   started_ = true;
@@ -113,7 +117,10 @@ const std::vector<uint8_t>& GymWire::render() {
   if (!font_) throw std::logic_error("render(): the environment was made without render_mode=\"rgb_array\"");
   if (!started_) throw std::logic_error("render() before reset(): call reset() first");
   if (!renderer_) renderer_ = std::make_unique<OffscreenRenderer>(spec_.width, spec_.height, *font_);
-  const Eigen::MatrixXd& goal_wire = env_->goal_conditioned() ? env_->episode().goal.wire : paper_goal_wire_;
+  static const Eigen::MatrixXd none;
+  const Eigen::MatrixXd& goal_wire = custom_goal_               ? none  // only its curvature is known
+                                     : env_->goal_conditioned() ? env_->episode().goal.wire
+                                                                : paper_goal_wire_;
   FrameContent f = frame_from_env(*env_, goal_wire, history_, has_last_ ? &last_ : nullptr, last_action_);
   DrawList dl(spec_.width, spec_.height, font_.get());
   build_frame(dl, f);

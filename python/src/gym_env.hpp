@@ -81,7 +81,9 @@ public:
 private:
   GymSpec spec_;
   std::unique_ptr<WireEnv> env_;
-  Eigen::MatrixXd paper_goal_wire_;  ///< the paper task's goal nodes (for frames)
+  std::vector<double> paper_goal_;   ///< the paper task's configured goal (a reset's option is for that episode)
+  Eigen::MatrixXd paper_goal_wire_;  ///< its nodes (for frames)
+  bool custom_goal_ = false;         ///< this episode's goal came from reset()
   uint64_t stream_ = 0;              ///< SplitMix64 state of the episode seeds
   bool seeded_ = false, started_ = false, needs_reset_ = true;
   // frames

@@ -99,6 +99,11 @@ def test_goal_option():
     obs, info = env.reset(seed=3, options={"goal": goal})
     assert np.array_equal(info["goal"], goal)
     assert np.array_equal(obs[env.goal_offset:], goal)
+    # the option is for that episode: the paper task's next reset has its configured goal again
+    paper = ductile.make("WireShape-v0")
+    configured = paper.reset(seed=0)[1]["goal"]
+    assert np.array_equal(paper.reset(options={"goal": goal})[1]["goal"], goal)
+    assert np.array_equal(paper.reset()[1]["goal"], configured)
 
 
 def write_actions(path, actions):
