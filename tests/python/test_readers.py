@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import ductile
-from conftest import CHECKPOINTS, read_csv, run
+from conftest import CHECKPOINTS, run
 
 CKPTS = sorted(glob.glob(os.path.join(CHECKPOINTS, "*.safetensors")))
 DTYPES = {"F32": "<f4", "F64": "<f8", "U8": "u1"}

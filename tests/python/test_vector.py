@@ -71,7 +71,7 @@ def test_buffers():
     assert np.array_equal(o1, keep)
     fresh = ductile.make_vec("WireShapeGoal-v0", num_envs=2, copy=True)
     a, _ = fresh.reset(seed=0)
-    b = fresh.step(np.zeros((2, 1)))[0]
+    fresh.step(np.zeros((2, 1)))
     c = fresh.step(np.zeros((2, 1)))[0]
     assert a is not c and np.array_equal(a, first)
 
