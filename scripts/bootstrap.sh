@@ -59,7 +59,8 @@ case "$mode" in
     rm -rf build/venv
     /usr/bin/python3 -m venv --system-site-packages build/venv
     build/venv/bin/pip install -q --no-build-isolation . >/dev/null
-    (cd build && DUCTILE_EXE="$root/build/ductile" DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
+    (cd build && env -u PYTHONPATH DUCTILE_EXPECT_INSTALLED=1 DUCTILE_EXE="$root/build/ductile" \
+      DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
       -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py")
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo

@@ -162,7 +162,9 @@ class WireShapeEnv(Closable, _EnvBase):
         self._check_open()
         if seed is not None:
             seed = seed_value(seed)
+            # what gymnasium.Env.reset(seed=...) sets: the generator and its seed
             self._np_random = np.random.default_rng(seed)
+            self._np_random_seed = seed
         obs, self.episode_seed = self._core.reset(seed, self._goal_option(options))
         return obs, {"episode_seed": self.episode_seed, "goal": self._core.goal}
 

@@ -39,8 +39,9 @@ class VectorWireEnv(Closable, _VectorBase):
     Autoreset (Gymnasium's ``next_step`` mode): the step that ends an episode returns its last
     observation; the next step resets that environment, ignores its action and returns the new
     episode's first observation with reward 0, not terminated, not truncated. The ending step's
-    infos also hold ``final_obs`` and ``final_info`` (masks ``_final_obs``, ``_final_info``) and
-    ``episode`` = {"r": return, "l": length} (mask ``_episode``).
+    infos also hold ``final_obs`` and ``final_info`` (masks ``_final_obs``, ``_final_info``; the
+    final info holds ``episode_return`` and ``episode_length`` too). No ``episode`` key: that is
+    Gymnasium's RecordEpisodeStatistics wrapper's, which refuses an environment that sets it.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25, "autoreset_mode": _AUTORESET}
@@ -86,7 +87,9 @@ class VectorWireEnv(Closable, _VectorBase):
 
     def reset(self, *, seed=None, options=None):
         """Resets every environment. ``seed``: an int (environment i gets seed + i), a list of
-        ints or Nones (one per environment), or None (each continues its own stream)."""
+        ints or Nones (one per environment), or None (each continues its own stream).
+        ``options``: ``{"goal": curvature}`` for every environment reset, and ``{"reset_mask":
+        bools}`` to reset only those environments (the others keep their observation row)."""
         self._check_open()
         if seed is None:
             seeds = []
@@ -96,25 +99,42 @@ class VectorWireEnv(Closable, _VectorBase):
             seeds = [None if s is None else _seed(s) for s in seed]
         else:
             s = _seed(seed)
+            if s + self.num_envs > 2**64:
+                raise ValueError(f"seed: {seed} + {self.num_envs - 1} is not below 2^64")
             seeds = [s + i for i in range(self.num_envs)]
-        obs = self._next_buffer()
-        _, _, _, _, _, _, episode_seeds = self._core.reset(obs, seeds, self._goal_option(options))
-        self.episode_seeds = episode_seeds
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask_list = []
+        else:
+            mask = np.asarray(mask)
+            if mask.dtype != bool or mask.shape != (self.num_envs,):
+                raise ValueError(f"options['reset_mask']: a bool array of shape ({self.num_envs},) is expected")
+            if not self._started and not mask.all():
+                raise RuntimeError("reset(options={'reset_mask': ...}) before a full reset()")
+            mask_list = mask.astype(np.uint8).tolist()
+        obs = self._spare_buffer()
+        if mask is not None:
+            np.copyto(obs, self._buffers[self._turn])  # the rows that are not reset stay
+        _, _, _, reset, _, _, episode_seeds = self._core.reset(obs, seeds, self._goal_option(options), mask_list)
+        self._turn ^= 1
+        self.episode_seeds = np.where(reset, episode_seeds, self.episode_seeds)
         self._started = True
-        mask = np.ones(self.num_envs, dtype=bool)
-        return self._out(obs), {"episode_seed": episode_seeds, "_episode_seed": mask}
+        return self._out(obs), {"episode_seed": episode_seeds, "_episode_seed": reset}
 
     def step(self, actions):
-        """Steps every environment; ``actions`` is (num_envs, action size), each row finite and in
-        [-1, 1] (checked before any environment moves: ValueError naming the environment)."""
+        """Steps every environment; ``actions`` is (num_envs, action size), the rows of the
+        environments that step finite and in [-1, 1] (checked before any environment moves:
+        ValueError naming the environment); the rows of those that autoreset are ignored."""
         self._check_open()
         if not self._started:
             raise RuntimeError("step() before reset(): call reset() first")
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"actions: shape {a.shape} given, {self.action_space.shape} expected")
-        obs = self._next_buffer()
+        obs = self._spare_buffer()
         reward, term, trunc, reset, ended, info, episode_seeds = self._core.step(obs, a)
+        self._turn ^= 1  # only once the step succeeded: the caller's last array stays intact
         stepped = ~reset
         infos = {}
         for key in _STEP_KEYS:
@@ -126,17 +146,14 @@ class VectorWireEnv(Closable, _VectorBase):
             infos["_episode_seed"] = reset
         if ended.any():
             final_obs = np.empty(self.num_envs, dtype=object)
-            final_info = {}
             for i in np.flatnonzero(ended):
                 final_obs[i] = obs[i].copy()
-            for key in _STEP_KEYS:
-                final_info[key] = info[key].copy()
+            final_info = {}
+            for key in _STEP_KEYS + ("episode_return", "episode_length"):
+                final_info[key] = np.where(ended, info[key], 0).astype(info[key].dtype)
                 final_info["_" + key] = ended
             infos["final_obs"], infos["_final_obs"] = final_obs, ended
             infos["final_info"], infos["_final_info"] = final_info, ended
-            infos["episode"] = {"r": np.where(ended, info["episode_return"], 0.0),
-                                "l": np.where(ended, info["episode_length"], 0)}
-            infos["_episode"] = ended
         return self._out(obs), reward, term, trunc, infos
 
     def render(self):
@@ -150,14 +167,15 @@ class VectorWireEnv(Closable, _VectorBase):
         if not self._closed:
             self._core = None
             self._closed = True
+            self.closed = True  # Gymnasium's VectorEnv attribute
 
     @property
     def unwrapped(self):
         return self
 
-    def _next_buffer(self):
-        self._turn ^= 1
-        return self._buffers[self._turn]
+    def _spare_buffer(self):
+        """The buffer not returned last (the next call writes into it)."""
+        return self._buffers[self._turn ^ 1]
 
     def _out(self, obs):
         return obs.copy() if self.copy else obs

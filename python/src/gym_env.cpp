@@ -138,18 +138,26 @@ GymVector::GymVector(const GymSpec& spec, int num_envs, int threads) {
   if (threads < 0) throw std::invalid_argument("num_threads: " + std::to_string(threads) + " is negative");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<GymWire>(spec));
   const int cores = std::max(1u, std::thread::hardware_concurrency());
-  const int t = std::min(num_envs, threads > 0 ? threads : cores);
+  threads_ = std::min(num_envs, threads > 0 ? threads : cores);
   errors_.resize(num_envs);
-  for (int k = 1; k < t; ++k) workers_.emplace_back([this, k] { worker(k); });
+  try {
+    for (int k = 1; k < threads_; ++k) workers_.emplace_back([this, k] { worker(k); });
+  } catch (...) {  // a thread that could not start: stop the others before giving up
+    stop_workers();
+    throw;
+  }
 }
 
-GymVector::~GymVector() {
+GymVector::~GymVector() { stop_workers(); }
+
+void GymVector::stop_workers() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
   }
   wake_.notify_all();
   for (auto& w : workers_) w.join();
+  workers_.clear();
 }
 
 namespace {
@@ -225,12 +233,19 @@ void GymVector::run(const std::function<void(int)>& job) {
 }
 
 void GymVector::reset(const std::vector<std::optional<uint64_t>>& seeds, const std::vector<double>* goal,
-                      const Outputs& out) {
+                      const Outputs& out, const std::vector<uint8_t>& mask) {
   if (!seeds.empty() && static_cast<int>(seeds.size()) != size())
     throw std::invalid_argument("seed: " + std::to_string(seeds.size()) + " seeds for " + std::to_string(size()) +
                                 " environments");
+  if (!mask.empty() && static_cast<int>(mask.size()) != size())
+    throw std::invalid_argument("options[\"reset_mask\"]: " + std::to_string(mask.size()) + " entries for " +
+                                std::to_string(size()) + " environments");
   const int n_obs = envs_[0]->observation_size();
   const std::function<void(int)> job = [&](int i) {
+    if (!mask.empty() && !mask[i]) {
+      out.autoreset[i] = 0;
+      return;
+    }
     (*out.seeds)[i] = envs_[i]->reset(seeds.empty() ? std::nullopt : seeds[i], goal, out.obs + i * n_obs);
     out.reward[i] = 0;
     out.terminated[i] = out.truncated[i] = out.ended[i] = 0;
@@ -243,6 +258,7 @@ void GymVector::reset(const std::vector<std::optional<uint64_t>>& seeds, const s
 void GymVector::step(const double* actions, const Outputs& out) {
   const int n_obs = envs_[0]->observation_size(), n_act = envs_[0]->action_size();
   for (int i = 0; i < size(); ++i) {
+    if (envs_[i]->needs_reset()) continue;  // its action is ignored
     try {
       envs_[i]->check_action(actions + i * n_act);
     } catch (const std::invalid_argument& e) {

@@ -71,6 +71,8 @@ public:
   /// Throws std::invalid_argument unless `action` is a valid action (as step() does).
   void check_action(const double* action) const;
   bool needs_reset() const { return needs_reset_; }
+  /// One caller at a time: set by callers that let others run meanwhile (the Python module).
+  std::atomic<bool> busy{false};
 
   /// The current frame (RGB, rows top to bottom, height x width x 3). Throws std::logic_error if
   /// the environment was made without a font.
@@ -108,7 +110,7 @@ public:
   GymVector& operator=(const GymVector&) = delete;
 
   int size() const { return static_cast<int>(envs_.size()); }
-  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  int threads() const { return threads_; }
   GymWire& env(int i) { return *envs_[i]; }
 
   /// Per-environment outputs of the last call (rows of `obs` are observation_size() long).
@@ -122,17 +124,22 @@ public:
     std::vector<GymStep>* steps = nullptr;
     std::vector<uint64_t>* seeds = nullptr;  ///< episode seeds of the resets
   };
-  /// Resets every environment: seeds[i] if given (`seeds` empty: each continues its stream).
-  void reset(const std::vector<std::optional<uint64_t>>& seeds, const std::vector<double>* goal, const Outputs& out);
-  /// Steps every environment with its row of `actions` (size() x action_size()); every action is
-  /// checked before any environment moves.
+  /// Resets every environment, or those whose `mask` entry is set (`mask` empty: all); seeds[i]
+  /// if given (`seeds` empty: each continues its stream). The others' outputs are left as they are.
+  void reset(const std::vector<std::optional<uint64_t>>& seeds, const std::vector<double>* goal, const Outputs& out,
+             const std::vector<uint8_t>& mask = {});
+  /// Steps every environment with its row of `actions` (size() x action_size()); the actions of
+  /// the environments that step (not those that autoreset) are checked before any moves.
   void step(const double* actions, const Outputs& out);
 
 private:
   void run(const std::function<void(int)>& job);  ///< job(i) for every environment, in parallel
   void worker(int t);
 
+  void stop_workers();
+
   std::vector<std::unique_ptr<GymWire>> envs_;
+  int threads_ = 1;  ///< fixed before any worker starts (workers read it)
   std::vector<std::thread> workers_;
   // a job is handed over by bumping generation_; both sides spin briefly before sleeping, since a
   // step takes a few hundred microseconds and a futex wake-up costs tens

@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <cstring>
 #include <optional>
 
@@ -20,6 +21,22 @@ using namespace ductile;
 namespace {
 
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// Refuses a second Python thread into an environment while the first has released the GIL.
+class Busy {
+public:
+  explicit Busy(std::atomic<bool>& flag) : flag_(flag) {
+    if (flag_.exchange(true))
+      throw std::runtime_error("the environment is in use by another thread (one call at a time per environment)");
+  }
+  ~Busy() { flag_ = false; }
+  Busy(const Busy&) = delete;
+  Busy& operator=(const Busy&) = delete;
+
+private:
+  std::atomic<bool>& flag_;
+};
+
 
 GymSpec make_spec(const std::vector<std::string>& config_files, const std::string& config_text,
                   const std::vector<std::string>& overrides, const std::string& goal,
@@ -88,6 +105,7 @@ struct PyVector {
   std::vector<GymStep> steps;
   std::vector<uint64_t> seeds;
   int n_obs = 0, n_act = 0;
+  std::atomic<bool> busy{false};
 
   PyVector(const GymSpec& spec, int n, int threads) {
     vec = std::make_unique<GymVector>(spec, n, threads);
@@ -194,6 +212,7 @@ PYBIND11_MODULE(_ductile, m) {
       .def(
           "reset",
           [](GymWire& e, std::optional<uint64_t> seed, std::optional<DoubleArray> goal) {
+            Busy guard(e.busy);
             const std::vector<double> g = goal_vector(goal, static_cast<int>(e.env().goal().size()));
             py::array_t<double> obs(e.observation_size());
             double* out = obs.mutable_data();
@@ -208,6 +227,7 @@ PYBIND11_MODULE(_ductile, m) {
       .def(
           "step",
           [](GymWire& e, const DoubleArray& action) {
+            Busy guard(e.busy);
             if (action.ndim() != 1 || action.shape(0) != e.action_size())
               throw std::invalid_argument("action: an array of shape (" + std::to_string(e.action_size()) +
                                           ",) is expected");
@@ -225,6 +245,7 @@ PYBIND11_MODULE(_ductile, m) {
       .def(
           "step_loop",
           [](GymWire& e, const DoubleArray& actions) {
+            Busy guard(e.busy);
             // the C++ baseline of the Python step benchmark: the same steps without Python between
             check_matrix(actions, actions.shape(0), e.action_size(), "actions");
             std::vector<double> obs(e.observation_size());
@@ -240,6 +261,7 @@ PYBIND11_MODULE(_ductile, m) {
           },
           py::arg("actions"))
       .def("render", [](GymWire& e) {
+        Busy guard(e.busy);
         const std::vector<uint8_t>& rgb = e.render();
         py::array_t<uint8_t> img({e.height(), e.width(), 3});
         std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
@@ -265,21 +287,23 @@ PYBIND11_MODULE(_ductile, m) {
       .def(
           "reset",
           [](PyVector& v, py::array_t<double>& obs, std::vector<std::optional<uint64_t>> seeds,
-             std::optional<DoubleArray> goal) {
+             std::optional<DoubleArray> goal, std::vector<uint8_t> mask) {
+            Busy guard(v.busy);
             check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
             if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
             const std::vector<double> g = goal_vector(goal, static_cast<int>(v.vec->env(0).env().goal().size()));
             const GymVector::Outputs out = v.outputs(obs);
             {
               py::gil_scoped_release release;
-              v.vec->reset(seeds, goal ? &g : nullptr, out);
+              v.vec->reset(seeds, goal ? &g : nullptr, out, mask);
             }
             return v.results();
           },
-          py::arg("obs"), py::arg("seeds"), py::arg("goal"))
+          py::arg("obs"), py::arg("seeds"), py::arg("goal"), py::arg("mask"))
       .def(
           "step",
           [](PyVector& v, py::array_t<double>& obs, const DoubleArray& actions) {
+            Busy guard(v.busy);
             check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
             if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
             check_matrix(actions, v.vec->size(), v.n_act, "actions");
@@ -293,6 +317,9 @@ PYBIND11_MODULE(_ductile, m) {
           },
           py::arg("obs"), py::arg("actions"))
       .def("render", [](PyVector& v, int i) {
+        Busy guard(v.busy);
+        if (i < 0 || i >= v.vec->size())
+          throw py::index_error("environment " + std::to_string(i) + " of " + std::to_string(v.vec->size()));
         GymWire& e = v.vec->env(i);
         const std::vector<uint8_t>& rgb = e.render();
         py::array_t<uint8_t> img({e.height(), e.width(), 3});

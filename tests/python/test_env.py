@@ -143,6 +143,7 @@ def test_same_trajectory_as_rollout(exe, root, tmp_path, task, action, extra):
     config = dict(s.split("=", 1) for s in extra)
     env = ductile.make(task, action=action, config={k: float(v) for k, v in config.items()})
     env.reset(seed=0)  # what rollout starts from
+    torque_scale = float(env.unwrapped._core.get("task.torque_scale"))
     n = sum(1 for h in header if h.startswith("kappa_"))
     assert len(rows) == steps
     for k, row in enumerate(rows):
@@ -152,7 +153,13 @@ def test_same_trajectory_as_rollout(exe, root, tmp_path, task, action, extra):
         assert info["gripper_position"] == row[col["gripper_position"]], k
         for i in range(n):
             assert obs[i] == row[col[f"kappa_{i}"]], (k, i)
-        assert obs[n] == row[col["F_x"]] and obs[n + 1] == row[col["F_y"]], k
+        for j, c in enumerate(("F_x", "F_y", "F_z", "tau_x", "tau_y")):
+            assert obs[n + j] == row[col[c]], (k, c)
+        assert obs[n + 5] * torque_scale == row[col["tau_z"]], k  # rollout writes tau_z in N m
+        for j, c in enumerate(("action", "angular_action", "stiffness_action")[:d]):
+            assert actions[k][j] == row[col[c]], (k, c)
+        if d >= 2:
+            assert obs[n + 6] == row[col["grip_angle"]], k  # the grip's angle follows tau
 
 
 def test_frames():

@@ -4,14 +4,15 @@ test): it is that package, with its data, not the build tree's."""
 import os
 
 import numpy as np
+import pytest
 
 import ductile
 
 
+@pytest.mark.skipif(os.environ.get("DUCTILE_EXPECT_INSTALLED") != "1",
+                    reason="run from the build tree: scripts/bootstrap.sh test runs it against the pip-installed package")
 def test_is_the_installed_package():
     here = os.path.dirname(ductile.__file__)
-    if os.environ.get("PYTHONPATH"):
-        return  # run from the build tree (CTest): nothing to check about an installation
     assert "site-packages" in here, here
     for f in ("data/DejaVuSans.ttf", "data/tasks/paper.toml", "data/tasks/goal_conditioned.toml"):
         assert os.path.isfile(os.path.join(here, f)), f

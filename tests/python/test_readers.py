@@ -104,16 +104,16 @@ def read_csv_text(path):
 
 def test_bad_checkpoints(tmp_path):
     good = open(CKPTS[0], "rb").read()
-    cases = {
-        "truncated": good[: len(good) // 2],
-        "flipped": good[:-10] + bytes([good[-10] ^ 1]) + good[-9:],
-        "empty": b"",
-        "not_json": struct.pack("<Q", 8) + b"{{{{{{{{",
+    cases = {  # file name: (content, what the message must say)
+        "half": (good[: len(good) // 2], "truncated"),
+        "flipped": (good[:-10] + bytes([good[-10] ^ 1]) + good[-9:], "checksum mismatch"),
+        "empty": (b"", "truncated"),
+        "braces": (struct.pack("<Q", 8) + b"{{{{{{{{", "not valid JSON"),
     }
-    for name, data in cases.items():
+    for name, (data, message) in cases.items():
         p = tmp_path / f"{name}.safetensors"
         p.write_bytes(data)
-        with pytest.raises(ductile.InputError, match=name):
+        with pytest.raises(ductile.InputError, match=f"{name}.safetensors.*{message}"):
             ductile.load_checkpoint(p)
     with pytest.raises(ValueError, match="nonexistent"):
         ductile.load_checkpoint(tmp_path / "nonexistent.safetensors")
