@@ -1,5 +1,7 @@
 #include "agents/checkpoint.hpp"
 
+#include <cmath>
+#include <charconv>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -102,6 +104,35 @@ void restore_tensors(const CheckpointData& ck, const std::vector<nn::ParamRef>& 
       throw InputError(path + ": tensor " + t.name + " has a different shape than this agent's");
     std::memcpy(t.value, it->second.bytes.data(), it->second.bytes.size());
   }
+}
+
+namespace {
+const std::string& metadata_text(const CheckpointData& ck, const std::string& path, const std::string& key) {
+  const auto it = ck.metadata.find(key);
+  if (it == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks '" + key + "'");
+  return it->second;
+}
+}  // namespace
+
+int64_t metadata_int(const CheckpointData& ck, const std::string& path, const std::string& key, int64_t lo,
+                     int64_t hi) {
+  const std::string& t = metadata_text(ck, path, key);
+  int64_t v = 0;
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || v < lo || v > hi)
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) +
+                     "\" is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return v;
+}
+
+double metadata_real(const CheckpointData& ck, const std::string& path, const std::string& key, bool allow_minus_inf) {
+  const std::string& t = metadata_text(ck, path, key);
+  double v = 0;
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+  const bool minus_inf = allow_minus_inf && t == "-inf";
+  if (!minus_inf && (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)))
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) + "\" is not a finite number");
+  return minus_inf ? -INFINITY : v;
 }
 
 }  // namespace ductile

@@ -41,6 +41,13 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
                      const std::vector<nn::ParamRef>& tensors, const std::vector<RawTensor>& raw = {});
 /// Reads and validates (header, sizes, offsets, checksum). Throws InputError naming the problem.
 CheckpointData load_checkpoint(const std::string& path);
+/// A metadata field as an integer in [lo, hi]: the whole text a decimal integer, else InputError
+/// naming the file, the field and the range (a missing field too).
+int64_t metadata_int(const CheckpointData& ck, const std::string& path, const std::string& key, int64_t lo, int64_t hi);
+/// A metadata field as a finite number (or -inf where `allow_minus_inf`), else InputError.
+double metadata_real(const CheckpointData& ck, const std::string& path, const std::string& key,
+                     bool allow_minus_inf = false);
+
 /// Copies stored tensors into `tensors` by name; throws InputError for a missing tensor or a shape
 /// mismatch.
 void restore_tensors(const CheckpointData& ck, const std::vector<nn::ParamRef>& tensors, const std::string& path);

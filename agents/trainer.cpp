@@ -261,10 +261,11 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
     if (it == ck.metadata.end()) throw InputError(path + ": not a resumable checkpoint (no " + k + ")");
     return it->second;
   };
-  ls.step = std::stoll(get("step"));
-  ls.episode = std::stoll(get("episode"));
-  ls.updates = std::stoll(get("updates"));
-  ls.best = std::stod(get("best"));
+  constexpr int64_t kMaxCount = int64_t(1) << 53;  // counts beyond any run, still exact in a double
+  ls.step = metadata_int(ck, path, "step", 0, kMaxCount);
+  ls.episode = metadata_int(ck, path, "episode", 0, kMaxCount);
+  ls.updates = metadata_int(ck, path, "updates", 0, kMaxCount);
+  ls.best = metadata_real(ck, path, "best", true);
   ls.recent_returns.clear();
   std::stringstream ss(get("recent_returns"));
   for (std::string c; std::getline(ss, c, ',');) ls.recent_returns.push_back(std::stod(c));
@@ -274,13 +275,18 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
     for (std::string c; std::getline(st, c, ',') && i < StatMeans::kFields;) dst[i++] = std::stod(c);
     if (i != StatMeans::kFields) throw InputError(path + ": malformed " + key);
   }
-  const int64_t n = std::stoll(get("replay_size")), pos = std::stoll(get("replay_position"));
+  // the buffer's counters index the arrays below: both within the capacity, and the position at
+  // the size until the buffer is full (it wraps only then)
+  const int64_t n = metadata_int(ck, path, "replay_size", 0, rb.capacity());
+  const int64_t pos = metadata_int(ck, path, "replay_position", 0, std::max<int64_t>(0, rb.capacity() - 1));
+  if (n < rb.capacity() && pos != n)
+    throw InputError(path + ": checkpoint metadata 'replay_position' = " + std::to_string(pos) +
+                     " does not match 'replay_size' = " + std::to_string(n) + " of a buffer that is not full");
   auto raw = [&](const char* name, void* dst, size_t bytes) {
     const auto it = ck.tensors.find(name);
     if (it == ck.tensors.end() || it->second.bytes.size() != bytes) throw InputError(path + ": bad tensor " + name);
     std::memcpy(dst, it->second.bytes.data(), bytes);
   };
-  if (n > rb.capacity()) throw InputError(path + ": replay buffer larger than train.replay_capacity");
   Rng::State st;
   raw("rng", &st, sizeof st);
   rng.set_state(st);
@@ -292,7 +298,7 @@ void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& r
   raw("replay.terminated", rb.terminated().data(), static_cast<size_t>(n));
   raw("replay.truncated", rb.truncated().data(), static_cast<size_t>(n));
   rb.set_counters(n, pos);
-  ep_return = std::stod(get("episode_return"));
+  ep_return = metadata_real(ck, path, "episode_return");
   const auto es = ck.tensors.find("env.state");
   const auto eo = ck.tensors.find("env.observation");
   if (es == ck.tensors.end() || eo == ck.tensors.end() ||
@@ -461,7 +467,8 @@ std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, i
     if (it == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks '" + k + "'");
     return it->second;
   };
-  const int obs = std::stoi(get("obs_dim")), act = std::stoi(get("act_dim"));
+  const int obs = static_cast<int>(metadata_int(ck, path, "obs_dim", 1, 1 << 20));
+  const int act = static_cast<int>(metadata_int(ck, path, "act_dim", 1, 1 << 10));
   if (expect_obs >= 0 && obs != expect_obs)
     throw InputError(path + ": checkpoint observation size " + std::to_string(obs) +
                      " does not match the environment's " + std::to_string(expect_obs));

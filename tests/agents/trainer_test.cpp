@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "core/io.hpp"
 #include "core/pendulum.hpp"
@@ -104,6 +107,54 @@ TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
        y = load_policy(part.out_dir + "/final.safetensors", nullptr);
   const Eigen::VectorXf o = Eigen::VectorXf::Constant(3, 0.2f);
   EXPECT_EQ(x->act_deterministic(o), y->act_deterministic(o));
+}
+
+// Rewrites one metadata field of a checkpoint (the checksum covers the data, not the header).
+void edit_metadata(const std::string& path, const std::string& key, const std::string& value) {
+  std::string raw = read_text_file(path);
+  uint64_t n = 0;
+  std::memcpy(&n, raw.data(), 8);
+  nlohmann::json header = nlohmann::json::parse(raw.substr(8, n));
+  header["__metadata__"][key] = value;
+  std::string text = header.dump();
+  text.append((8 - text.size() % 8) % 8, ' ');
+  const uint64_t m = text.size();
+  std::string out(reinterpret_cast<const char*>(&m), 8);
+  out += text + raw.substr(8 + n);
+  std::ofstream(path, std::ios::binary) << out;
+}
+
+TEST(Trainer, EditedResumeCountersAreRefusedNotTrusted) {
+  TrainOptions o;
+  o.out_dir = dir("edited");
+  ASSERT_EQ(train(small_pendulum_run("td3", 400), o), 0);  // replay: 400 of 1,000,000 filled
+  const std::string latest = o.out_dir + "/latest.safetensors", saved = read_text_file(latest);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"replay_position", "999999999"}, {"replay_position", "-5"},     {"replay_position", "-1000"},
+      {"replay_position", "1000000"},   {"replay_position", "1000050"}, {"replay_position", "5"},
+      {"replay_position", "3abc"},      {"replay_position", ""},        {"replay_size", "1000001"},
+      {"replay_size", "-1"},            {"step", "99999999999999999999"}, {"episode", "1.5"},
+      {"best", "nan"},                  {"episode_return", "1e400"}};
+  for (const auto& [key, value] : bad) {
+    edit_metadata(latest, key, value);
+    o.resume = true;
+    try {
+      train(small_pendulum_run("td3", 800), o);
+      ADD_FAILURE() << key << " = '" << value << "' was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+    std::ofstream(latest, std::ios::binary) << saved;
+  }
+  // the untouched checkpoint still resumes
+  o.resume = true;
+  EXPECT_EQ(train(small_pendulum_run("td3", 800), o), 0);
+  const std::string final_path = o.out_dir + "/final.safetensors", policy = read_text_file(final_path);
+  for (const std::string value : {"-1", "0", "100000000", "99999999999", "3abc"}) {
+    edit_metadata(final_path, "obs_dim", value);
+    EXPECT_THROW(load_policy(final_path, nullptr), InputError) << value;
+    std::ofstream(final_path, std::ios::binary) << policy;
+  }
 }
 
 TEST(Trainer, ResumeWithoutCheckpointIsRefused) {
