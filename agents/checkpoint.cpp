@@ -120,8 +120,8 @@ int64_t metadata_int(const CheckpointData& ck, const std::string& path, const st
   int64_t v = 0;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || v < lo || v > hi)
-    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) +
-                     "\" is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) + "\" is not an integer in [" +
+                     std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
 }
 

@@ -34,8 +34,9 @@ GymWire::GymWire(const GymSpec& spec) : spec_(spec) {
     goal = g.curvature;
     paper_goal_wire_ = g.wire;
   } else if (!spec.goal_path.empty()) {
-    throw std::invalid_argument("goal: the goal-conditioned task draws its goals (give task.mode = \"paper\", or "
-                                "reset(options={\"goal\": ...}))");
+    throw std::invalid_argument(
+        "goal: the goal-conditioned task draws its goals (give task.mode = \"paper\", or "
+        "reset(options={\"goal\": ...}))");
   }
   paper_goal_ = goal;
   env_ = std::make_unique<WireEnv>(cfg, goal);
@@ -79,8 +80,7 @@ uint64_t GymWire::reset(std::optional<uint64_t> seed, const std::vector<double>*
 
 void GymWire::check_action(const double* action) const {
   for (int i = 0; i < action_size(); ++i) {
-    if (!std::isfinite(action[i]))
-      throw std::invalid_argument("action[" + std::to_string(i) + "] is not finite");
+    if (!std::isfinite(action[i])) throw std::invalid_argument("action[" + std::to_string(i) + "] is not finite");
     if (action[i] < -1.0 || action[i] > 1.0) {
       std::ostringstream os;
       os.precision(17);

@@ -27,12 +27,12 @@ struct Font;
 /// What make() is given: the preset file, then `--set`-style overrides, the goal of the paper task.
 struct GymSpec {
   std::vector<std::string> config_files;  ///< TOML files applied in order over the defaults
-  std::string config_text;              ///< a TOML document applied after the files (a checkpoint's)
-  std::vector<std::string> overrides;  ///< "section.key=value", applied last
-  std::string goal_path;               ///< paper task: a goal file (empty: the sine goal 0.03,8,3.5)
-  std::vector<double> goal_curvature;  ///< paper task: the goal itself (in place of goal_path)
-  std::string font_path;               ///< for rgb_array frames (empty: no rendering)
-  int width = 640, height = 480;       ///< px, rgb_array frames
+  std::string config_text;                ///< a TOML document applied after the files (a checkpoint's)
+  std::vector<std::string> overrides;     ///< "section.key=value", applied last
+  std::string goal_path;                  ///< paper task: a goal file (empty: the sine goal 0.03,8,3.5)
+  std::vector<double> goal_curvature;     ///< paper task: the goal itself (in place of goal_path)
+  std::string font_path;                  ///< for rgb_array frames (empty: no rendering)
+  int width = 640, height = 480;          ///< px, rgb_array frames
 };
 
 /// One step's outcome as Gymnasium reports it.

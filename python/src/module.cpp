@@ -37,7 +37,6 @@ private:
   std::atomic<bool>& flag_;
 };
 
-
 GymSpec make_spec(const std::vector<std::string>& config_files, const std::string& config_text,
                   const std::vector<std::string>& overrides, const std::string& goal,
                   const std::vector<double>& goal_curvature, const std::string& font, int width, int height) {
@@ -120,8 +119,14 @@ struct PyVector {
     n_act = vec->env(0).action_size();
   }
   GymVector::Outputs outputs(py::array_t<double>& obs) {
-    return {obs.mutable_data(), reward.data(), terminated.data(), truncated.data(), autoreset.data(), ended.data(),
-            &steps,           &seeds};
+    return {obs.mutable_data(),
+            reward.data(),
+            terminated.data(),
+            truncated.data(),
+            autoreset.data(),
+            ended.data(),
+            &steps,
+            &seeds};
   }
   py::tuple results() {
     const py::ssize_t n = vec->size();
@@ -199,7 +204,8 @@ PYBIND11_MODULE(_ductile, m) {
       .def_property_readonly("goal_offset", [](const GymWire& e) { return e.env().goal_offset(); })
       .def_property_readonly("episode_steps", [](const GymWire& e) { return e.config().task.episode_steps; })
       .def_property_readonly("threshold", [](const GymWire& e) { return e.config().task.threshold; })
-      .def_property_readonly("control_dt", [](const GymWire& e) { return e.config().sim.dt * e.config().sim.action_repeat; })
+      .def_property_readonly("control_dt",
+                             [](const GymWire& e) { return e.config().sim.dt * e.config().sim.action_repeat; })
       .def_property_readonly("goal",
                              [](const GymWire& e) {
                                const auto& g = e.env().goal();
@@ -255,7 +261,8 @@ PYBIND11_MODULE(_ductile, m) {
             py::ssize_t done = 0;
             {
               py::gil_scoped_release release;
-              for (; done < n && !e.needs_reset(); ++done) total += e.step(a + done * e.action_size(), obs.data()).reward;
+              for (; done < n && !e.needs_reset(); ++done)
+                total += e.step(a + done * e.action_size(), obs.data()).reward;
             }
             return py::make_tuple(done, total);
           },
@@ -290,7 +297,8 @@ PYBIND11_MODULE(_ductile, m) {
              std::optional<DoubleArray> goal, std::vector<uint8_t> mask) {
             Busy guard(v.busy);
             check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
-            if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
+            if (!(obs.flags() & py::array::c_style))
+              throw std::invalid_argument("observation buffer: not C-contiguous");
             const std::vector<double> g = goal_vector(goal, static_cast<int>(v.vec->env(0).env().goal().size()));
             const GymVector::Outputs out = v.outputs(obs);
             {
@@ -305,7 +313,8 @@ PYBIND11_MODULE(_ductile, m) {
           [](PyVector& v, py::array_t<double>& obs, const DoubleArray& actions) {
             Busy guard(v.busy);
             check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
-            if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
+            if (!(obs.flags() & py::array::c_style))
+              throw std::invalid_argument("observation buffer: not C-contiguous");
             check_matrix(actions, v.vec->size(), v.n_act, "actions");
             const GymVector::Outputs out = v.outputs(obs);
             const double* a = actions.data();
@@ -341,8 +350,8 @@ PYBIND11_MODULE(_ductile, m) {
           throw std::invalid_argument("observation: an array of shape (" + std::to_string(p.obs) + ",) or (N, " +
                                       std::to_string(p.obs) + ") is expected");
         const py::ssize_t rows = batch ? obs.shape(0) : 1;
-        py::array_t<float> out = batch ? py::array_t<float>({rows, static_cast<py::ssize_t>(p.act)})
-                                       : py::array_t<float>(p.act);
+        py::array_t<float> out =
+            batch ? py::array_t<float>({rows, static_cast<py::ssize_t>(p.act)}) : py::array_t<float>(p.act);
         for (py::ssize_t r = 0; r < rows; ++r) {
           Eigen::Map<const Eigen::VectorXf> o(obs.data() + r * p.obs, p.obs);
           if (!o.allFinite()) throw std::invalid_argument("observation: not finite");
@@ -359,7 +368,7 @@ PYBIND11_MODULE(_ductile, m) {
         py::dict tensors;
         for (const auto& [name, t] : ck.tensors) {
           std::vector<py::ssize_t> shape(t.shape.begin(), t.shape.end());
-          py::array a = t.dtype == "F64"  ? py::array(py::dtype::of<double>(), shape)
+          py::array a = t.dtype == "F64"   ? py::array(py::dtype::of<double>(), shape)
                         : t.dtype == "F32" ? py::array(py::dtype::of<float>(), shape)
                                            : py::array(py::dtype::of<uint8_t>(), shape);
           if (static_cast<size_t>(a.nbytes()) != t.bytes.size())
@@ -403,7 +412,8 @@ PYBIND11_MODULE(_ductile, m) {
       py::arg("path"), py::arg("config_files"), py::arg("config_text"), py::arg("overrides"));
   m.def(
       "sine_goal",
-      [](const std::string& sine, const std::vector<std::string>& config_files, const std::vector<std::string>& overrides) {
+      [](const std::string& sine, const std::vector<std::string>& config_files,
+         const std::vector<std::string>& overrides) {
         return goal_dict(make_sine_goal(resolve_config(config_files, overrides), parse_sine(sine)));
       },
       py::arg("sine"), py::arg("config_files"), py::arg("overrides"));

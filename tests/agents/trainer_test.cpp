@@ -129,12 +129,20 @@ TEST(Trainer, EditedResumeCountersAreRefusedNotTrusted) {
   o.out_dir = dir("edited");
   ASSERT_EQ(train(small_pendulum_run("td3", 400), o), 0);  // replay: 400 of 1,000,000 filled
   const std::string latest = o.out_dir + "/latest.safetensors", saved = read_text_file(latest);
-  const std::vector<std::pair<std::string, std::string>> bad = {
-      {"replay_position", "999999999"}, {"replay_position", "-5"},     {"replay_position", "-1000"},
-      {"replay_position", "1000000"},   {"replay_position", "1000050"}, {"replay_position", "5"},
-      {"replay_position", "3abc"},      {"replay_position", ""},        {"replay_size", "1000001"},
-      {"replay_size", "-1"},            {"step", "99999999999999999999"}, {"episode", "1.5"},
-      {"best", "nan"},                  {"episode_return", "1e400"}};
+  const std::vector<std::pair<std::string, std::string>> bad = {{"replay_position", "999999999"},
+                                                                {"replay_position", "-5"},
+                                                                {"replay_position", "-1000"},
+                                                                {"replay_position", "1000000"},
+                                                                {"replay_position", "1000050"},
+                                                                {"replay_position", "5"},
+                                                                {"replay_position", "3abc"},
+                                                                {"replay_position", ""},
+                                                                {"replay_size", "1000001"},
+                                                                {"replay_size", "-1"},
+                                                                {"step", "99999999999999999999"},
+                                                                {"episode", "1.5"},
+                                                                {"best", "nan"},
+                                                                {"episode_return", "1e400"}};
   for (const auto& [key, value] : bad) {
     edit_metadata(latest, key, value);
     o.resume = true;
