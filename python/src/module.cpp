@@ -169,6 +169,20 @@ struct PyVector {
   }
 };
 
+/// The current frame of an environment as a height x width x 3 array.
+py::array_t<uint8_t> frame(GymWire& e) {
+  const std::vector<uint8_t>& rgb = e.render();
+  py::array_t<uint8_t> img({e.height(), e.width(), 3});
+  std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
+  return img;
+}
+
+/// The observation buffer Python passes to a vector's reset and step.
+void check_obs_buffer(const py::array& obs, const PyVector& v) {
+  check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
+  if (!(obs.flags() & py::array::c_style)) throw std::invalid_argument("observation buffer: not C-contiguous");
+}
+
 py::dict goal_dict(const Goal& g) {
   py::dict d;
   d["curvature"] = to_array(g.curvature.data(), static_cast<py::ssize_t>(g.curvature.size()));
@@ -269,10 +283,7 @@ PYBIND11_MODULE(_ductile, m) {
           py::arg("actions"))
       .def("render", [](GymWire& e) {
         Busy guard(e.busy);
-        const std::vector<uint8_t>& rgb = e.render();
-        py::array_t<uint8_t> img({e.height(), e.width(), 3});
-        std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
-        return img;
+        return frame(e);
       });
 
   py::class_<PyVector>(m, "VectorEnv")
@@ -296,9 +307,7 @@ PYBIND11_MODULE(_ductile, m) {
           [](PyVector& v, py::array_t<double>& obs, std::vector<std::optional<uint64_t>> seeds,
              std::optional<DoubleArray> goal, std::vector<uint8_t> mask) {
             Busy guard(v.busy);
-            check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
-            if (!(obs.flags() & py::array::c_style))
-              throw std::invalid_argument("observation buffer: not C-contiguous");
+            check_obs_buffer(obs, v);
             const std::vector<double> g = goal_vector(goal, static_cast<int>(v.vec->env(0).env().goal().size()));
             const GymVector::Outputs out = v.outputs(obs);
             {
@@ -312,9 +321,7 @@ PYBIND11_MODULE(_ductile, m) {
           "step",
           [](PyVector& v, py::array_t<double>& obs, const DoubleArray& actions) {
             Busy guard(v.busy);
-            check_matrix(obs, v.vec->size(), v.n_obs, "observation buffer");
-            if (!(obs.flags() & py::array::c_style))
-              throw std::invalid_argument("observation buffer: not C-contiguous");
+            check_obs_buffer(obs, v);
             check_matrix(actions, v.vec->size(), v.n_act, "actions");
             const GymVector::Outputs out = v.outputs(obs);
             const double* a = actions.data();
@@ -330,10 +337,7 @@ PYBIND11_MODULE(_ductile, m) {
         if (i < 0 || i >= v.vec->size())
           throw py::index_error("environment " + std::to_string(i) + " of " + std::to_string(v.vec->size()));
         GymWire& e = v.vec->env(i);
-        const std::vector<uint8_t>& rgb = e.render();
-        py::array_t<uint8_t> img({e.height(), e.width(), 3});
-        std::memcpy(img.mutable_data(), rgb.data(), rgb.size());
-        return img;
+        return frame(e);
       });
 
   // [SECTION] checkpoints
