@@ -1,7 +1,8 @@
 #include "agents/checkpoint.hpp"
 
-#include <cmath>
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -12,11 +13,30 @@ namespace ductile {
 using nlohmann::json;
 
 namespace {
-uint64_t fnv1a(const uint8_t* p, size_t n, uint64_t h = 1469598103934665603ULL) {
+constexpr uint64_t kFnvBasis = 14695981039346656037ULL;        // FNV-1a 64, as published
+constexpr uint64_t kFnvBasisVersion1 = 1469598103934665603ULL;  // what version 1 files used
+constexpr size_t kMaxHeaderBytes = size_t{100} << 20;          // safetensors' own limit
+constexpr size_t kMaxCheckpointBytes = size_t{1} << 36;
+
+uint64_t fnv1a(const uint8_t* p, size_t n, uint64_t h) {
   for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
   return h;
 }
+uint64_t fnv1a(const std::string& s, uint64_t h = kFnvBasis) {
+  return fnv1a(reinterpret_cast<const uint8_t*>(s.data()), s.size(), h);
+}
 size_t dtype_size(const std::string& d) { return d == "F64" ? 8 : d == "F32" ? 4 : d == "U8" ? 1 : 0; }
+
+std::string hex16(uint64_t v) {
+  static const char* digits = "0123456789abcdef";
+  std::string s(16, '0');
+  for (int i = 15; i >= 0; --i, v >>= 4) s[static_cast<size_t>(i)] = digits[v & 15];
+  return s;
+}
+
+// the checksum's 16 digits: right after the only `"checksum":"` of the header
+constexpr const char* kChecksumKey = "\"checksum\":\"";
+constexpr const char* kZeroChecksum = "0000000000000000";
 }  // namespace
 
 void save_checkpoint(const std::string& path, std::map<std::string, std::string> metadata,
@@ -26,7 +46,7 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
   json header = json::object();
   auto put = [&](const std::string& name, const std::string& dtype, const std::vector<int64_t>& shape, const void* p,
                  size_t bytes) {
-    if (header.contains(name)) throw std::runtime_error("duplicate tensor name " + name);
+    if (header.contains(name) || name == "__metadata__") throw std::runtime_error("duplicate tensor name " + name);
     const size_t begin = data.size();
     data.append(static_cast<const char*>(p), bytes);  // x86-64 and ARM64 are little-endian
     header[name] = {{"dtype", dtype}, {"shape", shape}, {"data_offsets", {begin, data.size()}}};
@@ -35,7 +55,7 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
   for (const auto& t : raw) put(t.name, t.dtype, t.shape, t.data, t.bytes);
   metadata["format"] = kCheckpointFormat;
   metadata["version"] = std::to_string(kCheckpointVersion);
-  metadata["checksum"] = std::to_string(fnv1a(reinterpret_cast<const uint8_t*>(data.data()), data.size()));
+  metadata["checksum"] = kZeroChecksum;
   header["__metadata__"] = metadata;
   std::string h = header.dump();
   while ((h.size() + 8) % 8) h += ' ';  // align the data to 8 bytes
@@ -44,55 +64,115 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
   for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((n >> (8 * i)) & 0xff);
   file += h;
   file += data;
+  // the checksum covers every byte of the file, its own 16 digits taken as zeros
+  const size_t at = file.find(kChecksumKey) + std::strlen(kChecksumKey);
+  file.replace(at, 16, hex16(fnv1a(file)));
   write_file_atomic(path, file);
 }
 
+namespace {
+
+[[noreturn]] void corrupted(const std::string& name, const std::string& why) {
+  throw InputError(name + ": corrupted checkpoint (" + why + ")");
+}
+
+uint64_t unsigned_field(const json& v, const std::string& name, const std::string& what) {
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
+    corrupted(name, what + " is " + printable(v.dump(), 40) + ", expected a non-negative integer");
+  return v.get<uint64_t>();
+}
+
+}  // namespace
+
 CheckpointData load_checkpoint(const std::string& path) {
-  const std::string file = read_text_file(path);
-  if (file.size() < 8) throw InputError(path + ": truncated checkpoint (" + std::to_string(file.size()) + " bytes)");
+  return parse_checkpoint(read_text_file(path, kMaxCheckpointBytes), printable(path, 200));
+}
+
+CheckpointData parse_checkpoint(const std::string& file, const std::string& name) {
+  if (file.size() < 8) throw InputError(name + ": truncated checkpoint (" + std::to_string(file.size()) + " bytes)");
   uint64_t n = 0;
   for (int i = 0; i < 8; ++i) n |= static_cast<uint64_t>(static_cast<uint8_t>(file[i])) << (8 * i);
-  if (n > file.size() - 8) throw InputError(path + ": truncated checkpoint (header runs past the end of the file)");
+  if (n > file.size() - 8) throw InputError(name + ": truncated checkpoint (header runs past the end of the file)");
+  if (n > kMaxHeaderBytes) corrupted(name, "header of " + std::to_string(n) + " bytes, at most 100 MiB");
+  const std::string header_text = file.substr(8, n);
   json header;
   try {
-    header = json::parse(file.substr(8, n));
+    header = json::parse(header_text);
   } catch (const json::exception&) {
-    throw InputError(path + ": corrupted checkpoint (the header is not valid JSON)");
+    corrupted(name, "the header is not valid JSON");
   }
+  if (!header.is_object()) corrupted(name, "the header is not a JSON object");
   CheckpointData ck;
   const size_t base = 8 + n;
-  const size_t data_size = file.size() - base;
-  try {
-    if (!header.contains("__metadata__")) throw InputError(path + ": not a ductile checkpoint (no __metadata__)");
-    for (const auto& [k, v] : header["__metadata__"].items()) ck.metadata[k] = v.get<std::string>();
-    if (ck.metadata["format"] != kCheckpointFormat) throw InputError(path + ": not a ductile checkpoint");
-    if (ck.metadata["version"] != std::to_string(kCheckpointVersion))
-      throw InputError(path + ": unsupported checkpoint version " + ck.metadata["version"]);
-    size_t end_max = 0;
-    for (const auto& [name, t] : header.items()) {
-      if (name == "__metadata__") continue;
-      StoredTensor st;
-      st.dtype = t.at("dtype").get<std::string>();
-      st.shape = t.at("shape").get<std::vector<int64_t>>();
-      const auto off = t.at("data_offsets").get<std::vector<size_t>>();
-      size_t count = 1;
-      for (int64_t d : st.shape) count *= static_cast<size_t>(d);
-      if (off.size() != 2 || off[0] > off[1] || off[1] > data_size || dtype_size(st.dtype) == 0 ||
-          off[1] - off[0] != count * dtype_size(st.dtype))
-        throw InputError(path + ": " + (off.size() == 2 && off[1] > data_size ? "truncated" : "corrupted") +
-                         " checkpoint (tensor " + name + ")");
-      st.bytes.assign(file.begin() + static_cast<std::ptrdiff_t>(base + off[0]),
-                      file.begin() + static_cast<std::ptrdiff_t>(base + off[1]));
-      end_max = std::max(end_max, off[1]);
-      ck.tensors[name] = std::move(st);
-    }
-    if (end_max != data_size) throw InputError(path + ": corrupted checkpoint (unexpected trailing data)");
-  } catch (const json::exception& e) {
-    throw InputError(path + ": corrupted checkpoint (" + std::string(e.what()) + ")");
+  const uint64_t data_size = file.size() - base;
+  const auto md = header.find("__metadata__");
+  if (md == header.end() || !md->is_object()) throw InputError(name + ": not a ductile checkpoint (no __metadata__)");
+  for (const auto& [k, v] : md->items()) {
+    if (!v.is_string()) corrupted(name, "metadata '" + printable(k, 40) + "' is not a string");
+    ck.metadata[k] = v.get<std::string>();
   }
-  const uint64_t sum = fnv1a(reinterpret_cast<const uint8_t*>(file.data()) + base, data_size);
-  if (ck.metadata["checksum"] != std::to_string(sum))
-    throw InputError(path + ": corrupted checkpoint (checksum mismatch)");
+  if (ck.metadata["format"] != kCheckpointFormat) throw InputError(name + ": not a ductile checkpoint");
+  const std::string& version = ck.metadata["version"];
+  if (version != "1" && version != std::to_string(kCheckpointVersion))
+    throw InputError(name + ": unsupported checkpoint version '" + printable(version, 20) + "' (this build reads 1 and " +
+                     std::to_string(kCheckpointVersion) + ")");
+  // tensors: known dtype, integer shape and offsets, sizes that agree, byte ranges that tile the
+  // data section exactly (in order, no gap, no overlap), as safetensors requires
+  std::vector<std::pair<uint64_t, uint64_t>> ranges;
+  for (const auto& [tname, t] : header.items()) {
+    if (tname == "__metadata__") continue;
+    const std::string what = "tensor " + printable(tname, 60);
+    if (!t.is_object() || t.size() != 3 || !t.contains("dtype") || !t.contains("shape") || !t.contains("data_offsets"))
+      corrupted(name, what + " is not {dtype, shape, data_offsets}");
+    StoredTensor st;
+    if (!t["dtype"].is_string() || dtype_size(t["dtype"].get<std::string>()) == 0)
+      corrupted(name, what + " has dtype " + printable(t["dtype"].dump(), 20) + ", expected \"F32\", \"F64\" or \"U8\"");
+    st.dtype = t["dtype"].get<std::string>();
+    if (!t["shape"].is_array() || t["shape"].size() > 8) corrupted(name, what + " has no shape of at most 8 sizes");
+    uint64_t count = 1;
+    for (const auto& d : t["shape"]) {
+      const uint64_t v = unsigned_field(d, name, what + " shape entry");
+      if (v > data_size || (v > 0 && count > data_size / v)) corrupted(name, what + " is larger than the data section");
+      count *= v;
+      st.shape.push_back(static_cast<int64_t>(v));
+    }
+    const json& off = t["data_offsets"];
+    if (!off.is_array() || off.size() != 2) corrupted(name, what + " data_offsets is not [begin, end]");
+    const uint64_t b = unsigned_field(off[0], name, what + " data_offsets[0]");
+    const uint64_t e = unsigned_field(off[1], name, what + " data_offsets[1]");
+    if (e > data_size) throw InputError(name + ": truncated checkpoint (" + what + " ends past the file)");
+    if (b > e || e - b != count * dtype_size(st.dtype))
+      corrupted(name, what + " data_offsets [" + std::to_string(b) + ", " + std::to_string(e) + "] do not hold its " +
+                          std::to_string(count) + " values");
+    ranges.emplace_back(b, e);
+    st.bytes.assign(file.begin() + static_cast<std::ptrdiff_t>(base + b),
+                    file.begin() + static_cast<std::ptrdiff_t>(base + e));
+    ck.tensors[tname] = std::move(st);
+  }
+  std::sort(ranges.begin(), ranges.end());
+  uint64_t at = 0;
+  for (const auto& [b, e] : ranges) {
+    if (b != at) corrupted(name, b < at ? "tensors overlap" : "a gap between tensors");
+    at = e;
+  }
+  if (at != data_size) corrupted(name, "unexpected trailing data");
+  const std::string& stored = ck.metadata["checksum"];
+  if (version == "1") {  // decimal, of the data section only
+    if (stored != std::to_string(fnv1a(reinterpret_cast<const uint8_t*>(file.data()) + base, data_size,
+                                       kFnvBasisVersion1)))
+      corrupted(name, "checksum mismatch");
+    return ck;
+  }
+  const size_t key = header_text.find(kChecksumKey);
+  const size_t digits = key + std::strlen(kChecksumKey);
+  if (stored.size() != 16 || key == std::string::npos || header_text.compare(digits, 16, stored) != 0 ||
+      header_text.find(kChecksumKey, digits) != std::string::npos)
+    corrupted(name, "no 16-digit checksum in the header");
+  const auto* bytes = reinterpret_cast<const uint8_t*>(file.data());
+  uint64_t h = fnv1a(bytes, 8 + digits, kFnvBasis);
+  h = fnv1a(reinterpret_cast<const uint8_t*>(kZeroChecksum), 16, h);
+  h = fnv1a(bytes + 8 + digits + 16, file.size() - (8 + digits + 16), h);
+  if (stored != hex16(h)) corrupted(name, "checksum mismatch");
   return ck;
 }
 
@@ -120,9 +200,31 @@ int64_t metadata_int(const CheckpointData& ck, const std::string& path, const st
   int64_t v = 0;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || v < lo || v > hi)
-    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) + "\" is not an integer in [" +
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) + "\" is not an integer in [" +
                      std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
+}
+
+std::vector<double> metadata_reals(const CheckpointData& ck, const std::string& path, const std::string& key,
+                                   int count) {
+  const std::string& t = metadata_text(ck, path, key);
+  std::vector<double> out;
+  size_t at = 0;
+  while (!t.empty() && at <= t.size()) {
+    const size_t comma = std::min(t.find(',', at), t.size());
+    double v = 0;
+    const auto r = std::from_chars(t.data() + at, t.data() + comma, v);
+    if (comma == at || r.ec != std::errc() || r.ptr != t.data() + comma || !std::isfinite(v))
+      throw InputError(path + ": checkpoint metadata '" + key + "' holds \"" + printable(t.substr(at, comma - at), 40) +
+                       "\", not a finite number");
+    out.push_back(v);
+    at = comma + 1;
+    if (out.size() > (size_t{1} << 20)) break;
+  }
+  if (count >= 0 && out.size() != static_cast<size_t>(count))
+    throw InputError(path + ": checkpoint metadata '" + key + "' holds " + std::to_string(out.size()) +
+                     " numbers, expected " + std::to_string(count));
+  return out;
 }
 
 double metadata_real(const CheckpointData& ck, const std::string& path, const std::string& key, bool allow_minus_inf) {
@@ -131,7 +233,7 @@ double metadata_real(const CheckpointData& ck, const std::string& path, const st
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   const bool minus_inf = allow_minus_inf && t == "-inf";
   if (!minus_inf && (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)))
-    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + t.substr(0, 40) + "\" is not a finite number");
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) + "\" is not a finite number");
   return minus_inf ? -INFINITY : v;
 }
 

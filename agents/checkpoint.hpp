@@ -1,7 +1,8 @@
 // ductile — checkpoints in the safetensors layout (docs/formats.md): an 8-byte little-endian header
 // length, a JSON header naming each tensor's dtype, shape and byte range, then raw little-endian
 // tensors. Python reads them with `safetensors.numpy.load_file` or twenty lines of numpy.
-// "__metadata__" holds the algorithm, sizes, configuration and an FNV-1a checksum of the data.
+// "__metadata__" holds the algorithm, sizes, configuration and an FNV-1a 64 checksum of the whole
+// file (its own 16 hex digits read as zeros), so that an edit anywhere is detected.
 #pragma once
 
 #include <cstdint>
@@ -34,13 +35,19 @@ struct RawTensor {
 };
 
 constexpr const char* kCheckpointFormat = "ductile-checkpoint";
-constexpr int kCheckpointVersion = 1;
+constexpr int kCheckpointVersion = 2;  ///< 1: the checksum covered the data only (still read)
 
 /// Writes atomically. Throws std::runtime_error.
 void save_checkpoint(const std::string& path, std::map<std::string, std::string> metadata,
                      const std::vector<nn::ParamRef>& tensors, const std::vector<RawTensor>& raw = {});
 /// Reads and validates (header, sizes, offsets, checksum). Throws InputError naming the problem.
 CheckpointData load_checkpoint(const std::string& path);
+/// The same on a file's bytes; `name` is used in the messages.
+CheckpointData parse_checkpoint(const std::string& bytes, const std::string& name);
+/// A metadata field as a comma-separated list of finite numbers (`count` of them, or any number
+/// when `count` < 0), else InputError naming the field.
+std::vector<double> metadata_reals(const CheckpointData& ck, const std::string& path, const std::string& key,
+                                   int count = -1);
 /// A metadata field as an integer in [lo, hi]: the whole text a decimal integer, else InputError
 /// naming the file, the field and the range (a missing field too).
 int64_t metadata_int(const CheckpointData& ck, const std::string& path, const std::string& key, int64_t lo, int64_t hi);

@@ -252,28 +252,35 @@ void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
   save_checkpoint(path, md, agent.tensors(), raw);
 }
 
-void load_latest(const std::string& path, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls, Env& env,
-                 Eigen::VectorXd& obs, double& ep_return) {
+// the checkpoint's algorithm, environment and sizes are the run's
+void check_identity(const CheckpointData& ck, const std::string& path, const RunSpec& spec, int obs, int act) {
+  for (const auto& [key, want] : {std::pair<std::string, std::string>{"algo", spec.algo}, {"env", spec.env}}) {
+    const auto it = ck.metadata.find(key);
+    if (it == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks '" + key + "'");
+    if (it->second != want)
+      throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(it->second, 40) +
+                       "\" but its configuration says \"" + want + "\"");
+  }
+  for (const auto& [key, want] : {std::pair<std::string, int>{"obs_dim", obs}, {"act_dim", act}})
+    if (metadata_int(ck, path, key, 1, 1 << 20) != want)
+      throw InputError(path + ": checkpoint metadata '" + key + "' = " + ck.metadata.at(key) + " but the " + spec.env +
+                       " environment has " + std::to_string(want));
+}
+
+void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, Rng& rng,
+                 LoopState& ls, Env& env, Eigen::VectorXd& obs, double& ep_return) {
   const CheckpointData ck = load_checkpoint(path);
+  check_identity(ck, path, spec, agent.obs_dim(), agent.act_dim());
   restore_tensors(ck, agent.tensors(), path);
-  auto get = [&](const char* k) {
-    const auto it = ck.metadata.find(k);
-    if (it == ck.metadata.end()) throw InputError(path + ": not a resumable checkpoint (no " + k + ")");
-    return it->second;
-  };
   constexpr int64_t kMaxCount = int64_t(1) << 53;  // counts beyond any run, still exact in a double
   ls.step = metadata_int(ck, path, "step", 0, kMaxCount);
   ls.episode = metadata_int(ck, path, "episode", 0, kMaxCount);
   ls.updates = metadata_int(ck, path, "updates", 0, kMaxCount);
   ls.best = metadata_real(ck, path, "best", true);
-  ls.recent_returns.clear();
-  std::stringstream ss(get("recent_returns"));
-  for (std::string c; std::getline(ss, c, ',');) ls.recent_returns.push_back(std::stod(c));
+  ls.recent_returns = metadata_reals(ck, path, "recent_returns");
   for (auto [key, dst] : {std::pair{"stat_sums", ls.stats.sum}, std::pair{"stat_counts", ls.stats.count}}) {
-    std::stringstream st(get(key));
-    int i = 0;
-    for (std::string c; std::getline(st, c, ',') && i < StatMeans::kFields;) dst[i++] = std::stod(c);
-    if (i != StatMeans::kFields) throw InputError(path + ": malformed " + key);
+    const std::vector<double> v = metadata_reals(ck, path, key, StatMeans::kFields);
+    std::copy(v.begin(), v.end(), dst);
   }
   // the buffer's counters index the arrays below: both within the capacity, and the position at
   // the size until the buffer is full (it wraps only then)
@@ -353,7 +360,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
   double ep_return = 0;
   if (opt.resume) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
-    load_latest(dir + "/latest.safetensors", *agent, rb, rng, ls, *env, obs, ep_return);
+    load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
     progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
@@ -477,7 +484,8 @@ std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, i
                      std::to_string(expect_act));
   // the run's configuration rebuilds the same networks
   const RunSpec spec = parse_run_toml(get("config"), path + " (metadata config)");
-  std::unique_ptr<Agent> agent = make_agent(get("algo"), spec.agents, obs, act, 0);
+  check_identity(ck, path, spec, obs, act);
+  std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, obs, act, 0);
   restore_tensors(ck, agent->tensors(), path);
   if (spec_out) *spec_out = spec;
   return agent;

@@ -24,20 +24,24 @@ int& exit_code() {
   return code;
 }
 
+namespace {
+constexpr size_t kMessageChars = 2000;  // one line on a terminal, whatever a file held
+}  // namespace
+
 int guarded(const std::function<int()>& body) {
   try {
     return body();
   } catch (const ConfigError& e) {
-    std::fprintf(stderr, "ductile: configuration error: %s\n", e.what());
+    std::fprintf(stderr, "ductile: configuration error: %s\n", printable(e.what(), kMessageChars).c_str());
     return 2;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "ductile: %s\n", e.what());
+    std::fprintf(stderr, "ductile: %s\n", printable(e.what(), kMessageChars).c_str());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "ductile: %s\n", e.what());
+    std::fprintf(stderr, "ductile: %s\n", printable(e.what(), kMessageChars).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "ductile: error: %s\n", e.what());
+    std::fprintf(stderr, "ductile: error: %s\n", printable(e.what(), kMessageChars).c_str());
     return 1;
   }
 }

@@ -140,11 +140,13 @@ void Settings::apply_toml(const std::string& text, const std::string& source) {
 }
 
 void Settings::load_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError("cannot read configuration file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  apply_toml(ss.str(), path);
+  std::string text;
+  try {
+    text = read_text_file(path);
+  } catch (const InputError& e) {
+    throw ConfigError(std::string("configuration file ") + e.what());
+  }
+  apply_toml(text, printable(path, 200));
 }
 
 void Settings::apply_override(const std::string& assignment) {
@@ -360,6 +362,10 @@ void apply_override(Config& cfg, const std::string& assignment) {
   Settings s;
   bind(s, cfg);
   s.apply_override(assignment);
+}
+
+int segment_count(const Config& cfg) {
+  return static_cast<int>(std::lround(cfg.wire.length * cfg.wire.segments_per_metre));
 }
 
 void validate(const Config& c) {

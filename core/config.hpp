@@ -191,6 +191,8 @@ void apply_toml(Config& cfg, const std::string& toml_text, const std::string& so
 void load_config_file(Config& cfg, const std::string& path);
 /// Applies one "section.key=value" override. The value is parsed as a TOML value.
 void apply_override(Config& cfg, const std::string& assignment);
+/// Rigid segments of the wire: round(wire.length * wire.segments_per_metre).
+int segment_count(const Config& cfg);
 /// Checks ranges and cross-field constraints. Throws ConfigError.
 void validate(const Config& cfg);
 /// The resolved configuration as a TOML document.

@@ -83,8 +83,9 @@ Eigen::MatrixXd points_from(const json& a, const std::string& what) {
   if (!a.is_array()) throw InputError(what + " must be an array of [x, y]");
   Eigen::MatrixXd p(a.size(), 2);
   for (size_t i = 0; i < a.size(); ++i) {
-    if (!a[i].is_array() || a[i].size() != 2 || !a[i][0].is_number() || !a[i][1].is_number())
-      throw InputError(what + "[" + std::to_string(i) + "] must be [x, y]");
+    if (!a[i].is_array() || a[i].size() != 2 || !a[i][0].is_number() || !a[i][1].is_number() ||
+        !std::isfinite(a[i][0].get<double>()) || !std::isfinite(a[i][1].get<double>()))
+      throw InputError(what + "[" + std::to_string(i) + "] must be [x, y] of finite numbers");
     p(i, 0) = a[i][0].get<double>();
     p(i, 1) = a[i][1].get<double>();
   }
@@ -125,78 +126,140 @@ void save_goal(const Goal& g, const std::string& path) {
 }
 
 Goal load_goal(const std::string& path, const Config& current) {
-  const std::string text = read_text_file(path);
+  return parse_goal(read_text_file(path), printable(path, 200), current);
+}
+
+namespace {
+
+// a goal file's value as a finite number, else InputError naming the field
+double finite_number(const json& v, const std::string& name, const std::string& field) {
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    throw InputError(name + ": \"" + field + "\" is " + printable(v.dump(), 40) + ", expected a finite number");
+  return v.get<double>();
+}
+
+const json& member(const json& j, const std::string& name, const char* field, bool (json::*is)() const noexcept,
+                   const char* expected) {
+  const auto it = j.find(field);
+  if (it == j.end()) throw InputError(name + ": no \"" + field + "\" (" + expected + ")");
+  if (!((*it).*is)()) throw InputError(name + ": \"" + field + "\" is not " + expected);
+  return *it;
+}
+
+// the configuration a goal records, every key of `ductile config`, each of its type and range
+Config goal_config(const json& j, const std::string& name) {
+  Config made;
+  std::vector<std::string> missing;
+  for (const FieldInfo& f : config_fields()) {
+    const auto it = j.find(f.key);
+    if (it == j.end()) {
+      missing.push_back(f.key);
+      continue;
+    }
+    const json& value = *it;
+    const std::string where = name + ": config." + f.key;
+    std::ostringstream os;
+    os.precision(17);
+    if (f.type == "string" || f.type == "array") {
+      if (f.type == "string" ? !value.is_string() : !value.is_array())
+        throw InputError(where + " is not " + (f.type == "string" ? "a string" : "an array"));
+      os << value.dump();  // a JSON string or array of numbers is also a TOML value
+    } else if (f.type == "boolean") {
+      if (!value.is_boolean() && !(value.is_number() && (value.get<double>() == 0 || value.get<double>() == 1)))
+        throw InputError(where + " is " + printable(value.dump(), 40) + ", expected true, false, 0 or 1");
+      os << (value.get<double>() != 0 ? "true" : "false");
+    } else {
+      const double v = finite_number(value, name, "config." + f.key);
+      if (f.type == "integer") {
+        if (v != std::floor(v) || std::abs(v) > 9007199254740992.0)
+          throw InputError(where + " is " + num(v) + ", expected an integer");
+        os << static_cast<long long>(v);
+      } else {
+        os << std::scientific << v;
+      }
+    }
+    apply_override(made, f.key + "=" + os.str());
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (size_t i = 0; i < missing.size() && i < 5; ++i) list += (i ? ", " : "") + missing[i];
+    throw InputError(name + ": \"config\" lacks " + std::to_string(missing.size()) + " of the " +
+                     std::to_string(config_fields().size()) + " configuration keys (" + list +
+                     (missing.size() > 5 ? ", ..." : "") + ")");
+  }
+  for (const auto& [key, value] : j.items()) {
+    const auto& fields = config_fields();
+    if (std::none_of(fields.begin(), fields.end(), [&](const FieldInfo& f) { return f.key == key; }))
+      throw InputError(name + ": unknown configuration key '" + printable(key, 60) + "'");
+  }
+  validate(made);
+  return made;
+}
+
+std::string count_text(size_t n, const char* what) { return std::to_string(n) + " " + what; }
+
+}  // namespace
+
+Goal parse_goal(const std::string& text, const std::string& name, const Config& current) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  } catch (const json::exception& e) {
+    throw InputError(name + ": not valid JSON (" + printable(e.what(), 120) + ")");
   }
   try {
-    if (!j.is_object() || j.value("format", "") != "ductile-goal")
-      throw InputError(path + ": not a ductile goal file (missing \"format\": \"ductile-goal\")");
-    if (j.value("version", 0) != 1)
-      throw InputError(path + ": unsupported goal file version " + j.value("version", json(0)).dump());
+    if (!j.is_object() || !j.contains("format") || j["format"] != "ductile-goal")
+      throw InputError(name + ": not a ductile goal file (missing \"format\": \"ductile-goal\")");
+    const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1");
+    if (version.get<int64_t>() != 1) throw InputError(name + ": unsupported goal file version " + version.dump());
     Goal g;
-    if (!j.contains("curvature") || !j["curvature"].is_array())
-      throw InputError(path + ": \"curvature\" must be an array of numbers");
-    for (const auto& v : j["curvature"]) {
-      if (!v.is_number()) throw InputError(path + ": \"curvature\" holds a non-number");
-      g.curvature.push_back(v.get<double>());
-      if (!std::isfinite(g.curvature.back())) throw InputError(path + ": non-finite curvature");
+    g.config = goal_config(member(j, name, "config", &json::is_object, "the configuration it was made with"), name);
+    const Config& made = g.config;
+    const int m = made.task.tracked_points;
+    for (const json& v : member(j, name, "curvature", &json::is_array, "an array of numbers"))
+      g.curvature.push_back(finite_number(v, name, "curvature"));
+    if (static_cast<int>(g.curvature.size()) != m - 2)
+      throw InputError(name + ": \"curvature\" holds " + count_text(g.curvature.size(), "values") +
+                       ", its task.tracked_points = " + std::to_string(m) + " needs " + std::to_string(m - 2));
+    g.points = points_from(member(j, name, "tracked_points", &json::is_array, "an array of [x, y]"),
+                           name + ": tracked_points");
+    if (g.points.rows() != m)
+      throw InputError(name + ": \"tracked_points\" holds " + count_text(g.points.rows(), "points") +
+                       ", its task.tracked_points = " + std::to_string(m));
+    g.wire = points_from(member(j, name, "wire", &json::is_array, "an array of [x, y]"), name + ": wire");
+    if (g.wire.rows() != segment_count(made) + 1)
+      throw InputError(name + ": \"wire\" holds " + count_text(g.wire.rows(), "nodes") + ", its wire has " +
+                       std::to_string(segment_count(made) + 1));
+    const json& s = member(j, name, "sine", &json::is_object, "{amplitude, period, duration}");
+    for (const char* k : {"amplitude", "period", "duration"})
+      if (!s.contains(k)) throw InputError(name + ": \"sine\" lacks \"" + k + "\"");
+    try {
+      g.sine = parse_sine(num(finite_number(s["amplitude"], name, "sine.amplitude")) + "," +
+                          num(finite_number(s["period"], name, "sine.period")) + "," +
+                          num(finite_number(s["duration"], name, "sine.duration")));
+    } catch (const InputError& e) {
+      throw InputError(name + ": \"sine\": " + std::string(e.what()).substr(std::string("--sine: ").size()));
     }
-    if (j.contains("tracked_points")) g.points = points_from(j["tracked_points"], path + ": tracked_points");
-    if (j.contains("wire")) g.wire = points_from(j["wire"], path + ": wire");
-    if (j.contains("sine")) {
-      const auto& s = j["sine"];
-      g.sine = {s.value("amplitude", 0.0), s.value("period", 1.0), s.value("duration", 0.0)};
+    for (const json& v : member(j, name, "actions", &json::is_array, "an array of numbers")) {
+      g.actions.push_back(finite_number(v, name, "actions"));
+      if (std::abs(g.actions.back()) > 1)
+        throw InputError(name + ": action " + num(g.actions.back()) + " is outside [-1, 1]");
     }
-    if (j.contains("actions"))
-      for (const auto& v : j["actions"]) g.actions.push_back(v.get<double>());
-    if (!j.contains("config") || !j["config"].is_object())
-      throw InputError(path + ": missing \"config\" (the configuration the goal was made with)");
-    Config made;
-    for (const auto& [key, value] : j["config"].items()) {
-      std::ostringstream os;
-      os.precision(17);
-      const auto& fields = config_fields();
-      const auto it = std::find_if(fields.begin(), fields.end(), [&](const FieldInfo& f) { return f.key == key; });
-      if (it == fields.end()) throw InputError(path + ": unknown configuration key '" + key + "'");
-      const bool ok = it->type == "string"  ? value.is_string()
-                      : it->type == "array" ? value.is_array()
-                                            : (value.is_number() || value.is_boolean());
-      if (!ok)
-        throw InputError(path + ": config." + key + " is not " +
-                         (it->type == "array"    ? "an array"
-                          : it->type == "string" ? "a string"
-                                                 : "a number"));
-      if (it->type == "string" || it->type == "array")
-        os << value.dump();  // a JSON string or array of numbers is also a TOML value
-      else if (it->type == "boolean")
-        os << (value.get<double>() != 0 ? "true" : "false");
-      else if (it->type == "integer")
-        os << static_cast<long long>(value.get<double>());
-      else
-        os << std::scientific << value.get<double>();
-      apply_override(made, key + "=" + os.str());
-    }
-    g.config = made;
+    if (static_cast<int>(g.actions.size()) != sine_steps(made, g.sine))
+      throw InputError(name + ": \"actions\" holds " + count_text(g.actions.size(), "actions") + ", its sine runs " +
+                       std::to_string(sine_steps(made, g.sine)) + " control steps");
     const auto diff = differing_keys(made, current, kShapeKeys);
     if (!diff.empty()) {
-      std::string msg = path + ": goal was made with a different configuration: ";
+      std::string msg = name + ": goal was made with a different configuration: ";
       for (size_t i = 0; i < diff.size(); ++i) msg += (i ? ", " : "") + diff[i];
       msg += " (goal vs current)";
       throw InputError(msg);
     }
-    if (static_cast<int>(g.curvature.size()) != current.task.tracked_points - 2)
-      throw InputError(path + ": goal has " + std::to_string(g.curvature.size()) +
-                       " curvature values, task.tracked_points = " + std::to_string(current.task.tracked_points) +
-                       " needs " + std::to_string(current.task.tracked_points - 2));
     return g;
   } catch (const json::exception& e) {
-    throw InputError(path + ": malformed goal file (" + std::string(e.what()) + ")");
+    throw InputError(name + ": malformed goal file (" + printable(e.what(), 120) + ")");
   } catch (const ConfigError& e) {
-    throw InputError(path + ": " + e.what());
+    throw InputError(name + ": " + e.what());
   }
 }
 

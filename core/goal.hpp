@@ -51,6 +51,10 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state
 void save_goal(const Goal& g, const std::string& path);
 /// Reads a goal file; refuses (InputError) a malformed file or one made with a configuration that
 /// differs from `current` in anything that changes the shape, naming the differing keys.
+/// Every field is checked against docs/formats.md: types, the full configuration, lengths that
+/// agree with it (curvature, tracked_points, wire, actions), values in range.
 Goal load_goal(const std::string& path, const Config& current);
+/// The same on a file's text; `name` is used in the messages.
+Goal parse_goal(const std::string& text, const std::string& name, const Config& current);
 
 }  // namespace ductile

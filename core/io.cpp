@@ -1,6 +1,6 @@
-#include <charconv>
 #include "core/io.hpp"
 
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -8,21 +8,59 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace ductile {
 
-std::string read_text_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory");
+std::string read_text_file(const std::string& path, size_t max_bytes) {
+  const std::string name = printable(path, 200);
+  if (path.empty()) throw InputError("empty file name");
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InputError(name + ": cannot open file (" + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) throw InputError(name + ": is a directory, expected a file");
+  if (!S_ISREG(st.st_mode)) throw InputError(name + ": is not a regular file");
+  if (static_cast<uint64_t>(st.st_size) > max_bytes)
+    throw InputError(name + ": " + std::to_string(st.st_size) + " bytes, more than the " +
+                     std::to_string(max_bytes) + " this reader accepts");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  if (!in) throw InputError(name + ": cannot open file (" + std::strerror(errno) + ")");
+  std::string text(static_cast<size_t>(st.st_size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.gcount() != static_cast<std::streamsize>(text.size()))
+    throw InputError(name + ": read " + std::to_string(in.gcount()) + " of " + std::to_string(text.size()) +
+                     " bytes (the file changed while it was read)");
+  return text;
+}
+
+std::string printable(const std::string& text, size_t max_chars) {
+  std::string out;
+  static const char* hex = "0123456789abcdef";
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (out.size() >= max_chars) {
+      out += "... (" + std::to_string(text.size()) + " bytes)";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  return out;
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(printable(path, 200) + ": is a directory, expected a file name to write");
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -52,7 +90,10 @@ void ensure_output_dir(const std::string& dir) {
 }
 
 Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols) {
-  const std::string text = read_text_file(path);
+  return parse_numeric_csv(read_text_file(path), printable(path, 200), min_cols, max_cols);
+}
+
+Eigen::MatrixXd parse_numeric_csv(const std::string& text, const std::string& path, int min_cols, int max_cols) {
   std::istringstream in(text);
   std::vector<std::vector<double>> rows;
   std::string line;
@@ -77,7 +118,7 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
         break;
       }
       if (!std::isfinite(v))
-        throw InputError(path + ":" + std::to_string(lineno) + ": non-finite value '" + cell + "'");
+        throw InputError(path + ":" + std::to_string(lineno) + ": non-finite value '" + printable(cell, 40) + "'");
       row.push_back(v);
     }
     if (!numeric) {
@@ -85,7 +126,7 @@ Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_
         cols = 0;
         continue;
       }
-      throw InputError(path + ":" + std::to_string(lineno) + ": not a number: '" + cell + "'");
+      throw InputError(path + ":" + std::to_string(lineno) + ": not a number: '" + printable(cell, 40) + "'");
     }
     if (static_cast<int>(row.size()) < min_cols || static_cast<int>(row.size()) > max_cols)
       throw InputError(path + ":" + std::to_string(lineno) + ": expected " +

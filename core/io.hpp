@@ -13,8 +13,15 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Reads a whole file. Throws InputError if it cannot be read.
-std::string read_text_file(const std::string& path);
+/// Bytes a text reader accepts by default (goal files, configurations, CSV, scripts).
+inline constexpr size_t kMaxTextFileBytes = size_t{64} << 20;
+
+/// Reads a whole regular file of at most `max_bytes`. Throws InputError (naming the file) for a
+/// missing file, a directory, a device or FIFO, a larger file or a short read.
+std::string read_text_file(const std::string& path, size_t max_bytes = kMaxTextFileBytes);
+/// `text` safe for one line of a terminal or an ImGui label: printable ASCII kept, every other
+/// byte as \n, \t or \xNN, cut after `max_chars` characters with the full length named.
+std::string printable(const std::string& text, size_t max_chars = 300);
 /// Writes `content` to `path` through a temporary file and a rename, so that readers never see a
 /// partial file. Throws std::runtime_error on failure (nothing is left behind).
 void write_file_atomic(const std::string& path, const std::string& content);
@@ -24,6 +31,8 @@ void ensure_output_dir(const std::string& dir);
 /// Parses a numeric CSV: an optional header line, then rows of `min_cols` .. `max_cols` finite
 /// numbers. Throws InputError naming the file and line.
 Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols);
+/// The same on the text of a file; `name` is used in the messages.
+Eigen::MatrixXd parse_numeric_csv(const std::string& text, const std::string& name, int min_cols, int max_cols);
 
 /// Formats a double with enough digits to round-trip.
 std::string num(double v);

@@ -65,7 +65,7 @@ WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   WireModel m;
   m.cfg = cfg;
   m.scene = scene;
-  m.n = static_cast<int>(std::lround(cfg.wire.length * cfg.wire.segments_per_metre));
+  m.n = segment_count(cfg);
   m.l = cfg.wire.length / m.n;
   const Section sec = round_section(cfg.wire.radius);
   m.k_axial = cfg.material.youngs_modulus * sec.area / m.l;

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "agents/registry.hpp"
 #include "core/io.hpp"
 
@@ -88,4 +90,117 @@ TEST(Checkpoint, ShapeMismatchIsRefused) {
   const std::string p = tmp("shape.safetensors");
   save_checkpoint(p, {}, a->tensors());
   EXPECT_THROW(restore_tensors(load_checkpoint(p), b->tensors(), p), InputError);
+}
+
+namespace {
+// A checkpoint written by hand from docs/formats.md: header JSON, data, and the version 2
+// checksum (FNV-1a 64 of the whole file with its 16 digits read as zeros), independent of
+// save_checkpoint.
+std::string by_hand(nlohmann::json header, const std::string& data, bool seal = true) {
+  header["__metadata__"]["format"] = "ductile-checkpoint";
+  header["__metadata__"]["version"] = "2";
+  header["__metadata__"]["checksum"] = "0000000000000000";
+  std::string h = header.dump();
+  h.append((8 - h.size() % 8) % 8, ' ');
+  std::string file(8, '\0');
+  for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((h.size() >> (8 * i)) & 0xff);
+  file += h + data;
+  if (seal) {
+    uint64_t v = 14695981039346656037ULL;
+    for (unsigned char c : file) v = (v ^ c) * 1099511628211ULL;
+    char digits[17];
+    std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(v));
+    file.replace(file.find("\"checksum\":\"") + 12, 16, digits);
+  }
+  return file;
+}
+std::string refusal(const std::string& bytes) {
+  try {
+    parse_checkpoint(bytes, "f");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+nlohmann::json tensor(const char* dtype, nlohmann::json shape, nlohmann::json offsets) {
+  return {{"dtype", dtype}, {"shape", shape}, {"data_offsets", offsets}};
+}
+}  // namespace
+
+TEST(Checkpoint, AFileWrittenFromTheDocumentedLayoutLoads) {
+  const std::string data(24, '\x01');
+  const auto ck = parse_checkpoint(
+      by_hand({{"a", tensor("F32", {2}, {0, 8})}, {"b", tensor("F64", {1, 2}, {8, 24})}}, data), "f");
+  EXPECT_EQ(ck.tensors.at("b").shape, (std::vector<int64_t>{1, 2}));
+  EXPECT_EQ(ck.tensors.at("a").bytes.size(), 8u);
+  // and the writer's files follow the same rule: resealing one by hand changes nothing
+  float w[2] = {1, 2}, g[2];
+  const std::string p = tmp("sealed.safetensors");
+  save_checkpoint(p, {{"algo", "td3"}}, {{"w", w, g, 2, {2}}});
+  const std::string f = slurp(p);
+  std::string zeroed = f;
+  const size_t at = zeroed.find("\"checksum\":\"") + 12;
+  zeroed.replace(at, 16, "0000000000000000");
+  uint64_t v = 14695981039346656037ULL;
+  for (unsigned char c : zeroed) v = (v ^ c) * 1099511628211ULL;
+  char digits[17];
+  std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(v));
+  EXPECT_EQ(f.substr(at, 16), digits);
+}
+
+TEST(Checkpoint, EveryHeaderFieldIsValidated) {
+  const std::string d8(8, '\0');
+  auto one = [&](nlohmann::json t, const std::string& data = std::string(8, '\0')) {
+    return refusal(by_hand({{"w", t}}, data));
+  };
+  EXPECT_EQ(one(tensor("F32", {2}, {0, 8})), "accepted");
+  EXPECT_NE(refusal(by_hand({{"a", tensor("F32", {2}, {0, 8})}, {"b", tensor("F32", {1}, {4, 8})}}, d8 + "1234"))
+                .find("overlap"),
+            std::string::npos);
+  EXPECT_NE(refusal(by_hand({{"a", tensor("F32", {1}, {0, 4})}, {"b", tensor("F32", {1}, {8, 12})}}, d8 + "1234"))
+                .find("gap"),
+            std::string::npos);
+  EXPECT_NE(one(tensor("F32", {1.5}, {0, 8})).find("shape entry"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {-2}, {0, 8})).find("shape entry"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {"2"}, {0, 8})).find("shape entry"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {2}, {0.0, 8.0})).find("data_offsets"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {2}, {0, 8, 9})).find("data_offsets"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {3}, {0, 8})).find("do not hold"), std::string::npos);
+  EXPECT_NE(one(tensor("F16", {4}, {0, 8})).find("dtype"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", 2, {0, 8})).find("shape"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {1ull << 62, 1ull << 62}, {0, 8})).find("larger"), std::string::npos);
+  nlohmann::json extra = tensor("F32", {2}, {0, 8});
+  extra["x"] = 1;
+  EXPECT_NE(one(extra).find("not {dtype"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {2}, {0, 16})).find("truncated"), std::string::npos);
+  nlohmann::json md = {{"w", tensor("F32", {2}, {0, 8})}, {"__metadata__", {{"step", 3}}}};
+  EXPECT_NE(refusal(by_hand(md, d8)).find("not a string"), std::string::npos);
+  // a change anywhere (header or data) breaks the seal
+  const std::string good = by_hand({{"w", tensor("F32", {2}, {0, 8})}, {"__metadata__", {{"obs_dim", "3"}}}}, d8);
+  std::string edited = good;
+  edited.replace(edited.find("\"3\""), 3, "\"4\"");
+  EXPECT_NE(refusal(edited).find("checksum mismatch"), std::string::npos);
+  EXPECT_NE(refusal(good.substr(0, good.size() - 1) + "x").find("checksum mismatch"), std::string::npos);
+  EXPECT_NE(refusal(by_hand({{"w", tensor("F32", {2}, {0, 8})}}, d8, false)).find("checksum"), std::string::npos);
+  std::string big = good;
+  big[7] = 1;  // a header length of 2^56
+  EXPECT_NE(refusal(big).find("truncated"), std::string::npos);
+}
+
+TEST(Checkpoint, VersionOneFilesStillLoad) {
+  // version 1: the checksum, in decimal, covered the data only (offset basis 1469598103934665603)
+  const std::string data = "abcdefgh";
+  uint64_t v = 1469598103934665603ULL;
+  for (unsigned char c : data) v = (v ^ c) * 1099511628211ULL;
+  nlohmann::json header = {{"w", tensor("F32", {2}, {0, 8})},
+                           {"__metadata__", {{"format", "ductile-checkpoint"}, {"version", "1"},
+                                             {"checksum", std::to_string(v)}}}};
+  std::string h = header.dump();
+  h.append((8 - h.size() % 8) % 8, ' ');
+  std::string file(8, '\0');
+  file[0] = static_cast<char>(h.size());
+  file += h + data;
+  EXPECT_EQ(refusal(file), "accepted");
+  file.back() = 'x';
+  EXPECT_NE(refusal(file).find("checksum mismatch"), std::string::npos);
 }

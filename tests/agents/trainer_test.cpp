@@ -109,18 +109,28 @@ TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   EXPECT_EQ(x->act_deterministic(o), y->act_deterministic(o));
 }
 
-// Rewrites one metadata field of a checkpoint (the checksum covers the data, not the header).
-void edit_metadata(const std::string& path, const std::string& key, const std::string& value) {
+// Rewrites one metadata field of a checkpoint; with `reseal`, the checksum too, computed as
+// docs/formats.md says (FNV-1a 64 of the file, its 16 digits read as zeros), so that the edit
+// reaches the checks behind the checksum.
+void edit_metadata(const std::string& path, const std::string& key, const std::string& value, bool reseal = true) {
   std::string raw = read_text_file(path);
   uint64_t n = 0;
   std::memcpy(&n, raw.data(), 8);
   nlohmann::json header = nlohmann::json::parse(raw.substr(8, n));
   header["__metadata__"][key] = value;
+  if (reseal) header["__metadata__"]["checksum"] = "0000000000000000";
   std::string text = header.dump();
   text.append((8 - text.size() % 8) % 8, ' ');
   const uint64_t m = text.size();
   std::string out(reinterpret_cast<const char*>(&m), 8);
   out += text + raw.substr(8 + n);
+  if (reseal) {
+    uint64_t h = 14695981039346656037ULL;
+    for (unsigned char c : out) h = (h ^ c) * 1099511628211ULL;
+    char digits[17];
+    std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(h));
+    out.replace(out.find("\"checksum\":\"") + 12, 16, digits);
+  }
   std::ofstream(path, std::ios::binary) << out;
 }
 
@@ -154,15 +164,38 @@ TEST(Trainer, EditedResumeCountersAreRefusedNotTrusted) {
     }
     std::ofstream(latest, std::ios::binary) << saved;
   }
+  // an edit that does not update the checksum is corruption
+  edit_metadata(latest, "step", "300", false);
+  o.resume = true;
+  try {
+    train(small_pendulum_run("td3", 800), o);
+    ADD_FAILURE() << "an edit behind the checksum's back was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << e.what();
+  }
+  std::ofstream(latest, std::ios::binary) << saved;
+  // another algorithm's or environment's name, or a configuration that builds other networks
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{{"algo", "sac"}, {"env", "wire"}}) {
+    edit_metadata(latest, key, value);
+    EXPECT_THROW(train(small_pendulum_run("td3", 800), o), InputError) << key;
+    std::ofstream(latest, std::ios::binary) << saved;
+  }
   // the untouched checkpoint still resumes
   o.resume = true;
   EXPECT_EQ(train(small_pendulum_run("td3", 800), o), 0);
   const std::string final_path = o.out_dir + "/final.safetensors", policy = read_text_file(final_path);
-  for (const std::string value : {"-1", "0", "100000000", "99999999999", "3abc"}) {
+  for (const std::string value : {"-1", "0", "4", "100000000", "99999999999", "3abc"}) {
     edit_metadata(final_path, "obs_dim", value);
     EXPECT_THROW(load_policy(final_path, nullptr), InputError) << value;
     std::ofstream(final_path, std::ios::binary) << policy;
   }
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, std::string>>{{"env", "wire"}, {"algo", "ddpg"}, {"env", ""}}) {
+    edit_metadata(final_path, key, value);
+    EXPECT_THROW(load_policy(final_path, nullptr), InputError) << key << " = " << value;
+    std::ofstream(final_path, std::ios::binary) << policy;
+  }
+  EXPECT_NO_THROW(load_policy(final_path, nullptr));
 }
 
 TEST(Trainer, ResumeWithoutCheckpointIsRefused) {

@@ -73,7 +73,7 @@ printf '[wire]\nlength = "long"\n' >"$tmp/bad.toml"
 expect 2 "wire.length" "$bin" config --config "$tmp/bad.toml"
 printf '[wire\n' >"$tmp/broken.toml"
 expect 2 "broken.toml" "$bin" config --config "$tmp/broken.toml"
-expect 2 "cannot read" "$bin" config --config "$tmp/none.toml"
+expect 2 "cannot open" "$bin" config --config "$tmp/none.toml"
 
 # goals
 expect 0 "wrote" "$bin" goal --sine 0.02,8,3 --out "$tmp/g.json"

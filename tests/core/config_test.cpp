@@ -50,7 +50,9 @@ TEST(Config, ErrorsNameTheKeyAndTheAllowedRange) {
   EXPECT_NE(error_of([&] { apply_override(c, "task.signed_curvature=1"); }).find("true or false"), std::string::npos);
   EXPECT_NE(error_of([&] { apply_toml(c, "[wire\nlength=1", "f.toml"); }).find("f.toml"), std::string::npos);
   EXPECT_NE(error_of([&] { apply_toml(c, "length = 1", "f.toml"); }).find("section"), std::string::npos);
-  EXPECT_NE(error_of([&] { load_config_file(c, "/nonexistent/x.toml"); }).find("cannot read"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_config_file(c, "/tmp"); }).find("is a directory"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_config_file(c, "/dev/null"); }).find("not a regular file"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_config_file(c, "/nonexistent/x.toml"); }).find("cannot open"), std::string::npos);
 }
 
 TEST(Config, CrossFieldConstraints) {
