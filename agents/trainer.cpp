@@ -328,13 +328,17 @@ const char* kProgressHeader =
 
 // keeps the scheduled rows of progress.csv up to `step` (for resume)
 std::string progress_up_to(const std::string& path, int64_t step, int64_t interval) {
-  std::ifstream in(path);
-  std::string line, out = kProgressHeader;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const int64_t s = std::stoll(line.substr(0, line.find(',')));
-    if (s <= step && s % interval == 0) out += line + "\n";
+  std::string out = kProgressHeader;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return out;
+  const CsvTable t = read_csv_table(path);
+  const size_t steps = t.column("env_steps", printable(path, 200));
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const double s = t.rows[i][steps];
+    if (!(s >= 0 && s == std::floor(s)))
+      throw InputError(printable(path, 200) + ": env_steps " + num(s) + " in data row " + std::to_string(i + 1) +
+                       " is not a step count");
+    if (s <= static_cast<double>(step) && static_cast<int64_t>(s) % interval == 0) out += t.lines[i] + "\n";
   }
   return out;
 }
@@ -348,6 +352,19 @@ int train(RunSpec spec, const TrainOptions& opt) {
   const auto t_start = clock::now();
   ensure_output_dir(opt.out_dir);
   const std::string dir = opt.out_dir;
+  const DirLock lock(dir, "ductile train");
+  if (!opt.resume) {
+    const char* run_files[] = {"progress.csv", "latest.safetensors", "best.safetensors", "final.safetensors",
+                               "config.toml"};
+    for (const char* f : run_files)
+      if (fs::exists(dir + "/" + f) && !opt.force)
+        throw InputError(printable(dir, 200) + ": holds a run already (" + f + "); continue it with --resume " +
+                         printable(dir, 200) + ", or start over with --force");
+    if (opt.force) {
+      for (const char* f : run_files) fs::remove(dir + "/" + f);
+      fs::remove_all(dir + "/frames");
+    }
+  }
   std::unique_ptr<Env> env = make_env(spec), eval_env = make_env(spec);
   std::unique_ptr<Agent> agent =
       make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);

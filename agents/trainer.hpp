@@ -75,12 +75,15 @@ inline constexpr uint64_t kEvalSeedBase = 1000000000ULL;
 struct TrainOptions {
   std::string out_dir;
   bool resume = false;
+  bool force = false;         ///< start over in a directory that holds a run (its files are removed)
   bool progress_bar = false;  ///< a terminal: redraw one line; else print a line per evaluation
   EvalObserver on_eval_step;  ///< optional
 };
 
 /// Trains, writing RUN_DIR/config.toml, progress.csv, latest.safetensors (resumable),
-/// best.safetensors and final.safetensors. Returns 0, or 1 if training stopped on a non-finite
+/// best.safetensors and final.safetensors, holding RUN_DIR/.lock for the whole run (a second
+/// writer is refused). A directory that already holds a run is refused unless `resume` (continue
+/// it) or `force` (start over). Returns 0, or 1 if training stopped on a non-finite
 /// value (the last good checkpoint is kept). Throws InputError for a bad resume directory.
 int train(RunSpec spec, const TrainOptions& opt);
 

@@ -1,5 +1,7 @@
 #include "app/cli_common.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 
@@ -17,6 +19,18 @@ void add_set_option(CLI::App* app, std::vector<std::string>& overrides, const st
       ->expected(1)
       ->type_size(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+CLI::Validator finite_in(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) {
+        double v = 0;
+        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(v) || v < lo || v > hi)
+          return "'" + printable(text, 40) + "' is not a finite number in [" + num(lo) + ", " + num(hi) + "]";
+        return std::string();
+      },
+      "FINITE in [" + num(lo) + ", " + num(hi) + "]");
 }
 
 int& exit_code() {

@@ -22,6 +22,9 @@ struct ConfigOptions {
 void add_set_option(CLI::App* app, std::vector<std::string>& overrides,
                     const std::string& help = "override one key: section.key=value (repeatable)");
 
+/// A number option that must be finite and in [lo, hi] (CLI::PositiveNumber lets NaN through).
+CLI::Validator finite_in(double lo, double hi);
+
 /// Runs a subcommand body, mapping errors to exit codes: ConfigError, InputError and
 /// std::invalid_argument to 2 (one line on stderr), anything else to 1.
 int guarded(const std::function<int()>& body);

@@ -44,6 +44,7 @@ void resolve_goal(RunSpec& spec, const std::string& goal_file) {
 void register_train(CLI::App& app) {
   struct Opts {
     std::string algo = "sac", env = "wire", goal, out, resume, config;
+    bool force = false;
     std::vector<std::string> overrides;
     uint64_t seed = 0;
     int steps = 0, frames_every = 0;
@@ -56,13 +57,15 @@ void register_train(CLI::App& app) {
                   std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
-  cmd->add_option("--config", o->config, "TOML file with any keys of `ductile train ... --print-config`");
+  cmd->add_option("--config", o->config, "TOML file: any keys of `ductile config` and of a run's config.toml ([run], [train], [ddpg], [td3], [sac])");
   cli::add_set_option(cmd, o->overrides);
   cmd->add_option("--frames-every", o->frames_every, "dump frames of evaluation episodes, one every N control steps")
       ->check(CLI::PositiveNumber);
   auto* out = cmd->add_option("--out", o->out, "run directory");
   auto* res = cmd->add_option("--resume", o->resume, "continue the run in this directory from latest.safetensors");
   out->excludes(res);
+  cmd->add_flag("--force", o->force, "start over in an --out directory that holds a run (its run files are removed)")
+      ->excludes(res);
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       RunSpec spec;
@@ -86,6 +89,7 @@ void register_train(CLI::App& app) {
       TrainOptions opt;
       opt.out_dir = dir;
       opt.resume = !o->resume.empty();
+      opt.force = o->force;
       opt.progress_bar = ::isatty(2);
       std::unique_ptr<FrameDumper> dump;
       int eval_index = 0;
@@ -238,35 +242,22 @@ struct Progress {
 
 // progress.csv, read by column name (files from before success_rate was logged still read)
 Progress read_progress(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (is the run finished?)");
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(printable(path, 200) + ": cannot open (is the run finished?)");
+  const CsvTable t = read_csv_table(path);
+  const std::string name = printable(path, 200);
+  const size_t steps = t.column("env_steps", name), eval = t.column("eval_return_mean", name),
+               success = t.column("success", name);
+  const auto rate = std::find(t.columns.begin(), t.columns.end(), "success_rate");
   Progress p;
-  std::string line;
-  std::getline(in, line);
-  std::map<std::string, size_t> col;
-  {
-    std::stringstream ss(line);
-    size_t i = 0;
-    for (std::string x; std::getline(ss, x, ',');) col[x] = i++;
+  for (const auto& row : t.rows) {
+    p.steps.push_back(row[steps]);
+    p.eval.push_back(row[eval]);
+    p.success.push_back(row[success]);
+    p.success_rate.push_back(rate != t.columns.end() ? row[static_cast<size_t>(rate - t.columns.begin())]
+                                                     : p.success.back());
   }
-  for (const char* need : {"env_steps", "eval_return_mean", "success"})
-    if (!col.count(need)) throw InputError(path + ": no column '" + need + "' in the header");
-  const bool has_rate = col.count("success_rate") > 0;
-  while (std::getline(in, line)) {
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
-    if (c.size() < col.size() - 1) throw InputError(path + ": malformed row '" + line + "'");
-    auto number = [&](const std::string& name) {
-      const size_t i = col.at(name);
-      return i < c.size() && !c[i].empty() ? std::stod(c[i]) : NAN;
-    };
-    p.steps.push_back(number("env_steps"));
-    p.eval.push_back(number("eval_return_mean"));
-    p.success.push_back(number("success"));
-    p.success_rate.push_back(has_rate ? number("success_rate") : p.success.back());
-  }
-  if (p.steps.empty()) throw InputError(path + ": no evaluations yet");
+  if (p.steps.empty()) throw InputError(name + ": no evaluations yet");
   return p;
 }
 
@@ -430,7 +421,7 @@ void register_experiment(CLI::App& app) {
     std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config, test_goals;
     std::vector<std::string> overrides;
     int trials = 5, steps = 0, jobs = 0;
-    bool print = false;
+    bool print = false, force = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd =
@@ -448,6 +439,7 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--test-goals", o->test_goals,
                   "held-out goal set: evaluate every trial's best.safetensors on it (summary.csv's test_ columns)");
   cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
+  cmd->add_flag("--force", o->force, "pass --force to every trial: start over where a trial directory holds a run");
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const auto algos = split_list(o->algos);
@@ -472,6 +464,7 @@ void register_experiment(CLI::App& app) {
               self,   "train",  "--algo",          a,       "--env",
               o->env, "--seed", std::to_string(t), "--out", o->out + "/" + a + "/seed_" + std::to_string(t)};
           if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
+          if (o->force) c.push_back("--force");
           if (!o->goal.empty()) c.insert(c.end(), {"--goal", o->goal});
           if (!o->config.empty()) c.insert(c.end(), {"--config", o->config});
           for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
@@ -547,7 +540,7 @@ void register_bench_agents(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* cmd = app.get_subcommand("bench")->add_subcommand("agents", "gradient updates and training steps per second");
   cmd->add_flag("--json", o->json, "print JSON");
-  cmd->add_option("--seconds", o->seconds, "measuring time per figure")->check(CLI::PositiveNumber);
+  cmd->add_option("--seconds", o->seconds, "measuring time per figure")->check(cli::finite_in(0.01, 3600));
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const Config cfg;

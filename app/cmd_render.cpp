@@ -36,7 +36,7 @@ void register_render(CLI::App& app) {
   cmd->add_option("--goal", o->goal, "goal file to show as a ghost and measure L against");
   cmd->add_option("--size", o->size, "frame size WIDTHxHEIGHT in pixels (default 640x480)");
   cmd->add_option("--every", o->every, "write a frame every K control steps (default 1)")->check(CLI::PositiveNumber);
-  cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
+  cmd->add_option("--steps", o->steps, "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the rows of --actions)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--color-by", o->color,
                   "colour the wire by its 'plastic' permanent bend, its 'curvature' or its peak fibre 'strain'")
@@ -58,7 +58,7 @@ void register_render(CLI::App& app) {
                                               : ColorBy::Plastic;
       WireEnv env(cfg, goal.curvature);
       env.reset(0);
-      const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
+      const int steps = script.steps(cfg, o->steps);
       dump.frame(env, nullptr, 0.0);
       for (int k = 0; k < steps; ++k) {
         const Eigen::VectorXd a = script.action(env, k);

@@ -35,7 +35,7 @@ void register_curvature(CLI::App& app) {
   cmd->add_option("POINTS", o->file, "CSV with rows x,y or x,y,z (header optional)")->required();
   cmd->add_flag("--signed", o->is_signed, "signed planar curvature (sign of the z of T_ij x T_jk)");
   cmd->add_option("--segment-length", o->l, "l of eq. (1) in the points' unit (default: mean of the two tangents)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::finite_in(1e-300, 1e300));
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       const Eigen::MatrixXd p = read_numeric_csv(o->file, 2, 3);
@@ -227,7 +227,7 @@ void register_rollout(CLI::App& app) {
   auto* cmd = app.add_subcommand("rollout", "run one episode with scripted actions and record it");
   o->script.add_to(cmd);
   cmd->add_option("--goal", o->goal, "goal file (default: the straight wire)");
-  cmd->add_option("--steps", o->steps, "control steps (default: task.episode_steps for --sine, the rows of --actions)")
+  cmd->add_option("--steps", o->steps, "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the rows of --actions)")
       ->check(CLI::PositiveNumber);
   o->cfg.add_to(cmd);
   cmd->add_option("--out", o->out, "output directory")->required();
@@ -240,7 +240,7 @@ void register_rollout(CLI::App& app) {
       ensure_output_dir(o->out);
       WireEnv env(cfg, goal);
       env.reset(0);
-      const int steps = o->steps > 0 ? o->steps : script.default_steps(cfg);
+      const int steps = script.steps(cfg, o->steps);
       const EpisodeSummary sum = record_episode(env, script, steps, o->out);
       std::printf("%d steps, return %.3f, final L %.4f, max plastic rotation %.4f rad%s -> %s/\n", sum.steps,
                   sum.episode_return, sum.final_distance, sum.max_plastic_rotation, sum.blowup ? " (BLOW-UP)" : "",

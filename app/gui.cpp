@@ -4,6 +4,8 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <charconv>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -39,45 +41,94 @@ int key_code(const std::string& name) {
 // [SECTION] scripts
 
 std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path) {
-  std::istringstream in(read_text_file(path));
+  return parse_gui_script_text(read_text_file(path), printable(path, 200));
+}
+
+namespace {
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream ls(line);
+  for (std::string w; ls >> w;) out.push_back(w);
+  return out;
+}
+// a whole token as a number in [lo, hi], else InputError(what)
+double script_number(const std::string& t, double lo, double hi, const std::function<InputError(std::string)>& bad,
+                     const std::string& what) {
+  double v = 0;
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (r.ec != std::errc() || r.ptr != t.data() + t.size() || !(v >= lo && v <= hi))
+    throw bad(what + ": '" + printable(t, 40) + "' is not a number in [" + num(lo) + ", " + num(hi) + "]");
+  return v;
+}
+}  // namespace
+
+std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
   std::vector<std::pair<int, GuiEvent>> out;
   std::string line;
   int lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
+    auto bad = [&](const std::string& why) { return InputError(name + ":" + std::to_string(lineno) + ": " + why); };
     if (const auto h = line.find('#'); h != std::string::npos) line.resize(h);
-    std::istringstream ls(line);
-    int frame;
-    std::string what;
-    if (!(ls >> frame)) {
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      throw InputError(path + ":" + std::to_string(lineno) + ": expected 'FRAME EVENT ...'");
-    }
-    if (!(ls >> what) || frame < 0) throw InputError(path + ":" + std::to_string(lineno) + ": missing event");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::vector<std::string> w = words(line);
+    if (w.empty()) continue;
+    if (w.size() < 2) throw bad("expected 'FRAME EVENT ...'");
+    if (w[0].find_first_not_of("0123456789") != std::string::npos)
+      throw bad("frame '" + printable(w[0], 40) + "' is not a whole number");
+    const int frame = static_cast<int>(script_number(w[0], 0, kMaxScriptFrame, bad, "frame"));
+    const std::string& what = w[1];
+    auto arity = [&](size_t n, const char* usage) {
+      if (w.size() != n + 2) throw bad(what + " takes " + usage);
+    };
     GuiEvent e;
-    auto bad = [&](const std::string& why) { return InputError(path + ":" + std::to_string(lineno) + ": " + why); };
     if (what == "mouse") {
       e.kind = GuiEvent::MouseMove;
-      if (!(ls >> e.x >> e.y)) throw bad("mouse needs X Y");
+      arity(2, "X Y (pixels)");
+      e.x = static_cast<float>(script_number(w[2], -1e5, 1e5, bad, "mouse X"));
+      e.y = static_cast<float>(script_number(w[3], -1e5, 1e5, bad, "mouse Y"));
     } else if (what == "button_down" || what == "button_up") {
       e.kind = what == "button_down" ? GuiEvent::MouseDown : GuiEvent::MouseUp;
+      arity(0, "no argument");
     } else if (what == "wheel") {
       e.kind = GuiEvent::Wheel;
-      if (!(ls >> e.y)) throw bad("wheel needs a number of notches");
+      arity(1, "a number of notches");
+      e.y = static_cast<float>(script_number(w[2], -100, 100, bad, "wheel"));
     } else if (what == "key_down" || what == "key_up") {
       e.kind = what == "key_down" ? GuiEvent::KeyDown : GuiEvent::KeyUp;
-      std::string k;
-      ls >> k;
-      e.key = key_code(k);
-      if (e.key < 0) throw bad("unknown key '" + k + "' (space, left, right, up, down, r, s, f1, ?)");
-    } else if (what == "preview" || what == "set_goal" || what == "load_goal" || what == "save_goal" ||
-               what == "load_policy" || what == "run_policy" || what == "screenshot" || what == "reset" ||
-               what == "random" || what == "jog_speed") {
+      arity(1, "a key (space, left, right, up, down, r, s, f1, ?)");
+      e.key = key_code(w[2]);
+      if (e.key < 0) throw bad("unknown key '" + printable(w[2], 40) + "' (space, left, right, up, down, r, s, f1, ?)");
+    } else if (what == "set_goal" || what == "run_policy" || what == "screenshot" || what == "reset") {
       e.kind = GuiEvent::Command;
       e.command = what;
-      std::getline(ls >> std::ws, e.argument);
+      arity(0, "no argument");
+    } else if (what == "preview" || what == "random" || what == "jog_speed") {
+      e.kind = GuiEvent::Command;
+      e.command = what;
+      arity(1, what == "preview" ? "A,P,D" : what == "random" ? "a number of frames" : "a fraction in [0, 1]");
+      e.argument = w[2];
+      try {
+        if (what == "preview") parse_sine(e.argument);
+      } catch (const InputError& ex) {
+        throw bad(ex.what());
+      }
+      if (what == "random") script_number(e.argument, 1, kMaxScriptFrame, bad, "random");
+      if (what == "jog_speed") script_number(e.argument, 0, 1, bad, "jog_speed");
+    } else if (what == "load_goal" || what == "save_goal" || what == "load_policy") {
+      e.kind = GuiEvent::Command;
+      e.command = what;
+      const size_t at = line.find(what) + what.size();
+      e.argument = line.substr(line.find_first_not_of(" \t", at) == std::string::npos ? line.size()
+                                                                                       : line.find_first_not_of(" \t", at));
+      while (!e.argument.empty() && (e.argument.back() == ' ' || e.argument.back() == '\t')) e.argument.pop_back();
+      if (e.argument.empty()) throw bad(what + " takes a file path");
+      if (e.argument.size() > kMaxScriptPath)
+        throw bad(what + ": a path of " + std::to_string(e.argument.size()) + " characters, at most " +
+                  std::to_string(kMaxScriptPath));
     } else {
-      throw bad("unknown event '" + what + "'");
+      throw bad("unknown event '" + printable(what, 40) + "'");
     }
     out.emplace_back(frame, e);
   }
@@ -154,6 +205,22 @@ void GuiApp::rebuild(const Config& c) {
     distance_history.clear();
     trace.clear();
     error.clear();
+  } catch (const std::exception& e) {
+    set_error(e.what());
+  }
+}
+
+void GuiApp::start_preview(const SineSpec& s) {
+  collect_preview(true);  // one at a time
+  preview_job_ = std::async(std::launch::async, [c = cfg, s] { return make_sine_goal(c, s); });
+}
+
+void GuiApp::collect_preview(bool wait) {
+  if (!preview_job_.valid()) return;
+  if (!wait && preview_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  try {
+    preview = preview_job_.get();
+    has_preview = true;
   } catch (const std::exception& e) {
     set_error(e.what());
   }
@@ -241,9 +308,8 @@ void GuiApp::apply(const GuiEvent& e) {
       try {
         if (e.command == "preview") {
           designer = parse_sine(e.argument);
-          preview = make_sine_goal(cfg, designer);
-          has_preview = true;
-        } else if (e.command == "set_goal" && has_preview) {
+          start_preview(designer);
+        } else if (e.command == "set_goal" && (collect_preview(true), has_preview)) {
           goal = preview;
           has_goal = true;
           env->set_goal(goal.curvature);
@@ -264,7 +330,7 @@ void GuiApp::apply(const GuiEvent& e) {
         } else if (e.command == "reset") {
           rebuild(cfg);
         } else if (e.command == "jog_speed") {
-          jog_fraction = std::clamp(std::stof(e.argument), 0.0f, 1.0f);
+          jog_fraction = std::clamp(static_cast<float>(std::strtod(e.argument.c_str(), nullptr)), 0.0f, 1.0f);
         }
       } catch (const std::exception& ex) {
         set_error(ex.what());
@@ -344,14 +410,7 @@ void GuiApp::build_ui(int width, int height) {
     ImGui::SliderFloat("period (s)", &p, 0.5f, 20.0f);
     ImGui::SliderFloat("duration (s)", &d, 0.1f, 20.0f);
     designer = {a * 1e-3, p, d};
-    if (ImGui::Button("Preview")) {
-      try {
-        preview = make_sine_goal(cfg, designer);
-        has_preview = true;
-      } catch (const std::exception& e) {
-        set_error(e.what());
-      }
-    }
+    if (ImGui::Button(preview_pending() ? "Simulating..." : "Preview") && !preview_pending()) start_preview(designer);
     ImGui::SameLine();
     if (ImGui::Button("Set as goal") && has_preview) {
       goal = preview;
@@ -502,6 +561,7 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
   io.DisplaySize = ImVec2(static_cast<float>(width), static_cast<float>(height));
   io.DeltaTime = static_cast<float>(std::max(dt, 1e-4));
   for (const auto& e : events) apply(e);
+  collect_preview(wait_for_work);
   advance(dt);
   ImGui::NewFrame();
   build_ui(width, height);
@@ -608,7 +668,7 @@ struct ScriptPlayer {
     while (next < script.size() && script[next].first <= k) {
       const GuiEvent& e = script[next++].second;
       if (e.kind == GuiEvent::Command && e.command == "random")
-        random_until = k + std::max(1, std::atoi(e.argument.c_str()));
+        random_until = k + std::clamp(std::atoi(e.argument.c_str()), 1, kMaxScriptFrame);  // checked when parsed
       else
         out.push_back(e);
     }
@@ -634,6 +694,7 @@ int run_gui_headless(GuiApp& app, const std::vector<std::pair<int, GuiEvent>>& s
   Font font = Font::load(find_asset("fonts/DejaVuSans.ttf"));
   OffscreenRenderer r(width, height, font);
   app.attach(r.backend());
+  app.wait_for_work = true;
   ScriptPlayer player{script};
   PngWriter writer;
   int shots = 0;

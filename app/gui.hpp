@@ -3,6 +3,7 @@
 // draw through render/'s GL backend (Dear ImGui's output is converted into the draw list).
 #pragma once
 
+#include <future>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "agents/agent.hpp"
 #include "core/env.hpp"
 #include "core/goal.hpp"
+#include "core/io.hpp"
 #include "render/draw_list.hpp"
 #include "render/gl_backend.hpp"
 #include "render/scene.hpp"
@@ -30,7 +32,12 @@ struct GuiEvent {
 ///   120 key_down right | 240 key_up right | 10 mouse 300 200 | 11 button_down | 12 button_up
 ///   13 wheel 1 | 20 preview 0.02,8,3 | 21 set_goal | 22 load_goal PATH | 23 load_policy PATH
 ///   24 run_policy | 25 screenshot | 26 reset | 27 random 1000 (random events for N frames)
+/// Every line is checked whole: the event's arity, numbers in range, `preview` a valid sine.
 std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path);
+/// The same on a script's text; `name` is used in the messages.
+std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& text, const std::string& name);
+inline constexpr int kMaxScriptFrame = 10'000'000;  ///< frames a script may name (about 46 h at 60 Hz)
+inline constexpr size_t kMaxScriptPath = 4096;      ///< characters of a path in a script (PATH_MAX)
 
 /// The application: state in plain fields, one frame() per displayed frame.
 class GuiApp {
@@ -54,6 +61,10 @@ public:
   Goal goal;     ///< the current goal (curvature and wire for the ghost)
   Goal preview;  ///< the goal designer's preview
   bool has_goal = false, has_preview = false;
+  bool preview_pending() const { return preview_job_.valid(); }
+  /// Headless runs: a frame waits for work started on a worker, so that its pixels are the same
+  /// from run to run (a window never waits).
+  bool wait_for_work = false;
   SineSpec designer{0.02, 8.0, 3.0};
   char goal_path[512] = "assets/goals/my_goal.json";
   char policy_path[512] = "";
@@ -84,13 +95,19 @@ private:
   void control_step(const Eigen::VectorXd& action);
   void build_ui(int width, int height);
   void rebuild(const Config& c);
-  void set_error(const std::string& what) { error = what; }
+  /// The preview is simulated on a worker thread so that the frame loop never waits for it.
+  void start_preview(const SineSpec& s);
+  /// Takes a finished preview (or waits for it when `wait`, as a script's set_goal does).
+  void collect_preview(bool wait);
+  /// Shown in the window: printable and short enough for ImGui's 16-bit vertex indices.
+  void set_error(const std::string& what) { error = printable(what, 600); }
 
   const Font& font_;
   DrawList list_;
   ImGuiContext* imgui_ = nullptr;
   uint32_t ui_texture_ = 0;
   double accumulator_ = 0;
+  std::future<Goal> preview_job_;
   bool screenshot_ = false;
   bool mouse_down_ = false, panning_ = false;
   float mouse_x_ = 0, mouse_y_ = 0, wheel_ = 0;

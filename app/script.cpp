@@ -48,8 +48,19 @@ void ActionScriptOptions::add_to(CLI::App* app) {
   a->excludes(p);
 }
 
-int ActionScript::default_steps(const Config& cfg) const {
-  return is_sine || policy ? cfg.task.episode_steps : static_cast<int>(actions.rows());
+int ActionScript::steps(const Config& cfg, int requested) const {
+  const int episode = cfg.task.episode_steps;
+  if (requested > episode)
+    throw InputError("--steps " + std::to_string(requested) + " is more than an episode: task.episode_steps = " +
+                     std::to_string(episode) + " (raise it with --set task.episode_steps=" + std::to_string(requested) +
+                     ")");
+  if (requested > 0) return requested;
+  if (is_sine || policy) return episode;
+  if (actions.rows() > episode)
+    throw InputError("--actions holds " + std::to_string(actions.rows()) + " rows, more than an episode: " +
+                     "task.episode_steps = " + std::to_string(episode) + " (raise it with --set task.episode_steps=" +
+                     std::to_string(actions.rows()) + ", or give --steps)");
+  return static_cast<int>(actions.rows());
 }
 
 Eigen::VectorXd ActionScript::action(const WireEnv& env, int k) const {

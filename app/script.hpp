@@ -23,8 +23,9 @@ struct ActionScript {
   /// Throws InputError.
   static ActionScript parse(const std::string& sine_text, const std::string& actions_file,
                             const std::string& policy_file, const Config& cfg);
-  /// Steps to run when --steps is not given.
-  int default_steps(const Config& cfg) const;
+  /// Control steps to run: `requested` (--steps) if positive, else task.episode_steps for a sine
+  /// or a policy and the rows of an actions file; more than one episode is refused (InputError).
+  int steps(const Config& cfg, int requested) const;
   /// Action at control step k for the environment's current state (env.action_size() values;
   /// a sine drives the grip's speed only, the other values 0).
   Eigen::VectorXd action(const WireEnv& env, int k) const;

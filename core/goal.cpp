@@ -30,14 +30,14 @@ SineSpec parse_sine(const std::string& text) {
     throw InputError("--sine: amplitude " + num(s.amplitude) + " m is out of range [0, 1]");
   if (s.period <= 0 || s.period > 1e4)
     throw InputError("--sine: period " + num(s.period) + " s is out of range (0, 10000]");
-  if (s.duration <= 0 || s.duration > 1e5)
-    throw InputError("--sine: duration " + num(s.duration) + " s is out of range (0, 100000]");
+  if (s.duration <= 0 || s.duration > kMaxSineDuration)
+    throw InputError("--sine: duration " + num(s.duration) + " s is out of range (0, " + num(kMaxSineDuration) + "]");
   return s;
 }
 
 int sine_steps(const Config& cfg, const SineSpec& s) {
   const double tc = cfg.sim.dt * cfg.sim.action_repeat;
-  return std::max(1, static_cast<int>(std::lround(s.duration / tc)));
+  return static_cast<int>(std::clamp(std::round(s.duration / tc), 1.0, 1e9));
 }
 
 double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
@@ -49,6 +49,9 @@ double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
 }
 
 Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state) {
+  if (sine_steps(cfg, s) > kMaxSineSteps)
+    throw InputError("--sine: duration " + num(s.duration) + " s is " + std::to_string(sine_steps(cfg, s)) +
+                     " control steps of sim.dt * sim.action_repeat, at most " + std::to_string(kMaxSineSteps));
   const Config plain = scripted_task(cfg);  // from the straight wire, whatever the task's mode
   WireEnv env(plain, {});
   Goal g;

@@ -19,6 +19,10 @@ inline constexpr const char* kDefaultSine = "0.03,8,3.5";
 
 struct WireState;
 
+/// Bounds on the work of one goal: the sine's duration and its control steps (about 6 s here).
+inline constexpr double kMaxSineDuration = 1000.0;  ///< s
+inline constexpr int kMaxSineSteps = 25'000;
+
 /// Parameters of the sinusoidal grip trajectory (the defaults are the default goal's).
 struct SineSpec {
   double amplitude = 0.03;  ///< m, A

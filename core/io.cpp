@@ -1,6 +1,7 @@
 #include "core/io.hpp"
 
 #include <charconv>
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -89,6 +92,29 @@ void ensure_output_dir(const std::string& dir) {
   if (::access(dir.c_str(), W_OK) != 0) throw InputError(dir + ": output directory is not writable");
 }
 
+DirLock::DirLock(const std::string& dir, const std::string& owner) {
+  const std::string path = dir + "/.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw InputError(printable(path, 200) + ": cannot create the lock file (" + std::strerror(errno) + ")");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(printable(dir, 200) + ": in use by another " + owner +
+                     (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
+                     "; wait for it to finish or choose another directory");
+  }
+  const std::string pid = std::to_string(::getpid());
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
+    // the lock holds without the pid; the pid is only for the message
+  }
+}
+
+DirLock::~DirLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
+
 Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols) {
   return parse_numeric_csv(read_text_file(path), printable(path, 200), min_cols, max_cols);
 }
@@ -144,6 +170,66 @@ Eigen::MatrixXd parse_numeric_csv(const std::string& text, const std::string& pa
     for (size_t c = 0; c < rows[r].size(); ++c) m(r, c) = rows[r][c];
   return m;
 }
+
+size_t CsvTable::column(const std::string& c, const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), c);
+  if (it == columns.end()) throw InputError(name + ": no column '" + c + "' in the header");
+  return static_cast<size_t>(it - columns.begin());
+}
+
+namespace {
+std::vector<std::string> split_cells(const std::string& line) {
+  std::vector<std::string> cells(1);
+  for (char ch : line) {
+    if (ch == ',')
+      cells.emplace_back();
+    else
+      cells.back() += ch;
+  }
+  return cells;
+}
+}  // namespace
+
+CsvTable parse_csv_table(const std::string& text, const std::string& name) {
+  CsvTable t;
+  std::istringstream in(text);
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = name + ":" + std::to_string(lineno) + ": ";
+    if (t.columns.empty()) {
+      t.columns = split_cells(line);
+      for (const auto& c : t.columns)
+        if (c.empty() || c.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
+                             std::string::npos)
+          throw InputError(where + "header cell '" + printable(c, 40) + "' is not a column name");
+      continue;
+    }
+    if (line.empty()) continue;
+    const std::vector<std::string> cells = split_cells(line);
+    if (cells.size() != t.columns.size())
+      throw InputError(where + std::to_string(cells.size()) + " cells, the header has " +
+                       std::to_string(t.columns.size()));
+    std::vector<double> row;
+    for (const auto& c : cells) {
+      double v = NAN;
+      if (!c.empty()) {
+        const auto r = std::from_chars(c.data(), c.data() + c.size(), v);
+        if (r.ec != std::errc() || r.ptr != c.data() + c.size() || !std::isfinite(v))
+          throw InputError(where + "'" + printable(c, 40) + "' is not a finite number");
+      }
+      row.push_back(v);
+    }
+    t.rows.push_back(std::move(row));
+    t.lines.push_back(line);
+  }
+  if (t.columns.empty()) throw InputError(name + ": empty file, expected a header line");
+  return t;
+}
+
+CsvTable read_csv_table(const std::string& path) { return parse_csv_table(read_text_file(path), printable(path, 200)); }
 
 std::string num(double v) {
   char buf[64];

@@ -28,11 +28,38 @@ void write_file_atomic(const std::string& path, const std::string& content);
 /// Creates a directory (and parents) if needed and checks it is writable. Throws InputError.
 void ensure_output_dir(const std::string& dir);
 
+/// An exclusive lock on a directory (flock on DIR/.lock, which holds the owner's pid), held for
+/// the object's lifetime and released by the kernel if the process dies. Throws InputError
+/// naming the directory and the owner when another process holds it.
+class DirLock {
+public:
+  DirLock(const std::string& dir, const std::string& owner);
+  ~DirLock();
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+private:
+  int fd_ = -1;
+};
+
 /// Parses a numeric CSV: an optional header line, then rows of `min_cols` .. `max_cols` finite
 /// numbers. Throws InputError naming the file and line.
 Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols);
 /// The same on the text of a file; `name` is used in the messages.
 Eigen::MatrixXd parse_numeric_csv(const std::string& text, const std::string& name, int min_cols, int max_cols);
+
+/// A CSV with a header of column names, each cell a finite number or empty (NaN), every row as
+/// long as the header (progress.csv).
+struct CsvTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  std::vector<std::string> lines;  ///< each row's text as read
+  /// Index of a column, or InputError naming `name` and the column.
+  size_t column(const std::string& column, const std::string& name) const;
+};
+/// Parses a CsvTable from a file's text; InputError naming `name` and the line for anything else.
+CsvTable parse_csv_table(const std::string& text, const std::string& name);
+CsvTable read_csv_table(const std::string& path);
 
 /// Formats a double with enough digits to round-trip.
 std::string num(double v);

@@ -77,6 +77,7 @@ TEST(Gui, GoalPreviewLeavesTheLiveWireUnchanged) {
   h.app.playing = false;
   h.run(2);
   const Eigen::VectorXd before = h.app.env->state().x;
+  h.app.wait_for_work = true;  // as in headless runs: a frame waits for the worker
   h.run(2, {command("preview", "0.02,8,3")});
   EXPECT_TRUE(h.app.has_preview);
   EXPECT_EQ(h.app.env->state().x, before);
@@ -84,6 +85,25 @@ TEST(Gui, GoalPreviewLeavesTheLiveWireUnchanged) {
   h.run(1, {command("set_goal")});
   EXPECT_TRUE(h.app.has_goal);
   EXPECT_EQ(h.app.env->goal(), h.app.preview.curvature);
+}
+
+TEST(Gui, ALongPreviewDoesNotBlockTheFrameLoop) {
+  Harness h;
+  h.app.playing = false;
+  h.run(1, {command("preview", "0.02,8,600")});  // 15,000 control steps on the worker
+  EXPECT_TRUE(h.app.preview_pending());           // the frame returned without it
+  EXPECT_FALSE(h.app.has_preview);
+  h.run(1, {command("set_goal")});  // a script's set_goal waits for the preview it needs
+  EXPECT_FALSE(h.app.preview_pending());
+  EXPECT_TRUE(h.app.has_goal);
+  EXPECT_EQ(h.app.preview.actions.size(), 15000u);
+}
+
+TEST(Gui, LongMessagesAreCutBeforeImGuiLimits) {
+  Harness h;
+  h.run(2, {command("load_goal", "/nonexistent/" + std::string(20000, 'x') + ".json")});
+  EXPECT_LE(h.app.error.size(), 700u);
+  EXPECT_NE(h.app.error.find("cannot open"), std::string::npos) << h.app.error;
 }
 
 TEST(Gui, BadFilesShowAnErrorAndTheAppGoesOn) {

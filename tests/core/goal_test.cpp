@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
 
 #include "core/env.hpp"
 #include "core/io.hpp"
@@ -92,4 +94,45 @@ TEST(Goal, ReadyGoalsStayWellBelowTheBreakingStrain) {
     ++count;
   }
   EXPECT_EQ(count, 4);
+}
+
+TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
+  const Config c;
+  const std::string p = temp_path("schema.json");
+  save_goal(make_sine_goal(c, {0.01, 4.0, 0.5}), p);
+  const nlohmann::json good = nlohmann::json::parse(read_text_file(p));
+  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json j = good;
+    edit(j);
+    try {
+      parse_goal(j.dump(), "g.json", c);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto has = [](const std::string& msg, const char* word) { return msg.find(word) != std::string::npos; };
+  EXPECT_EQ(refusal([](auto&) {}), "accepted");
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version")) << refusal([](auto& j) { j["version"] = true; });
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 2; }), "version 2"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"] = {{"wire.radius", 5e-4}}; }), "lacks"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["wire.nonsense"] = 1; }), "wire.nonsense"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["sim.substeps"] = 2.5; }), "integer"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["sim.substeps"] = 1e300; }), "sim.substeps"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["task.signed_curvature"] = 3; }), "true, false"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["tracked_points"] = nlohmann::json::array(); }), "tracked_points"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j.erase("wire"); }), "\"wire\""));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["wire"].erase(0); }), "nodes"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["curvature"].erase(0); }), "curvature"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["curvature"][0] = "1"; }), "curvature"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["actions"].push_back(0.0); }), "control steps"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["actions"][0] = 1.5; }), "outside [-1, 1]"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["sine"]["period"] = -1; }), "period"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["sine"].erase("duration"); }), "duration"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["tracked_points"][0] = {0.0}; }), "[x, y]"));
+  // a number beyond double range is a one-line InputError, not the JSON library's exception
+  std::string text = good.dump();
+  text.replace(text.find("\"curvature\":[") + 13, 0, "1e400,");
+  EXPECT_THROW(parse_goal(text, "g.json", c), InputError);
+  EXPECT_THROW(parse_goal(std::string("\xff\xfe{", 3), "g.json", c), InputError);
 }
