@@ -13,9 +13,9 @@ namespace ductile {
 using nlohmann::json;
 
 namespace {
-constexpr uint64_t kFnvBasis = 14695981039346656037ULL;        // FNV-1a 64, as published
+constexpr uint64_t kFnvBasis = 14695981039346656037ULL;         // FNV-1a 64, as published
 constexpr uint64_t kFnvBasisVersion1 = 1469598103934665603ULL;  // what version 1 files used
-constexpr size_t kMaxHeaderBytes = size_t{100} << 20;          // safetensors' own limit
+constexpr size_t kMaxHeaderBytes = size_t{100} << 20;           // safetensors' own limit
 constexpr size_t kMaxCheckpointBytes = size_t{1} << 36;
 
 uint64_t fnv1a(const uint8_t* p, size_t n, uint64_t h) {
@@ -114,8 +114,8 @@ CheckpointData parse_checkpoint(const std::string& file, const std::string& name
   if (ck.metadata["format"] != kCheckpointFormat) throw InputError(name + ": not a ductile checkpoint");
   const std::string& version = ck.metadata["version"];
   if (version != "1" && version != std::to_string(kCheckpointVersion))
-    throw InputError(name + ": unsupported checkpoint version '" + printable(version, 20) + "' (this build reads 1 and " +
-                     std::to_string(kCheckpointVersion) + ")");
+    throw InputError(name + ": unsupported checkpoint version '" + printable(version, 20) +
+                     "' (this build reads 1 and " + std::to_string(kCheckpointVersion) + ")");
   // tensors: known dtype, integer shape and offsets, sizes that agree, byte ranges that tile the
   // data section exactly (in order, no gap, no overlap), as safetensors requires
   std::vector<std::pair<uint64_t, uint64_t>> ranges;
@@ -126,7 +126,8 @@ CheckpointData parse_checkpoint(const std::string& file, const std::string& name
       corrupted(name, what + " is not {dtype, shape, data_offsets}");
     StoredTensor st;
     if (!t["dtype"].is_string() || dtype_size(t["dtype"].get<std::string>()) == 0)
-      corrupted(name, what + " has dtype " + printable(t["dtype"].dump(), 20) + ", expected \"F32\", \"F64\" or \"U8\"");
+      corrupted(name,
+                what + " has dtype " + printable(t["dtype"].dump(), 20) + ", expected \"F32\", \"F64\" or \"U8\"");
     st.dtype = t["dtype"].get<std::string>();
     if (!t["shape"].is_array() || t["shape"].size() > 8) corrupted(name, what + " has no shape of at most 8 sizes");
     uint64_t count = 1;
@@ -158,8 +159,8 @@ CheckpointData parse_checkpoint(const std::string& file, const std::string& name
   if (at != data_size) corrupted(name, "unexpected trailing data");
   const std::string& stored = ck.metadata["checksum"];
   if (version == "1") {  // decimal, of the data section only
-    if (stored != std::to_string(fnv1a(reinterpret_cast<const uint8_t*>(file.data()) + base, data_size,
-                                       kFnvBasisVersion1)))
+    if (stored !=
+        std::to_string(fnv1a(reinterpret_cast<const uint8_t*>(file.data()) + base, data_size, kFnvBasisVersion1)))
       corrupted(name, "checksum mismatch");
     return ck;
   }
@@ -200,8 +201,8 @@ int64_t metadata_int(const CheckpointData& ck, const std::string& path, const st
   int64_t v = 0;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || v < lo || v > hi)
-    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) + "\" is not an integer in [" +
-                     std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) +
+                     "\" is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
 }
 
@@ -233,7 +234,8 @@ double metadata_real(const CheckpointData& ck, const std::string& path, const st
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   const bool minus_inf = allow_minus_inf && t == "-inf";
   if (!minus_inf && (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)))
-    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) + "\" is not a finite number");
+    throw InputError(path + ": checkpoint metadata '" + key + "' = \"" + printable(t, 40) +
+                     "\" is not a finite number");
   return minus_inf ? -INFINITY : v;
 }
 

@@ -267,8 +267,8 @@ void check_identity(const CheckpointData& ck, const std::string& path, const Run
                        " environment has " + std::to_string(want));
 }
 
-void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, Rng& rng,
-                 LoopState& ls, Env& env, Eigen::VectorXd& obs, double& ep_return) {
+void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls,
+                 Env& env, Eigen::VectorXd& obs, double& ep_return) {
   const CheckpointData ck = load_checkpoint(path);
   check_identity(ck, path, spec, agent.obs_dim(), agent.act_dim());
   restore_tensors(ck, agent.tensors(), path);

@@ -33,6 +33,19 @@ CLI::Validator finite_in(double lo, double hi) {
       "FINITE in [" + num(lo) + ", " + num(hi) + "]");
 }
 
+ProgressLine::ProgressLine(std::string what, double interval_s)
+    : what_(std::move(what)), interval_s_(interval_s), start_(std::chrono::steady_clock::now()), last_(start_) {}
+
+void ProgressLine::update(long long done, long long total, const char* unit) {
+  const auto now = std::chrono::steady_clock::now();
+  if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+  last_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double left = done > 0 ? elapsed * static_cast<double>(total - done) / static_cast<double>(done) : 0;
+  std::fprintf(stderr, "%s: %lld of %lld %s, %.0f s, about %.0f s left (Ctrl-C stops, nothing half-written)\n",
+               what_.c_str(), done, total, unit, elapsed, left);
+}
+
 int& exit_code() {
   static int code = 0;
   return code;

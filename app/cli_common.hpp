@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
@@ -24,6 +25,20 @@ void add_set_option(CLI::App* app, std::vector<std::string>& overrides,
 
 /// A number option that must be finite and in [lo, hi] (CLI::PositiveNumber lets NaN through).
 CLI::Validator finite_in(double lo, double hi);
+
+/// A progress line on stderr for work that may run for minutes: at most one line every
+/// `interval_s` seconds, none for work that ends sooner.
+class ProgressLine {
+public:
+  explicit ProgressLine(std::string what, double interval_s = 5.0);
+  /// `done` of `total` units (episodes, steps) finished.
+  void update(long long done, long long total, const char* unit);
+
+private:
+  std::string what_;
+  double interval_s_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
 
 /// Runs a subcommand body, mapping errors to exit codes: ConfigError, InputError and
 /// std::invalid_argument to 2 (one line on stderr), anything else to 1.

@@ -57,7 +57,9 @@ void register_train(CLI::App& app) {
                   std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
-  cmd->add_option("--config", o->config, "TOML file: any keys of `ductile config` and of a run's config.toml ([run], [train], [ddpg], [td3], [sac])");
+  cmd->add_option(
+      "--config", o->config,
+      "TOML file: any keys of `ductile config` and of a run's config.toml ([run], [train], [ddpg], [td3], [sac])");
   cli::add_set_option(cmd, o->overrides);
   cmd->add_option("--frames-every", o->frames_every, "dump frames of evaluation episodes, one every N control steps")
       ->check(CLI::PositiveNumber);
@@ -177,6 +179,12 @@ void register_eval(CLI::App& app) {
           dump->frame(w, nullptr, action);
         };
       }
+      cli::ProgressLine progress("eval");
+      const EvalObserver frames = observer;
+      observer = [&](const Env& e, int episode, int step, double action) {
+        if (step == 0) progress.update(episode, episodes, "episodes");
+        if (frames) frames(e, episode, step, action);
+      };
       const EvalResult ev = evaluate(*agent, *env, episodes, kEvalSeedBase, observer, &goals);
       if (dump) dump->finish();
       const bool wire = spec.env == "wire";

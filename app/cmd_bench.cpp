@@ -72,7 +72,8 @@ void register_bench_sim(CLI::App* bench) {
   auto* cmd = bench->add_subcommand("sim", "control steps per second of the wire environment");
   o->cfg.add_to(cmd);
   cmd->add_flag("--json", o->json, "print JSON");
-  cmd->add_option("--seconds", o->seconds, "minimum measuring time per configuration")->check(cli::finite_in(0.01, 3600));
+  cmd->add_option("--seconds", o->seconds, "minimum measuring time per configuration")
+      ->check(cli::finite_in(0.01, 3600));
   cmd->callback([o] {
     cli::exit_code() = cli::guarded([&] {
       const Config base = o->cfg.resolve();

@@ -36,7 +36,9 @@ void register_render(CLI::App& app) {
   cmd->add_option("--goal", o->goal, "goal file to show as a ghost and measure L against");
   cmd->add_option("--size", o->size, "frame size WIDTHxHEIGHT in pixels (default 640x480)");
   cmd->add_option("--every", o->every, "write a frame every K control steps (default 1)")->check(CLI::PositiveNumber);
-  cmd->add_option("--steps", o->steps, "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the rows of --actions)")
+  cmd->add_option("--steps", o->steps,
+                  "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the "
+                  "rows of --actions)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--color-by", o->color,
                   "colour the wire by its 'plastic' permanent bend, its 'curvature' or its peak fibre 'strain'")

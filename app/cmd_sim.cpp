@@ -227,7 +227,9 @@ void register_rollout(CLI::App& app) {
   auto* cmd = app.add_subcommand("rollout", "run one episode with scripted actions and record it");
   o->script.add_to(cmd);
   cmd->add_option("--goal", o->goal, "goal file (default: the straight wire)");
-  cmd->add_option("--steps", o->steps, "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the rows of --actions)")
+  cmd->add_option("--steps", o->steps,
+                  "control steps, at most task.episode_steps (default: task.episode_steps for --sine and --policy, the "
+                  "rows of --actions)")
       ->check(CLI::PositiveNumber);
   o->cfg.add_to(cmd);
   cmd->add_option("--out", o->out, "output directory")->required();

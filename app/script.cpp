@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "agents/trainer.hpp"
+#include "app/cli_common.hpp"
 #include "core/io.hpp"
 
 namespace ductile {
@@ -51,15 +52,16 @@ void ActionScriptOptions::add_to(CLI::App* app) {
 int ActionScript::steps(const Config& cfg, int requested) const {
   const int episode = cfg.task.episode_steps;
   if (requested > episode)
-    throw InputError("--steps " + std::to_string(requested) + " is more than an episode: task.episode_steps = " +
-                     std::to_string(episode) + " (raise it with --set task.episode_steps=" + std::to_string(requested) +
-                     ")");
+    throw InputError("--steps " + std::to_string(requested) +
+                     " is more than an episode: task.episode_steps = " + std::to_string(episode) +
+                     " (raise it with --set task.episode_steps=" + std::to_string(requested) + ")");
   if (requested > 0) return requested;
   if (is_sine || policy) return episode;
   if (actions.rows() > episode)
-    throw InputError("--actions holds " + std::to_string(actions.rows()) + " rows, more than an episode: " +
-                     "task.episode_steps = " + std::to_string(episode) + " (raise it with --set task.episode_steps=" +
-                     std::to_string(actions.rows()) + ", or give --steps)");
+    throw InputError("--actions holds " + std::to_string(actions.rows()) +
+                     " rows, more than an episode: " + "task.episode_steps = " + std::to_string(episode) +
+                     " (raise it with --set task.episode_steps=" + std::to_string(actions.rows()) +
+                     ", or give --steps)");
   return static_cast<int>(actions.rows());
 }
 
@@ -89,7 +91,9 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
   traj << "\n";
   const double tc = cfg.sim.dt * cfg.sim.action_repeat;
   EpisodeSummary sum;
+  cli::ProgressLine progress(dir + "/trajectory.csv");
   for (int k = 0; k < steps; ++k) {
+    progress.update(k, steps, "control steps");
     const Eigen::VectorXd a = script.action(env, k);
     const StepResult r = env.step(a);
     ++sum.steps;

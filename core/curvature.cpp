@@ -36,9 +36,9 @@ std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& 
       t2 /= m;
       const double n1 = t1.norm(), n2 = t2.norm();
       const Eigen::Vector3d cr = t1.cross(t2);
-      const double theta = std::atan2(cr.norm(), t1.dot(t2));  // eq. (3), accurate near 0 and pi
-      const double l = opt.l > 0 ? opt.l : 0.5 * (n1 + n2);  // in units of m s unless given
-      k = opt.l > 0 || !rescaled ? 2.0 / l * std::tan(0.5 * theta)   // eq. (1)
+      const double theta = std::atan2(cr.norm(), t1.dot(t2));       // eq. (3), accurate near 0 and pi
+      const double l = opt.l > 0 ? opt.l : 0.5 * (n1 + n2);         // in units of m s unless given
+      k = opt.l > 0 || !rescaled ? 2.0 / l * std::tan(0.5 * theta)  // eq. (1)
                                  : 2.0 / l * std::tan(0.5 * theta) / m / s;
       is_negative = cr.z() < 0;
       if (n1 > 0 && n2 > 0 && std::isfinite(n1) && std::isfinite(n2) && std::isfinite(k)) break;

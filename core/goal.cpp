@@ -190,7 +190,8 @@ Config goal_config(const json& j, const std::string& name) {
                      std::to_string(config_fields().size()) + " configuration keys (" + list +
                      (missing.size() > 5 ? ", ..." : "") + ")");
   }
-  for (const auto& [key, value] : j.items()) {
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();
     const auto& fields = config_fields();
     if (std::none_of(fields.begin(), fields.end(), [&](const FieldInfo& f) { return f.key == key; }))
       throw InputError(name + ": unknown configuration key '" + printable(key, 60) + "'");

@@ -24,8 +24,8 @@ std::string read_text_file(const std::string& path, size_t max_bytes) {
   if (S_ISDIR(st.st_mode)) throw InputError(name + ": is a directory, expected a file");
   if (!S_ISREG(st.st_mode)) throw InputError(name + ": is not a regular file");
   if (static_cast<uint64_t>(st.st_size) > max_bytes)
-    throw InputError(name + ": " + std::to_string(st.st_size) + " bytes, more than the " +
-                     std::to_string(max_bytes) + " this reader accepts");
+    throw InputError(name + ": " + std::to_string(st.st_size) + " bytes, more than the " + std::to_string(max_bytes) +
+                     " this reader accepts");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(name + ": cannot open file (" + std::strerror(errno) + ")");
   std::string text(static_cast<size_t>(st.st_size), '\0');
@@ -202,8 +202,8 @@ CsvTable parse_csv_table(const std::string& text, const std::string& name) {
     if (t.columns.empty()) {
       t.columns = split_cells(line);
       for (const auto& c : t.columns)
-        if (c.empty() || c.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
-                             std::string::npos)
+        if (c.empty() ||
+            c.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") != std::string::npos)
           throw InputError(where + "header cell '" + printable(c, 40) + "' is not a column name");
       continue;
     }

@@ -13,7 +13,8 @@ packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-
   nlohmann-json3-dev libgtest-dev libosmesa6-dev libstb-dev libimgui-dev libglfw3-dev
   python3-dev pybind11-dev python3-numpy python3-pytest python3-venv python3-pip python3-wheel)
 # the PyTorch examples and their tests (OpenBLAS: Debian's torch otherwise runs on the reference BLAS)
-if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread); fi
+# and the fuzzers (libFuzzer comes with clang)
+if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev); fi
 
 install_missing() {
   local missing=()
@@ -28,11 +29,15 @@ install_missing() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-build() { # build DIR [cmake args...]
-  local dir=$1
+build() { # build DIR [cmake args...] [--target T]
+  local dir=$1 target=()
   shift
-  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-  cmake --build "$dir" -j"$jobs"
+  local args=()
+  while [ $# -gt 0 ]; do
+    if [ "$1" = --target ]; then target=(--target "$2"); shift 2; else args+=("$1"); shift; fi
+  done
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "${args[@]}" >/dev/null
+  cmake --build "$dir" -j"$jobs" "${target[@]}"
 }
 
 install_missing
@@ -67,6 +72,23 @@ case "$mode" in
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs")
+    # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under
+    # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops CI with its input saved
+    fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-15}
+    CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
+      -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo --target fuzz_all
+    mkdir -p build-fuzz/findings
+    for target in $(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt); do
+      rm -rf "build-fuzz/corpus/$target" && mkdir -p "build-fuzz/corpus/$target"
+      if ! UBSAN_OPTIONS=print_stacktrace=1 "build-fuzz/fuzz_$target" -max_total_time="$fuzz_seconds" -timeout=10 \
+        -rss_limit_mb=4096 -print_final_stats=0 -artifact_prefix="build-fuzz/findings/${target}_" \
+        "build-fuzz/corpus/$target" "tests/fuzz/corpus/$target" >"build-fuzz/fuzz_$target.log" 2>&1; then
+        tail -40 "build-fuzz/fuzz_$target.log"
+        echo "fuzz_$target found an input that fails (build-fuzz/findings/): add it to tests/fuzz/corpus/$target" >&2
+        exit 1
+      fi
+      echo "fuzz_$target: $(grep -c . <(ls "build-fuzz/corpus/$target")) new inputs in ${fuzz_seconds} s, no finding"
+    done
     echo "all tests passed in $(($(date +%s) - start)) s"
     ;;
   *)

@@ -129,8 +129,8 @@ nlohmann::json tensor(const char* dtype, nlohmann::json shape, nlohmann::json of
 
 TEST(Checkpoint, AFileWrittenFromTheDocumentedLayoutLoads) {
   const std::string data(24, '\x01');
-  const auto ck = parse_checkpoint(
-      by_hand({{"a", tensor("F32", {2}, {0, 8})}, {"b", tensor("F64", {1, 2}, {8, 24})}}, data), "f");
+  const auto ck =
+      parse_checkpoint(by_hand({{"a", tensor("F32", {2}, {0, 8})}, {"b", tensor("F64", {1, 2}, {8, 24})}}, data), "f");
   EXPECT_EQ(ck.tensors.at("b").shape, (std::vector<int64_t>{1, 2}));
   EXPECT_EQ(ck.tensors.at("a").bytes.size(), 8u);
   // and the writer's files follow the same rule: resealing one by hand changes nothing
@@ -192,9 +192,9 @@ TEST(Checkpoint, VersionOneFilesStillLoad) {
   const std::string data = "abcdefgh";
   uint64_t v = 1469598103934665603ULL;
   for (unsigned char c : data) v = (v ^ c) * 1099511628211ULL;
-  nlohmann::json header = {{"w", tensor("F32", {2}, {0, 8})},
-                           {"__metadata__", {{"format", "ductile-checkpoint"}, {"version", "1"},
-                                             {"checksum", std::to_string(v)}}}};
+  nlohmann::json header = {
+      {"w", tensor("F32", {2}, {0, 8})},
+      {"__metadata__", {{"format", "ductile-checkpoint"}, {"version", "1"}, {"checksum", std::to_string(v)}}}};
   std::string h = header.dump();
   h.append((8 - h.size() % 8) % 8, ' ');
   std::string file(8, '\0');

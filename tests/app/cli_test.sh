@@ -237,5 +237,49 @@ for g in "$src"/assets/goals/*.json; do
   expect 0 "" "$bin" rollout --actions "$tmp/a.csv" --goal "$g" --out "$tmp/rg"
 done
 
+# reliability: each case of the input campaign, refused with one line and exit 2 (or reported)
+expect 2 "out of range \(0, 1000\]" "$bin" goal --sine 0.02,8,100000 --out "$tmp/long.json"
+expect 2 "at most 25000" "$bin" goal --sine 0.02,8,900 --set sim.dt=0.001 --out "$tmp/long.json"
+expect 2 "is a directory" "$bin" goal --sine 0.02,8,1 --out "$tmp"
+mkdir -p "$tmp/adir"
+expect 2 "is a directory" "$bin" config --config "$tmp/adir"
+expect 2 "not a regular file" "$bin" config --config /dev/null
+expect 1 "blew up" "$bin" goal --sine 0.02,8,3 --set sim.max_iterations=1 --set sim.dt=1 --out "$tmp/bu.json"
+head -c 3000 /dev/urandom | tr '\n,' 'xy' >"$tmp/binary.csv"
+printf '0,0\n%s\n' "$(head -c 200 /dev/urandom | tr -d '\n\0,')" >>"$tmp/binary.csv"
+expect 2 "binary.csv" "$bin" curvature "$tmp/binary.csv"
+LC_ALL=C grep -q '[^[:print:]]' "$tmp/err" && { echo "FAIL: curvature printed raw bytes on stderr"; fails=$((fails + 1)); }
+printf '1e308,0\n-1e308,0\n1e308,1e308\n' >"$tmp/huge.csv"
+expect 0 "^4\.0*e-308|^3\.99" "$bin" curvature "$tmp/huge.csv"
+printf '0,0\n1e-200,0\n2e-200,1e-200\n' >"$tmp/tiny.csv"
+expect 0 "e\+199" "$bin" curvature "$tmp/tiny.csv"
+expect 2 "segment-length" "$bin" curvature "$tmp/huge.csv" --segment-length nan
+expect 2 "seconds" "$bin" bench sim --seconds nan
+expect 2 "no algorithm" "$bin" experiment --algos '' --out "$tmp/x"
+"$bin" train --help | grep -q -- "--print-config" && { echo "FAIL: train --help names a --print-config"; fails=$((fails + 1)); }
+expect 2 "travel_min" "$bin" config --set gripper.travel_min=0
+expect 0 "" "$bin" config --set wire.length=0.15
+seq 1500 | sed 's/.*/0/' >"$tmp/a1500.csv"
+expect 2 "1500 rows.*task.episode_steps = 1000" "$bin" rollout --actions "$tmp/a1500.csv" --out "$tmp/bad"
+expect 0 "1500 steps" "$bin" rollout --actions "$tmp/a1500.csv" --set task.episode_steps=1500 --out "$tmp/r1500"
+expect 2 "already \(progress.csv\)" "$bin" train --algo sac --env pendulum --steps 300 $small --out "$tmp/run"
+expect 0 "done" "$bin" train --algo sac --env pendulum --steps 200 $small --out "$tmp/run2"
+expect 0 "done" "$bin" train --algo sac --env pendulum --steps 200 $small --out "$tmp/run2" --force
+printf '0 load_goal %s\n' "$(printf 'x%.0s' $(seq 5000))" >"$tmp/longpath.txt"
+expect 2 "at most 4096" "$bin" gui --headless-frames 5 --script "$tmp/longpath.txt" --out "$tmp/gui4"
+printf '0 preview 0.02,8,100000\n' >"$tmp/longprev.txt"
+expect 2 "longprev.txt:1.*duration" "$bin" gui --headless-frames 5 --script "$tmp/longprev.txt" --out "$tmp/gui4"
+# a goal whose configuration holds a 30,000-character key: refused in the window, which goes on
+python3 - "$tmp/g.json" "$tmp/longkey.json" <<'PY'
+import json, sys
+g = json.load(open(sys.argv[1])); g["config"]["x" * 30000] = 1
+json.dump(g, open(sys.argv[2], "w"))
+PY
+expect 0 "" "$bin" gui --headless-frames 5 --goal "$tmp/longkey.json" --out "$tmp/gui5"
+expect 2 "unknown configuration key 'xxx" "$bin" rollout --actions "$tmp/a.csv" --goal "$tmp/longkey.json" --out "$tmp/bad"
+[ "$(wc -c <"$tmp/err")" -lt 400 ] || { echo "FAIL: the long key's message is $(wc -c <"$tmp/err") bytes"; fails=$((fails + 1)); }
+sed 's/"curvature": \[/"curvature": [1e400,/' "$tmp/g.json" >"$tmp/big.json"
+expect 2 "not valid JSON" "$bin" rollout --actions "$tmp/a.csv" --goal "$tmp/big.json" --out "$tmp/bad"
+
 if [ "$fails" = 0 ]; then echo "cli_test: all passed"; else echo "cli_test: $fails failures"; fi
 [ "$fails" = 0 ]

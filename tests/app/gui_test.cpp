@@ -91,7 +91,7 @@ TEST(Gui, ALongPreviewDoesNotBlockTheFrameLoop) {
   Harness h;
   h.app.playing = false;
   h.run(1, {command("preview", "0.02,8,600")});  // 15,000 control steps on the worker
-  EXPECT_TRUE(h.app.preview_pending());           // the frame returned without it
+  EXPECT_TRUE(h.app.preview_pending());          // the frame returned without it
   EXPECT_FALSE(h.app.has_preview);
   h.run(1, {command("set_goal")});  // a script's set_goal waits for the preview it needs
   EXPECT_FALSE(h.app.preview_pending());

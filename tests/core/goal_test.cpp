@@ -113,7 +113,8 @@ TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   };
   auto has = [](const std::string& msg, const char* word) { return msg.find(word) != std::string::npos; };
   EXPECT_EQ(refusal([](auto&) {}), "accepted");
-  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version")) << refusal([](auto& j) { j["version"] = true; });
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version"))
+      << refusal([](auto& j) { j["version"] = true; });
   EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 2; }), "version 2"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["config"] = {{"wire.radius", 5e-4}}; }), "lacks"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["wire.nonsense"] = 1; }), "wire.nonsense"));

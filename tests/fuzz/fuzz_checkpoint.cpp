@@ -1,0 +1,38 @@
+// Checkpoint reader (docs/formats.md): header schema, offsets, checksum, then the metadata fields
+// a resume and a policy load read. A mutated file almost never keeps a valid checksum, so every
+// input is also tried resealed (its checksum recomputed as documented), which lets the fuzzer
+// reach the checks behind the checksum.
+#include "agents/checkpoint.hpp"
+#include "agents/trainer.hpp"
+#include "tests/fuzz/fuzz.hpp"
+
+namespace {
+std::string resealed(std::string file) {
+  const std::string key = "\"checksum\":\"";
+  const size_t at = file.find(key);
+  if (file.size() < 8 || at == std::string::npos || at + key.size() + 16 > file.size()) return file;
+  file.replace(at + key.size(), 16, "0000000000000000");
+  uint64_t h = 14695981039346656037ULL;
+  for (unsigned char c : file) h = (h ^ c) * 1099511628211ULL;
+  static const char* hex = "0123456789abcdef";
+  for (int i = 15; i >= 0; --i, h >>= 4) file[at + key.size() + static_cast<size_t>(i)] = hex[h & 15];
+  return file;
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace ductile;
+  const std::string bytes = fuzz::text(data, size);
+  for (const std::string& file : {bytes, resealed(bytes)})
+    fuzz::refuse_or_accept([&] {
+      const CheckpointData ck = parse_checkpoint(file, "fuzz.safetensors");
+      metadata_int(ck, "f", "obs_dim", 1, 1 << 20);
+      metadata_int(ck, "f", "replay_position", 0, 1000);
+      metadata_real(ck, "f", "best", true);
+      metadata_reals(ck, "f", "recent_returns");
+      metadata_reals(ck, "f", "stat_sums", 7);
+      const auto config = ck.metadata.find("config");
+      if (config != ck.metadata.end()) parse_run_toml(config->second, "f (metadata config)");
+    });
+  return 0;
+}
