@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include "core/io.hpp"
 
@@ -67,6 +68,10 @@ int guarded(const std::function<int()>& body) {
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "ductile: %s\n", printable(e.what(), kMessageChars).c_str());
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "ductile: error: out of memory (a size in the configuration, such as "
+                         "train.replay_capacity, needs more memory than this machine has)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ductile: error: %s\n", printable(e.what(), kMessageChars).c_str());
     return 1;

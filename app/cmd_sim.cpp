@@ -119,7 +119,9 @@ void register_goals(CLI::App& app) {
       index["family"] = fam;
       index["goals"] = nlohmann::json::array();
       double Lmin = INFINITY, Lmax = 0;
+      cli::ProgressLine progress("goals");
       for (int i = 0; i < o->count; ++i) {
+        progress.update(i, o->count, "goals");
         const uint64_t seed = goal_set_seed(o->seed, i);
         const EpisodeDraw d = family.draw(seed);
         char name[32];
@@ -176,7 +178,9 @@ void register_baseline(CLI::App& app) {
              "two_phase_final_L,two_phase_return,two_phase_success_step\n";
       int push_ok = 0, two_ok = 0;
       double push_L = 0, two_L = 0;
+      cli::ProgressLine progress("baseline");
       for (size_t i = 0; i < goals.size(); ++i) {
+        progress.update(static_cast<long long>(i), static_cast<long long>(goals.size()), "goals");
         const std::vector<double>& g = goals[i].curvature;
         const NearestPush np = nearest_push(pushes, g);
         std::vector<double> pa(np.push.steps, -np.push.speed);

@@ -80,3 +80,18 @@ TEST(Curvature, RejectsBadInput) {
   nan << 0, 0, NAN, 0, 1, 0;
   EXPECT_THROW(discrete_curvature(nan), std::invalid_argument);
 }
+
+TEST(Curvature, PointsNearTheDoubleRangeScaleExactly) {
+  // kappa has units 1 / length: scaling the points by s scales kappa by 1 / s, also where the
+  // tangents of s q would overflow (s = 1e307) or underflow in their norm (s = 1e-200)
+  Eigen::MatrixXd q(4, 2);
+  q << 0, 0, 1, 0.2, 2, 0.1, 2.5, -0.7;
+  const std::vector<double> ref = discrete_curvature(q);
+  for (double s : {1e307, 1e-200, 1e-300}) {
+    const std::vector<double> k = discrete_curvature(q * s);
+    for (size_t i = 0; i < ref.size(); ++i) EXPECT_NEAR(k[i] * s, ref[i], 1e-12 * std::abs(ref[i])) << s;
+  }
+  Eigen::MatrixXd same(3, 2);
+  same << 1, 1, 1, 1, 2, 2;
+  EXPECT_THROW(discrete_curvature(same), std::invalid_argument);
+}
