@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io.hpp"
+#include "core/json_brief.hpp"
 
 namespace ductile {
 
@@ -57,8 +58,8 @@ void save_checkpoint(const std::string& path, std::map<std::string, std::string>
   metadata["version"] = std::to_string(kCheckpointVersion);
   metadata["checksum"] = kZeroChecksum;
   header["__metadata__"] = metadata;
-  std::string h = header.dump();
-  while ((h.size() + 8) % 8) h += ' ';  // align the data to 8 bytes
+  std::string h = header.dump(-1, ' ', false, json::error_handler_t::replace);  // a path need not be UTF-8
+  while ((h.size() + 8) % 8) h += ' ';                                          // align the data to 8 bytes
   std::string file(8, '\0');
   const uint64_t n = h.size();
   for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((n >> (8 * i)) & 0xff);
@@ -78,7 +79,7 @@ namespace {
 
 uint64_t unsigned_field(const json& v, const std::string& name, const std::string& what) {
   if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
-    corrupted(name, what + " is " + printable(v.dump(), 40) + ", expected a non-negative integer");
+    corrupted(name, what + " is " + json_brief(v) + ", expected a non-negative integer");
   return v.get<uint64_t>();
 }
 
@@ -126,8 +127,7 @@ CheckpointData parse_checkpoint(const std::string& file, const std::string& name
       corrupted(name, what + " is not {dtype, shape, data_offsets}");
     StoredTensor st;
     if (!t["dtype"].is_string() || dtype_size(t["dtype"].get<std::string>()) == 0)
-      corrupted(name,
-                what + " has dtype " + printable(t["dtype"].dump(), 20) + ", expected \"F32\", \"F64\" or \"U8\"");
+      corrupted(name, what + " has dtype " + json_brief(t["dtype"]) + ", expected \"F32\", \"F64\" or \"U8\"");
     st.dtype = t["dtype"].get<std::string>();
     if (!t["shape"].is_array() || t["shape"].size() > 8) corrupted(name, what + " has no shape of at most 8 sizes");
     uint64_t count = 1;
@@ -220,7 +220,8 @@ std::vector<double> metadata_reals(const CheckpointData& ck, const std::string& 
                        "\", not a finite number");
     out.push_back(v);
     at = comma + 1;
-    if (out.size() > (size_t{1} << 20)) break;
+    if (out.size() > (size_t{1} << 20))
+      throw InputError(path + ": checkpoint metadata '" + key + "' holds more than 2^20 numbers");
   }
   if (count >= 0 && out.size() != static_cast<size_t>(count))
     throw InputError(path + ": checkpoint metadata '" + key + "' holds " + std::to_string(out.size()) +

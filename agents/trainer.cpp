@@ -1,6 +1,8 @@
 #include "agents/trainer.hpp"
 
 #include <array>
+#include <charconv>
+#include <toml++/toml.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -78,16 +80,27 @@ RunSpec parse_run_toml(const std::string& text, const std::string& path) {
   r.algo = rs.algo;
   r.env = rs.env;
   r.goal_path = rs.goal;
-  char* end = nullptr;
-  r.seed = std::strtoull(rs.seed.c_str(), &end, 10);
-  if (rs.seed.empty() || *end) throw ConfigError("run.seed: '" + rs.seed + "' is not an unsigned integer");
+  const auto seed = std::from_chars(rs.seed.data(), rs.seed.data() + rs.seed.size(), r.seed);
+  if (rs.seed.empty() || rs.seed[0] == '-' || rs.seed[0] == '+' || seed.ec != std::errc() ||
+      seed.ptr != rs.seed.data() + rs.seed.size())
+    throw ConfigError(path + ": run.seed: '" + printable(rs.seed, 40) + "' is not an integer in [0, 2^64 - 1]");
   if (g != std::string::npos) {
-    const auto open = text.find('[', g + 7), close = text.find(']', open);
-    if (open == std::string::npos || close == std::string::npos) throw InputError(path + ": malformed [goal] table");
-    std::stringstream ss(text.substr(open + 1, close - open - 1));
-    std::string cell;
-    while (std::getline(ss, cell, ','))
-      if (cell.find_first_not_of(" \n") != std::string::npos) r.goal.push_back(std::stod(cell));
+    // the [goal] table: one array of finite numbers, exactly as run_toml() writes it
+    toml::table t;
+    try {
+      t = toml::parse(text.substr(g + 1), path);
+    } catch (const toml::parse_error& e) {
+      throw ConfigError(path + ": [goal]: " + std::string(e.description()));
+    }
+    const toml::array* a = t["goal"]["curvature"].as_array();
+    if (!a || t.size() != 1 || t["goal"].as_table()->size() != 1)
+      throw ConfigError(path + ": [goal] must hold exactly curvature = [numbers]");
+    for (const toml::node& v : *a) {
+      const auto d = v.value<double>();
+      if (!d || !(v.is_floating_point() || v.is_integer()) || !std::isfinite(*d))
+        throw ConfigError(path + ": [goal] curvature holds a value that is not a finite number");
+      r.goal.push_back(*d);
+    }
   }
   validate(r.wire);
   return r;

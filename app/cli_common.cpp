@@ -69,8 +69,9 @@ int guarded(const std::function<int()>& body) {
     std::fprintf(stderr, "ductile: %s\n", printable(e.what(), kMessageChars).c_str());
     return 2;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "ductile: error: out of memory (a size in the configuration, such as "
-                         "train.replay_capacity, needs more memory than this machine has)\n");
+    std::fprintf(stderr,
+                 "ductile: error: out of memory (a size in the configuration, such as "
+                 "train.replay_capacity, needs more memory than this machine has)\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ductile: error: %s\n", printable(e.what(), kMessageChars).c_str());

@@ -300,19 +300,31 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
   // the cache is valid for this checkpoint file and these goal files only
   const std::vector<std::string> files = goal_files_in(goals_dir);
+  // a usable cache: an object with the two figures as finite numbers
+  auto read_cache = [&]() -> nlohmann::json {
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
+    for (const char* k : {"success_rate", "final_L_mean"})
+      if (!j.is_object() || !j.contains(k) || !j[k].is_number() || !std::isfinite(j[k].get<double>()))
+        return nlohmann::json();
+    return j;
+  };
   if (!fs::exists(trial / checkpoint) && fs::exists(cache)) {
     // a committed result without its checkpoint: the recorded evaluation is all there is
-    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
-    if (j.is_object() && j.contains("success_rate")) return j;
+    const nlohmann::json j = read_cache();
+    if (j.is_null())
+      throw InputError(printable(cache.string(), 200) +
+                       ": not a held-out evaluation (success_rate and final_L_mean as numbers), and " + checkpoint +
+                       " is not there to redo it");
+    return j;
   }
   std::string key = std::to_string(fs::file_size(trial / checkpoint)) + ":" +
                     std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count());
   for (const auto& f : files)
     key += "|" + fs::path(f).filename().string() + ":" + std::to_string(fs::file_size(f)) + ":" +
            std::to_string(fs::last_write_time(f).time_since_epoch().count());
-  if (fs::exists(cache)) {
-    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
-    if (j.is_object() && j.value("key", "") == key) return j;
+  if (fs::exists(cache)) {  // else, or when it does not match, evaluated again and rewritten
+    const nlohmann::json j = read_cache();
+    if (!j.is_null() && j.contains("key") && j["key"].is_string() && j["key"].get<std::string>() == key) return j;
   }
   RunSpec spec;
   std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);

@@ -1,4 +1,6 @@
 // ductile — headless frames: `ductile render` and `ductile bench render`.
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -150,9 +152,12 @@ void register_bench_render(CLI::App& app) {
 
 std::pair<int, int> parse_size(const std::string& s) {
   int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
-    throw InputError("--size expects WIDTHxHEIGHT, got '" + s + "'");
+  const size_t x = s.find_first_of("xX");
+  const char* end = s.data() + s.size();
+  const auto rw = std::from_chars(s.data(), s.data() + std::min(x, s.size()), w);
+  const auto rh = x == std::string::npos ? rw : std::from_chars(s.data() + x + 1, end, h);
+  if (x == std::string::npos || rw.ec != std::errc() || rw.ptr != s.data() + x || rh.ec != std::errc() || rh.ptr != end)
+    throw InputError("--size expects WIDTHxHEIGHT (whole numbers of pixels), got '" + printable(s, 40) + "'");
   const int m = max_offscreen_size();
   if (w <= 0 || h <= 0 || w > m || h > m)
     throw InputError("--size " + s + " is outside 1x1 .. " + std::to_string(m) + "x" + std::to_string(m));

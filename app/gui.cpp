@@ -300,7 +300,7 @@ void GuiApp::build_ui(int width, int height) {
     designer = {a * 1e-3, p, d};
     if (ImGui::Button(preview_pending() ? "Simulating..." : "Preview") && !preview_pending()) start_preview(designer);
     ImGui::SameLine();
-    if (ImGui::Button("Set as goal") && has_preview) {
+    if (ImGui::Button("Set as goal") && has_preview && !preview_pending()) {
       goal = preview;
       has_goal = true;
       env->set_goal(goal.curvature);

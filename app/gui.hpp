@@ -44,6 +44,8 @@ public:
   Goal preview;  ///< the goal designer's preview
   bool has_goal = false, has_preview = false;
   bool preview_pending() const { return preview_job_.valid(); }
+  /// Shown in the window: printable and short enough for ImGui's 16-bit vertex indices.
+  void set_error(const std::string& what) { error = printable(what, 600); }
   /// Headless runs: a frame waits for work started on a worker, so that its pixels are the same
   /// from run to run (a window never waits).
   bool wait_for_work = false;
@@ -53,12 +55,12 @@ public:
   std::shared_ptr<Agent> policy;
   bool policy_running = false;
   bool playing = true;
-  float speed = 1.0f;         ///< simulation speed, x0.25 .. x8
-  float jog_fraction = 0.5f;  ///< jog speed as a fraction of gripper.max_speed
-  int jog_buttons = 0;        ///< -1 / +1 while a jog button is held
-  int jog_keys = 0;           ///< -1 / +1 while an arrow key is held
-  int turn_buttons = 0;       ///< -1 / +1 while a turn button is held (angular action modes)
-  int turn_keys = 0;          ///< -1 / +1 while the down / up arrow is held
+  float speed = 1.0f;            ///< simulation speed, x0.25 .. x8
+  float jog_fraction = 0.5f;     ///< jog speed as a fraction of gripper.max_speed
+  int jog_buttons = 0;           ///< -1 / +1 while a jog button is held
+  int jog_keys = 0;              ///< -1 / +1 while an arrow key is held
+  int turn_buttons = 0;          ///< -1 / +1 while a turn button is held (angular action modes)
+  int turn_keys = 0;             ///< -1 / +1 while the down / up arrow is held
   double grip_stiffness = 0.01;  ///< N m/rad, commanded in the compliance action mode
   bool step_once = false;
   bool show_help = false;
@@ -81,8 +83,6 @@ private:
   void start_preview(const SineSpec& s);
   /// Takes a finished preview (or waits for it when `wait`, as a script's set_goal does).
   void collect_preview(bool wait);
-  /// Shown in the window: printable and short enough for ImGui's 16-bit vertex indices.
-  void set_error(const std::string& what) { error = printable(what, 600); }
 
   const Font& font_;
   DrawList list_;

@@ -101,7 +101,11 @@ std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& t
       } catch (const InputError& ex) {
         throw bad(ex.what());
       }
-      if (what == "random") script_number(e.argument, 1, kMaxScriptFrame, bad, "random");
+      if (what == "random") {
+        if (e.argument.find_first_not_of("0123456789") != std::string::npos)
+          throw bad("random: '" + printable(e.argument, 40) + "' is not a whole number of frames");
+        script_number(e.argument, 1, kMaxScriptFrame, bad, "random");
+      }
       if (what == "jog_speed") script_number(e.argument, 0, 1, bad, "jog_speed");
     } else if (what == "load_goal" || what == "save_goal" || what == "load_policy") {
       e.kind = GuiEvent::Command;

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/io.hpp"
+
 namespace ductile {
 
 std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& q, const CurvatureOptions& opt) {
@@ -29,7 +31,10 @@ std::vector<double> discrete_curvature(const Eigen::Ref<const Eigen::MatrixXd>& 
       t2.head(q.cols()) = (q.row(a + 2) / s - q.row(a + 1) / s).transpose();
       if (t1.cwiseAbs().maxCoeff() == 0 || t2.cwiseAbs().maxCoeff() == 0) {
         const Eigen::Index i = t1.cwiseAbs().maxCoeff() == 0 ? a : a + 1;
-        throw std::invalid_argument("points " + std::to_string(i + 1) + " and " + std::to_string(i + 2) + " coincide");
+        throw std::invalid_argument("points " + std::to_string(i + 1) + " and " + std::to_string(i + 2) +
+                                    (rescaled ? " are too close together to tell apart beside point coordinates of " +
+                                                    num(q.middleRows(a, 3).cwiseAbs().maxCoeff())
+                                              : std::string(" coincide")));
       }
       const double m = rescaled ? std::max(t1.cwiseAbs().maxCoeff(), t2.cwiseAbs().maxCoeff()) : 1.0;
       t1 /= m;

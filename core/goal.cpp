@@ -7,6 +7,7 @@
 
 #include "core/env.hpp"
 #include "core/io.hpp"
+#include "core/json_brief.hpp"
 #include "core/material.hpp"
 
 namespace ductile {
@@ -137,7 +138,7 @@ namespace {
 // a goal file's value as a finite number, else InputError naming the field
 double finite_number(const json& v, const std::string& name, const std::string& field) {
   if (!v.is_number() || !std::isfinite(v.get<double>()))
-    throw InputError(name + ": \"" + field + "\" is " + printable(v.dump(), 40) + ", expected a finite number");
+    throw InputError(name + ": \"" + field + "\" is " + json_brief(v) + ", expected a finite number");
   return v.get<double>();
 }
 
@@ -166,10 +167,13 @@ Config goal_config(const json& j, const std::string& name) {
     if (f.type == "string" || f.type == "array") {
       if (f.type == "string" ? !value.is_string() : !value.is_array())
         throw InputError(where + " is not " + (f.type == "string" ? "a string" : "an array"));
+      if (value.is_array())
+        for (const json& x : value)
+          if (!x.is_number()) throw InputError(where + " holds " + json_brief(x) + ", expected numbers");
       os << value.dump();  // a JSON string or array of numbers is also a TOML value
     } else if (f.type == "boolean") {
       if (!value.is_boolean() && !(value.is_number() && (value.get<double>() == 0 || value.get<double>() == 1)))
-        throw InputError(where + " is " + printable(value.dump(), 40) + ", expected true, false, 0 or 1");
+        throw InputError(where + " is " + json_brief(value) + ", expected true, false, 0 or 1");
       os << (value.get<double>() != 0 ? "true" : "false");
     } else {
       const double v = finite_number(value, name, "config." + f.key);
@@ -200,6 +204,9 @@ Config goal_config(const json& j, const std::string& name) {
   return made;
 }
 
+const std::string kGoalFields[] = {"format", "version", "curvature", "tracked_points",
+                                   "wire",   "sine",    "actions",   "config"};
+
 std::string count_text(size_t n, const char* what) { return std::to_string(n) + " " + what; }
 
 }  // namespace
@@ -214,8 +221,11 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
   try {
     if (!j.is_object() || !j.contains("format") || j["format"] != "ductile-goal")
       throw InputError(name + ": not a ductile goal file (missing \"format\": \"ductile-goal\")");
+    for (const auto& item : j.items())
+      if (std::find(std::begin(kGoalFields), std::end(kGoalFields), item.key()) == std::end(kGoalFields))
+        throw InputError(name + ": unknown field \"" + printable(item.key(), 60) + "\"");
     const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1");
-    if (version.get<int64_t>() != 1) throw InputError(name + ": unsupported goal file version " + version.dump());
+    if (version.get<int64_t>() != 1) throw InputError(name + ": unsupported goal file version " + json_brief(version));
     Goal g;
     g.config = goal_config(member(j, name, "config", &json::is_object, "the configuration it was made with"), name);
     const Config& made = g.config;
@@ -237,6 +247,7 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     const json& s = member(j, name, "sine", &json::is_object, "{amplitude, period, duration}");
     for (const char* k : {"amplitude", "period", "duration"})
       if (!s.contains(k)) throw InputError(name + ": \"sine\" lacks \"" + k + "\"");
+    if (s.size() != 3) throw InputError(name + ": \"sine\" holds fields other than amplitude, period, duration");
     try {
       g.sine = parse_sine(num(finite_number(s["amplitude"], name, "sine.amplitude")) + "," +
                           num(finite_number(s["period"], name, "sine.period")) + "," +

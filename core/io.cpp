@@ -94,7 +94,7 @@ void ensure_output_dir(const std::string& dir) {
 
 DirLock::DirLock(const std::string& dir, const std::string& owner) {
   const std::string path = dir + "/.lock";
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);  // never through a symlink
   if (fd_ < 0) throw InputError(printable(path, 200) + ": cannot create the lock file (" + std::strerror(errno) + ")");
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     char buf[32] = {};
@@ -200,6 +200,8 @@ CsvTable parse_csv_table(const std::string& text, const std::string& name) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::string where = name + ":" + std::to_string(lineno) + ": ";
     if (t.columns.empty()) {
+      if (std::count(line.begin(), line.end(), ',') > 10000)
+        throw InputError(where + "a header of more than 10000 columns");
       t.columns = split_cells(line);
       for (const auto& c : t.columns)
         if (c.empty() ||
@@ -208,10 +210,11 @@ CsvTable parse_csv_table(const std::string& text, const std::string& name) {
       continue;
     }
     if (line.empty()) continue;
-    const std::vector<std::string> cells = split_cells(line);
-    if (cells.size() != t.columns.size())
-      throw InputError(where + std::to_string(cells.size()) + " cells, the header has " +
+    const size_t cell_count = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    if (cell_count != t.columns.size())  // before splitting: a line of commas is not a million cells
+      throw InputError(where + std::to_string(cell_count) + " cells, the header has " +
                        std::to_string(t.columns.size()));
+    const std::vector<std::string> cells = split_cells(line);
     std::vector<double> row;
     for (const auto& c : cells) {
       double v = NAN;

@@ -25,9 +25,16 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   const double f = raw / mag;
   const double step = (f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10) * mag;
   std::vector<double> t;
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step)
+  if (!std::isfinite(step) || !(step > 0)) return {lo};
+  const double first = std::ceil(lo / step - 1e-9);
+  // by index, not by adding: a step below the values' precision would never advance
+  for (int k = 0; k <= 4 * std::max(1, target) + 2; ++k) {
+    const double v = (first + k) * step;
+    if (v > hi + 1e-9 * step) break;
+    if (!t.empty() && v <= t.back()) break;
     t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
-  return t;
+  }
+  return t.empty() ? std::vector<double>{lo} : t;
 }
 
 std::string tick_label(double v, double step) {

@@ -14,7 +14,7 @@ packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-
   python3-dev pybind11-dev python3-numpy python3-pytest python3-venv python3-pip python3-wheel)
 # the PyTorch examples and their tests (OpenBLAS: Debian's torch otherwise runs on the reference BLAS)
 # and the fuzzers (libFuzzer comes with clang)
-if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev); fi
+if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev); fi
 
 install_missing() {
   local missing=()
@@ -78,7 +78,11 @@ case "$mode" in
     CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
       -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo --target fuzz_all
     mkdir -p build-fuzz/findings
-    for target in $(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt); do
+    targets=$(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt)
+    [ -n "$targets" ] || { echo "no DUCTILE_FUZZ_TARGETS line in CMakeLists.txt" >&2; exit 1; }
+    for target in $targets; do
+      [ -x "build-fuzz/fuzz_$target" ] && [ -d "tests/fuzz/corpus/$target" ] ||
+        { echo "fuzz_$target: no binary or no seed corpus tests/fuzz/corpus/$target" >&2; exit 1; }
       rm -rf "build-fuzz/corpus/$target" && mkdir -p "build-fuzz/corpus/$target"
       if ! UBSAN_OPTIONS=print_stacktrace=1 "build-fuzz/fuzz_$target" -max_total_time="$fuzz_seconds" -timeout=10 \
         -rss_limit_mb=4096 -print_final_stats=0 -artifact_prefix="build-fuzz/findings/${target}_" \

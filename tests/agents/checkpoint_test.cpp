@@ -96,11 +96,7 @@ namespace {
 // A checkpoint written by hand from docs/formats.md: header JSON, data, and the version 2
 // checksum (FNV-1a 64 of the whole file with its 16 digits read as zeros), independent of
 // save_checkpoint.
-std::string by_hand(nlohmann::json header, const std::string& data, bool seal = true) {
-  header["__metadata__"]["format"] = "ductile-checkpoint";
-  header["__metadata__"]["version"] = "2";
-  header["__metadata__"]["checksum"] = "0000000000000000";
-  std::string h = header.dump();
+std::string by_hand_text(std::string h, const std::string& data, bool seal = true) {
   h.append((8 - h.size() % 8) % 8, ' ');
   std::string file(8, '\0');
   for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((h.size() >> (8 * i)) & 0xff);
@@ -113,6 +109,12 @@ std::string by_hand(nlohmann::json header, const std::string& data, bool seal = 
     file.replace(file.find("\"checksum\":\"") + 12, 16, digits);
   }
   return file;
+}
+std::string by_hand(nlohmann::json header, const std::string& data, bool seal = true) {
+  header["__metadata__"]["format"] = "ductile-checkpoint";
+  header["__metadata__"]["version"] = "2";
+  header["__metadata__"]["checksum"] = "0000000000000000";
+  return by_hand_text(header.dump(), data, seal);
 }
 std::string refusal(const std::string& bytes) {
   try {
@@ -163,12 +165,22 @@ TEST(Checkpoint, EveryHeaderFieldIsValidated) {
   EXPECT_NE(one(tensor("F32", {1.5}, {0, 8})).find("shape entry"), std::string::npos);
   EXPECT_NE(one(tensor("F32", {-2}, {0, 8})).find("shape entry"), std::string::npos);
   EXPECT_NE(one(tensor("F32", {"2"}, {0, 8})).find("shape entry"), std::string::npos);
-  EXPECT_NE(one(tensor("F32", {2}, {0.0, 8.0})).find("data_offsets"), std::string::npos);
-  EXPECT_NE(one(tensor("F32", {2}, {0, 8, 9})).find("data_offsets"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {2}, {0.0, 8.0})).find("data_offsets[0] is 0.0, expected"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {2}, {0, 8, 9})).find("data_offsets is not [begin, end]"), std::string::npos);
   EXPECT_NE(one(tensor("F32", {3}, {0, 8})).find("do not hold"), std::string::npos);
-  EXPECT_NE(one(tensor("F16", {4}, {0, 8})).find("dtype"), std::string::npos);
-  EXPECT_NE(one(tensor("F32", 2, {0, 8})).find("shape"), std::string::npos);
+  EXPECT_NE(one(tensor("F16", {4}, {0, 8})).find("dtype \"F16\", expected"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", 2, {0, 8})).find("has no shape"), std::string::npos);
   EXPECT_NE(one(tensor("F32", {1ull << 62, 1ull << 62}, {0, 8})).find("larger"), std::string::npos);
+  EXPECT_NE(one(tensor("F32", {8, 8}, {0, 8})).find("larger"), std::string::npos);  // the product, not an entry
+  // a value nested 200,000 deep is described, not printed (printing it would overflow the stack)
+  const std::string deep = "[" + std::string(200000, '[') + std::string(200000, ']') + "]";
+  EXPECT_NE(refusal(by_hand_text("{\"__metadata__\":{\"checksum\":\"0000000000000000\",\"format\":\"ductile-"
+                                 "checkpoint\",\"version\":\"2\"},\"w\":{\"data_offsets\":[0,8],\"dtype\":\"F32\","
+                                 "\"shape\":" +
+                                     deep + "}}",
+                                 d8))
+                .find("shape entry is an array of 1 entries"),
+            std::string::npos);
   nlohmann::json extra = tensor("F32", {2}, {0, 8});
   extra["x"] = 1;
   EXPECT_NE(one(extra).find("not {dtype"), std::string::npos);

@@ -250,7 +250,7 @@ printf '0,0\n%s\n' "$(head -c 200 /dev/urandom | tr -d '\n\0,')" >>"$tmp/binary.
 expect 2 "binary.csv" "$bin" curvature "$tmp/binary.csv"
 LC_ALL=C grep -q '[^[:print:]]' "$tmp/err" && { echo "FAIL: curvature printed raw bytes on stderr"; fails=$((fails + 1)); }
 printf '1e308,0\n-1e308,0\n1e308,1e308\n' >"$tmp/huge.csv"
-expect 0 "^4\.0*e-308|^3\.99" "$bin" curvature "$tmp/huge.csv"
+expect 0 "^(4(\.0*)?|3\.9+[0-9]*)e-308$" "$bin" curvature "$tmp/huge.csv"
 printf '0,0\n1e-200,0\n2e-200,1e-200\n' >"$tmp/tiny.csv"
 expect 0 "e\+199" "$bin" curvature "$tmp/tiny.csv"
 expect 2 "segment-length" "$bin" curvature "$tmp/huge.csv" --segment-length nan
@@ -264,7 +264,24 @@ expect 2 "1500 rows.*task.episode_steps = 1000" "$bin" rollout --actions "$tmp/a
 expect 0 "1500 steps" "$bin" rollout --actions "$tmp/a1500.csv" --set task.episode_steps=1500 --out "$tmp/r1500"
 expect 2 "already \(progress.csv\)" "$bin" train --algo sac --env pendulum --steps 300 $small --out "$tmp/run"
 expect 0 "done" "$bin" train --algo sac --env pendulum --steps 200 $small --out "$tmp/run2"
-expect 0 "done" "$bin" train --algo sac --env pendulum --steps 200 $small --out "$tmp/run2" --force
+mkdir -p "$tmp/run2/frames" && touch "$tmp/run2/frames/old.png"
+expect 0 "done" "$bin" train --algo sac --env pendulum --steps 150 $small --out "$tmp/run2" --force
+[ -e "$tmp/run2/frames/old.png" ] && { echo "FAIL: --force left the old run's frames"; fails=$((fails + 1)); }
+[ "$(grep -c . "$tmp/run2/progress.csv")" = 2 ] || { echo "FAIL: --force kept old progress rows"; fails=$((fails + 1)); }
+ln -sf "$tmp/victim.txt" "$tmp/run2/.lock" && echo keep >"$tmp/victim.txt"
+expect 2 "lock" "$bin" train --resume "$tmp/run2" --steps 300
+[ "$(cat "$tmp/victim.txt")" = keep ] || { echo "FAIL: the lock followed a symlink"; fails=$((fails + 1)); }
+rm -f "$tmp/run2/.lock"
+sed -i 's/^curvature = .*/curvature = [1e999]/' "$tmp/run2/config.toml"
+expect 2 "config.toml.*goal" "$bin" train --resume "$tmp/run2" --steps 300
+sed -i 's/^curvature = .*/curvature = []/; s/^seed = .*/seed = "-1"/' "$tmp/run2/config.toml"
+expect 2 "run.seed" "$bin" train --resume "$tmp/run2" --steps 300
+expect 2 "expects WIDTHxHEIGHT" "$bin" render --sine 0.02,8,1 --size 4294967936x480 --steps 2 --out "$tmp/bad"
+printf '0 random 1e3\n' >"$tmp/rand.txt"
+expect 2 "whole number" "$bin" gui --headless-frames 5 --script "$tmp/rand.txt" --out "$tmp/gui4"
+mkdir -p "$tmp/agg/sac/seed_0"
+printf 'env_steps,eval_return_mean,success\n100000000000000000000,1,0\n100000000000000032768,2,0\n' >"$tmp/agg/sac/seed_0/progress.csv"
+expect 0 "figure3" timeout 60 "$bin" experiment --aggregate "$tmp/agg" --algos sac
 printf '0 load_goal %s\n' "$(printf 'x%.0s' $(seq 5000))" >"$tmp/longpath.txt"
 expect 2 "at most 4096" "$bin" gui --headless-frames 5 --script "$tmp/longpath.txt" --out "$tmp/gui4"
 printf '0 preview 0.02,8,100000\n' >"$tmp/longprev.txt"

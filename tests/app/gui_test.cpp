@@ -100,10 +100,13 @@ TEST(Gui, ALongPreviewDoesNotBlockTheFrameLoop) {
 }
 
 TEST(Gui, LongMessagesAreCutBeforeImGuiLimits) {
+  // a 20,000-character message drawn whole would pass ImGui's 65,536 vertices of one draw list
   Harness h;
-  h.run(2, {command("load_goal", "/nonexistent/" + std::string(20000, 'x') + ".json")});
-  EXPECT_LE(h.app.error.size(), 700u);
-  EXPECT_NE(h.app.error.find("cannot open"), std::string::npos) << h.app.error;
+  h.app.set_error("bad: " + std::string(20000, 'x') + "\n\x01");
+  EXPECT_LE(h.app.error.size(), 650u);
+  EXPECT_EQ(h.app.error.find('\n'), std::string::npos);
+  h.run(2);  // draws it without an assertion
+  EXPECT_NE(h.app.error.find("(20007 bytes)"), std::string::npos) << h.app.error;
 }
 
 TEST(Gui, BadFilesShowAnErrorAndTheAppGoesOn) {

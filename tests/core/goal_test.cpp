@@ -125,12 +125,26 @@ TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   EXPECT_TRUE(has(refusal([](auto& j) { j.erase("wire"); }), "\"wire\""));
   EXPECT_TRUE(has(refusal([](auto& j) { j["wire"].erase(0); }), "nodes"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["curvature"].erase(0); }), "curvature"));
-  EXPECT_TRUE(has(refusal([](auto& j) { j["curvature"][0] = "1"; }), "curvature"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["curvature"][0] = "1"; }), "\"curvature\" is \"1\", expected a finite"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["extra"] = 1; }), "unknown field \"extra\""));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["sine"]["phase"] = 1; }), "other than"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["wire.radius"] = nlohmann::json::array(); }), "wire.radius"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["goals.amplitude"] = {0.01, "x"}; }), "expected numbers"));
+
   EXPECT_TRUE(has(refusal([](auto& j) { j["actions"].push_back(0.0); }), "control steps"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["actions"][0] = 1.5; }), "outside [-1, 1]"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["sine"]["period"] = -1; }), "period"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["sine"].erase("duration"); }), "duration"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["tracked_points"][0] = {0.0}; }), "[x, y]"));
+  // a value nested 200,000 deep is described, not printed (printing it would overflow the stack)
+  std::string deep = good.dump();
+  deep.replace(deep.find("\"curvature\":[") + 13, 0, std::string(200000, '[') + "1" + std::string(200000, ']') + ",");
+  try {
+    parse_goal(deep, "g.json", c);
+    ADD_FAILURE() << "a nested curvature value was accepted";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(has(e.what(), "an array of 1 entries")) << e.what();
+  }
   // a number beyond double range is a one-line InputError, not the JSON library's exception
   std::string text = good.dump();
   text.replace(text.find("\"curvature\":[") + 13, 0, "1e400,");

@@ -70,7 +70,6 @@ TEST(Io, NumericCsvRefusesNonNumbersAndNonFiniteValues) {
   EXPECT_EQ(parse_numeric_csv("x,y\n1,2\n", "p.csv", 2, 2).rows(), 1);
   EXPECT_NE(refusal([&] { parse_numeric_csv("1,2\n1e400,2\n", "p.csv", 2, 2); }).find("p.csv:2: non-finite"),
             std::string::npos);
-  EXPECT_NE(refusal([&] { parse_numeric_csv("1,2\n1,2,3\n", "p.csv", 2, 3); }).find("earlier rows"),
-            std::string::npos);
+  EXPECT_NE(refusal([&] { parse_numeric_csv("1,2\n1,2,3\n", "p.csv", 2, 3); }).find("earlier rows"), std::string::npos);
   EXPECT_NE(refusal([&] { parse_numeric_csv("h\n", "p.csv", 1, 1); }).find("no data rows"), std::string::npos);
 }

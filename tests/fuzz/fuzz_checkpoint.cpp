@@ -23,16 +23,23 @@ std::string resealed(std::string file) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace ductile;
   const std::string bytes = fuzz::text(data, size);
-  for (const std::string& file : {bytes, resealed(bytes)})
+  for (const std::string& file : {bytes, resealed(bytes)}) {
+    CheckpointData ck;
+    bool parsed = false;
     fuzz::refuse_or_accept([&] {
-      const CheckpointData ck = parse_checkpoint(file, "fuzz.safetensors");
-      metadata_int(ck, "f", "obs_dim", 1, 1 << 20);
-      metadata_int(ck, "f", "replay_position", 0, 1000);
-      metadata_real(ck, "f", "best", true);
-      metadata_reals(ck, "f", "recent_returns");
-      metadata_reals(ck, "f", "stat_sums", 7);
-      const auto config = ck.metadata.find("config");
-      if (config != ck.metadata.end()) parse_run_toml(config->second, "f (metadata config)");
+      ck = parse_checkpoint(file, "fuzz.safetensors");
+      parsed = true;
     });
+    if (!parsed) continue;
+    // each field on its own, so that one missing field does not hide the others
+    fuzz::refuse_or_accept([&] { metadata_int(ck, "f", "obs_dim", 1, 1 << 20); });
+    fuzz::refuse_or_accept([&] { metadata_int(ck, "f", "replay_position", 0, 1000); });
+    fuzz::refuse_or_accept([&] { metadata_real(ck, "f", "best", true); });
+    fuzz::refuse_or_accept([&] { metadata_reals(ck, "f", "recent_returns"); });
+    fuzz::refuse_or_accept([&] { metadata_reals(ck, "f", "stat_sums", 7); });
+    const auto config = ck.metadata.find("config");
+    if (config != ck.metadata.end())
+      fuzz::refuse_or_accept([&] { parse_run_toml(config->second, "f (metadata config)"); });
+  }
   return 0;
 }
