@@ -69,6 +69,7 @@ add_library(ductile_agents STATIC
   agents/td3.cpp
   agents/sac.cpp
   agents/registry.cpp
+  agents/pair_runner.cpp
   agents/checkpoint.cpp
   agents/trainer.cpp)
 target_link_libraries(ductile_agents PUBLIC ductile_core)
@@ -195,6 +196,16 @@ if(DUCTILE_BUILD_TESTS)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(agents_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
+  # the update path compiled once more with Eigen's allocation check (tests/agents/alloc_check.hpp);
+  # not in sanitizer builds, whose allocator replaces operator new itself
+  if(NOT DUCTILE_SANITIZE)
+  add_executable(agents_alloc_tests tests/agents/alloc_test.cpp agents/nn.cpp agents/replay.cpp agents/ddpg.cpp
+    agents/td3.cpp agents/sac.cpp agents/registry.cpp agents/pair_runner.cpp)
+  target_compile_options(agents_alloc_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/tests/agents/alloc_check.hpp)
+  target_include_directories(agents_alloc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(agents_alloc_tests PRIVATE ductile_core GTest::gtest_main Threads::Threads)
+  gtest_discover_tests(agents_alloc_tests DISCOVERY_TIMEOUT 60)
+  endif()
   if(TARGET _ductile)
     add_test(NAME python_tests COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
       ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)

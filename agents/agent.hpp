@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "agents/nn.hpp"
+#include "agents/pair_runner.hpp"
 #include "agents/replay.hpp"
 #include "core/rng.hpp"
 #include "core/config.hpp"
@@ -91,14 +92,11 @@ inline nn::Mat concat_rows(const Eigen::Ref<const nn::Mat>& a, const Eigen::Ref<
   out << a, b;
   return out;
 }
-
-/// Runs two independent jobs at once (the twin critics' updates): `second` on another thread.
-/// Each job touches only its own network, so the result does not depend on the scheduling.
-template <class F1, class F2>
-void run_in_parallel(F1&& first, F2&& second) {
-  std::thread t(std::forward<F2>(second));
-  first();
-  t.join();
+/// The same into `out`, which keeps its storage from one batch to the next.
+inline void concat_rows_into(nn::Mat& out, const Eigen::Ref<const nn::Mat>& a, const Eigen::Ref<const nn::Mat>& b) {
+  out.resize(a.rows() + b.rows(), a.cols());
+  out.topRows(a.rows()) = a;
+  out.bottomRows(b.rows()) = b;
 }
 
 /// Gaussian exploration: adds N(0, std) to each action and clips to [-1, 1].
@@ -111,8 +109,13 @@ inline void add_exploration_noise(Eigen::VectorXf& a, double std, Rng& rng) {
 struct CriticFit {
   float loss = 0, q_mean = 0, grad_norm = 0;
 };
+/// What fit_critic() computes in, kept from one update to the next (no allocation).
+struct CriticScratch {
+  Eigen::RowVectorXf qv, err;
+  nn::Mat dy;
+};
 /// One Adam step of a critic on the mean squared TD error to targets y (1 x B).
-CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y);
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y, CriticScratch& s);
 /// L2 norm of the gradients an optimiser is about to apply.
 float grad_norm(nn::Adam& opt);
 

@@ -32,11 +32,12 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   const float B = static_cast<float>(b.reward.size());
   const float gamma = static_cast<float>(c_.discount);
   // critic: y = r + gamma (1 - terminated) Q'(s', mu'(s')); loss = mean (Q(s, a) - y)^2
-  const Mat a2 = actor_t_.predict(b.next_obs);
-  const Mat q2 = critic_t_.predict(concat_rows(b.next_obs, a2));
-  const Eigen::RowVectorXf y =
-      b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
-  const CriticFit fit = fit_critic(critic_, critic_opt_, concat_rows(b.obs, b.act), y);
+  // every intermediate lives in s_, sized by the first batch: an update allocates nothing
+  concat_rows_into(s_.x2, b.next_obs, actor_t_.forward(b.next_obs));
+  const Mat& q2 = critic_t_.forward(s_.x2);
+  s_.y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
+  concat_rows_into(s_.x, b.obs, b.act);
+  const CriticFit fit = fit_critic(critic_, critic_opt_, s_.x, s_.y, s_.critic);
   st.critic_loss = fit.loss;
   st.q_mean = fit.q_mean;
   st.critic_grad_norm = fit.grad_norm;
@@ -44,9 +45,10 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   updates_.value += 1;
   if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
     actor_opt_.zero_grad();
-    const Mat& mu = actor_.forward(b.obs);
-    st.actor_loss = -critic_.forward(concat_rows(b.obs, mu)).mean();
-    const Mat dx = critic_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
+    concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
+    st.actor_loss = -critic_.forward(s_.xa).mean();
+    s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
+    const Mat& dx = critic_.backward(s_.dq, false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();

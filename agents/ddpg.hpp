@@ -40,6 +40,11 @@ private:
   nn::MLP actor_, actor_t_, critic_, critic_t_;
   nn::Adam actor_opt_, critic_opt_;
   Counter updates_;
+  struct Scratch {
+    nn::Mat x, x2, xa, dq;
+    Eigen::RowVectorXf y;
+    CriticScratch critic;
+  } s_;
 };
 
 }  // namespace ductile

@@ -34,15 +34,15 @@ MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act,
     prev = h;
   }
   layers_.emplace_back(prev, out, rng);
-  inputs_.resize(layers_.size());
   outputs_.resize(layers_.size());
+  grad_in_.resize(layers_.size());
 }
 
 const Mat& MLP::forward(const Eigen::Ref<const Mat>& x) {
+  input_ = x;  // the same shape as last time: no allocation
   for (size_t l = 0; l < layers_.size(); ++l) {
-    inputs_[l] = l == 0 ? Mat(x) : outputs_[l - 1];
     Mat& y = outputs_[l];
-    y.noalias() = layers_[l].W * inputs_[l];
+    y.noalias() = layers_[l].W * (l == 0 ? input_ : outputs_[l - 1]);
     y.colwise() += layers_[l].b;
     activate(y, l + 1 == layers_.size() ? out_act_ : hidden_act_);
   }
@@ -60,18 +60,19 @@ Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
   return h;
 }
 
-Mat MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads) {
-  Mat g = dL_dy;
+const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads) {
+  grad_out_ = dL_dy;
   for (size_t k = layers_.size(); k-- > 0;) {
+    Mat& g = k + 1 == layers_.size() ? grad_out_ : grad_in_[k + 1];  // dL/d(output of layer k)
     activate_backward(g, outputs_[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
+    const Mat& in = k == 0 ? input_ : outputs_[k - 1];
     if (param_grads) {
-      layers_[k].dL_dW.noalias() += g * inputs_[k].transpose();
+      layers_[k].dL_dW.noalias() += g * in.transpose();
       layers_[k].dL_db += g.rowwise().sum();
     }
-    Mat dx = layers_[k].W.transpose() * g;
-    g.swap(dx);
+    grad_in_[k].noalias() = layers_[k].W.transpose() * g;
   }
-  return g;
+  return grad_in_[0];
 }
 
 void MLP::zero_grad() {

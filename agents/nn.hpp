@@ -46,8 +46,9 @@ public:
   /// Forward pass without keeping anything (evaluation).
   Mat predict(const Eigen::Ref<const Mat>& x) const;
   /// Backward pass of the last forward: adds dL/dparams into the gradients (unless
-  /// `param_grads` is false, when only the input gradient is wanted) and returns dL/dx.
-  Mat backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads = true);
+  /// `param_grads` is false, when only the input gradient is wanted) and returns dL/dx (valid
+  /// until the next backward). After the first pass of a batch size, nothing is allocated.
+  const Mat& backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads = true);
   void zero_grad();
 
   /// theta_target <- tau theta + (1 - tau) theta_target (Polyak averaging).
@@ -60,8 +61,10 @@ private:
   int in_, out_;
   Activation hidden_act_, out_act_;
   std::vector<Linear> layers_;
-  std::vector<Mat> inputs_;   ///< input of each layer (post-activation of the previous)
+  Mat input_;                 ///< the last forward's input (layer l > 0 reads outputs_[l - 1])
   std::vector<Mat> outputs_;  ///< post-activation output of each layer
+  Mat grad_out_;              ///< backward: dL/dy of the last layer, then of its pre-activation
+  std::vector<Mat> grad_in_;  ///< backward: dL/d(input) of each layer
 };
 
 /// Adam with PyTorch's defaults (beta1 0.9, beta2 0.999, eps 1e-8) and bias correction.

@@ -53,17 +53,18 @@ std::unique_ptr<Agent> make_agent(const std::string& algo, const AgentConfigs& c
   throw ConfigError("unknown algorithm '" + algo + "' (ddpg, td3 or sac)");
 }
 
-CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y) {
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y, CriticScratch& s) {
   const float B = static_cast<float>(y.size());
   opt.zero_grad();
-  const Eigen::RowVectorXf qv = q.forward(x).row(0);
-  const Eigen::RowVectorXf err = qv - y;
-  q.backward(2.0f / B * err);
+  s.qv = q.forward(x).row(0);
+  s.err = s.qv - y;
+  s.dy = 2.0f / B * s.err;
+  q.backward(s.dy);
   CriticFit f;
   f.grad_norm = grad_norm(opt);
   opt.step();
-  f.loss = err.squaredNorm() / B;
-  f.q_mean = qv.mean();
+  f.loss = s.err.squaredNorm() / B;
+  f.q_mean = s.qv.mean();
   return f;
 }
 

@@ -18,6 +18,12 @@ inline float softplus(float x) { return x > 20 ? x : std::log1p(std::exp(x)); }
 
 SquashedSample squashed_gaussian(const Mat& mean, const Mat& raw, const Mat& eps, double lo, double hi) {
   SquashedSample s;
+  squashed_gaussian_into(mean, raw, eps, lo, hi, s);
+  return s;
+}
+
+void squashed_gaussian_into(const Eigen::Ref<const Mat>& mean, const Eigen::Ref<const Mat>& raw, const Mat& eps,
+                            double lo, double hi, SquashedSample& s) {
   s.log_std = raw.cwiseMax(static_cast<float>(lo)).cwiseMin(static_cast<float>(hi));
   s.sigma = s.log_std.array().exp().matrix();
   s.eps = eps;
@@ -29,10 +35,9 @@ SquashedSample squashed_gaussian(const Mat& mean, const Mat& raw, const Mat& eps
       const float u = s.u(i, b), e = eps(i, b);
       s.log_prob[b] += -0.5f * e * e - s.log_std(i, b) - kHalfLog2Pi - 2.0f * (kLog2 - u - softplus(-2.0f * u));
     }
-  return s;
 }
 
-void squashed_gaussian_backward(const SquashedSample& s, const Mat& raw, const Mat& dL_da,
+void squashed_gaussian_backward(const SquashedSample& s, const Eigen::Ref<const Mat>& raw, const Mat& dL_da,
                                 const Eigen::RowVectorXf& dL_dlogp, double lo, double hi, Mat& dmean, Mat& dls) {
   // d log p / d u = 2 tanh(u) = 2 a; u = mean + sigma eps with eps fixed
   dmean.resize(s.u.rows(), s.u.cols());
@@ -79,50 +84,55 @@ Eigen::VectorXf Sac::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, b
   return a;
 }
 
-SquashedSample Sac::sample(const Mat& obs, Rng& rng, Mat* raw_out) {
+void Sac::sample(const Mat& obs, Rng& rng, SquashedSample& s, Mat* raw_out) {
   const Mat& out = actor_.forward(obs);
-  Mat eps(act_dim_, obs.cols());
-  for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = static_cast<float>(rng.normal());
+  s_.eps.resize(act_dim_, obs.cols());
+  for (Eigen::Index i = 0; i < s_.eps.size(); ++i) s_.eps.data()[i] = static_cast<float>(rng.normal());
   if (raw_out) *raw_out = out.bottomRows(act_dim_);
-  return squashed_gaussian(out.topRows(act_dim_), out.bottomRows(act_dim_), eps, c_.log_std_min, c_.log_std_max);
+  squashed_gaussian_into(out.topRows(act_dim_), out.bottomRows(act_dim_), s_.eps, c_.log_std_min, c_.log_std_max, s);
 }
 
 UpdateStats Sac::update(const Batch& b, Rng& rng) {
   UpdateStats st;
   const float B = static_cast<float>(b.reward.size());
   const float alpha = std::exp(log_alpha_);
-  // soft target: y = r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s'))
-  const SquashedSample next = sample(b.next_obs, rng, nullptr);
-  const Mat x2 = concat_rows(b.next_obs, next.action);
-  const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
-  const Eigen::RowVectorXf y = static_cast<float>(c_.reward_scale) * b.reward.transpose().array() +
-                               static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) *
-                                   (qmin.array() - alpha * next.log_prob.array());
-  const Mat x = concat_rows(b.obs, b.act);
+  // soft target: y = r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s'));
+  // every intermediate lives in s_, sized by the first batch: an update allocates nothing
+  sample(b.next_obs, rng, s_.next, nullptr);
+  concat_rows_into(s_.x2, b.next_obs, s_.next.action);
+  s_.qmin = q1_t_.forward(s_.x2).row(0).cwiseMin(q2_t_.forward(s_.x2).row(0));
+  s_.y = static_cast<float>(c_.reward_scale) * b.reward.transpose().array() +
+         static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) *
+             (s_.qmin.array() - alpha * s_.next.log_prob.array());
+  concat_rows_into(s_.x, b.obs, b.act);
   CriticFit fit[2];
-  run_in_parallel([&] { fit[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { fit[1] = fit_critic(q2_, q2_opt_, x, y); });
+  run_pair(
+      static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork,
+      [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
+      [&] { fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]); });
   st.critic_loss = fit[0].loss + fit[1].loss;
   st.q_mean = fit[0].q_mean;
   st.critic_grad_norm = fit[0].grad_norm;
   // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
   actor_opt_.zero_grad();
-  Mat raw;
-  const SquashedSample cur = sample(b.obs, rng, &raw);
-  const Mat xa = concat_rows(b.obs, cur.action);
-  const Eigen::RowVectorXf v1 = q1_.forward(xa).row(0);
-  const Mat dx1 = q1_.backward(Mat::Constant(1, b.obs.cols(), 1.0f), false);
-  const Eigen::RowVectorXf v2 = q2_.forward(xa).row(0);
-  const Mat dx2 = q2_.backward(Mat::Constant(1, b.obs.cols(), 1.0f), false);
-  Mat dL_da(act_dim_, b.obs.cols());
+  sample(b.obs, rng, s_.cur, &s_.raw);
+  const SquashedSample& cur = s_.cur;
+  concat_rows_into(s_.xa, b.obs, cur.action);
+  s_.ones.setConstant(1, b.obs.cols(), 1.0f);
+  s_.v1 = q1_.forward(s_.xa).row(0);
+  const Mat& dx1 = q1_.backward(s_.ones, false);
+  s_.v2 = q2_.forward(s_.xa).row(0);
+  const Mat& dx2 = q2_.backward(s_.ones, false);
+  s_.dL_da.resize(act_dim_, b.obs.cols());
   for (Eigen::Index k = 0; k < b.obs.cols(); ++k)
-    dL_da.col(k) = -(v1[k] <= v2[k] ? dx1.col(k) : dx2.col(k)).bottomRows(act_dim_) / B;
-  const Eigen::RowVectorXf dL_dlogp = Eigen::RowVectorXf::Constant(b.obs.cols(), alpha / B);
-  Mat dmean, dls;
-  squashed_gaussian_backward(cur, raw, dL_da, dL_dlogp, c_.log_std_min, c_.log_std_max, dmean, dls);
-  actor_.backward(concat_rows(dmean, dls));
+    s_.dL_da.col(k) = -(s_.v1[k] <= s_.v2[k] ? dx1.col(k) : dx2.col(k)).bottomRows(act_dim_) / B;
+  s_.dL_dlogp.setConstant(b.obs.cols(), alpha / B);
+  squashed_gaussian_backward(cur, s_.raw, s_.dL_da, s_.dL_dlogp, c_.log_std_min, c_.log_std_max, s_.dmean, s_.dls);
+  concat_rows_into(s_.dout, s_.dmean, s_.dls);
+  actor_.backward(s_.dout);
   st.actor_grad_norm = grad_norm(actor_opt_);
   actor_opt_.step();
-  st.actor_loss = (alpha * cur.log_prob.array() - v1.cwiseMin(v2).array()).mean();
+  st.actor_loss = (alpha * cur.log_prob.array() - s_.v1.cwiseMin(s_.v2).array()).mean();
   st.entropy = -cur.log_prob.mean();
   // temperature: minimise -mean(log_alpha (log pi + target_entropy))
   log_alpha_grad_ = -(cur.log_prob.array() + target_entropy_).mean();

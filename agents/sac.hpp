@@ -34,11 +34,14 @@ struct SquashedSample {
 /// log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2 u)) (SAC paper, appendix C).
 SquashedSample squashed_gaussian(const nn::Mat& mean, const nn::Mat& log_std_raw, const nn::Mat& eps, double lo,
                                  double hi);
+/// The same into `s`, which keeps its storage from one batch to the next.
+void squashed_gaussian_into(const Eigen::Ref<const nn::Mat>& mean, const Eigen::Ref<const nn::Mat>& log_std_raw,
+                            const nn::Mat& eps, double lo, double hi, SquashedSample& s);
 /// Gradients of a loss through the sample: given dL/da and dL/dlog_prob, returns dL/dmean and
 /// dL/dlog_std_raw (zero where the clamp is active).
-void squashed_gaussian_backward(const SquashedSample& s, const nn::Mat& log_std_raw, const nn::Mat& dL_da,
-                                const Eigen::RowVectorXf& dL_dlogp, double lo, double hi, nn::Mat& dL_dmean,
-                                nn::Mat& dL_dlogstd);
+void squashed_gaussian_backward(const SquashedSample& s, const Eigen::Ref<const nn::Mat>& log_std_raw,
+                                const nn::Mat& dL_da, const Eigen::RowVectorXf& dL_dlogp, double lo, double hi,
+                                nn::Mat& dL_dmean, nn::Mat& dL_dlogstd);
 
 class Sac : public Agent {
 public:
@@ -55,7 +58,8 @@ public:
   nn::MLP& actor() { return actor_; }
 
 private:
-  SquashedSample sample(const nn::Mat& obs, Rng& rng, nn::Mat* raw_out);
+  /// A reparameterised sample for a batch into `s` (and the raw log std into `raw_out`).
+  void sample(const nn::Mat& obs, Rng& rng, SquashedSample& s, nn::Mat* raw_out);
   SacConfig c_;
   Rng init_rng_;
   nn::MLP actor_, q1_, q1_t_, q2_, q2_t_;
@@ -63,6 +67,12 @@ private:
   float log_alpha_ = 0, log_alpha_grad_ = 0;
   nn::Adam alpha_opt_;
   float target_entropy_;
+  struct Scratch {  // every intermediate of an update, sized by the first batch
+    SquashedSample next, cur;
+    nn::Mat eps, raw, x, x2, xa, ones, dL_da, dmean, dls, dout;
+    Eigen::RowVectorXf qmin, y, v1, v2, dL_dlogp;
+    CriticScratch critic[2];
+  } s_;
 };
 
 }  // namespace ductile

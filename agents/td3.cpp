@@ -32,27 +32,36 @@ Eigen::VectorXf Td3::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, b
 }
 
 Mat Td3::target_action(const Mat& next_obs, Rng& rng) {
-  Mat a = actor_t_.predict(next_obs);
+  Mat a;
+  target_action_into(next_obs, rng, a);
+  return a;
+}
+
+void Td3::target_action_into(const Mat& next_obs, Rng& rng, Mat& a) {
+  a = actor_t_.forward(next_obs);
   const float clip = static_cast<float>(c_.target_noise_clip);
   for (Eigen::Index i = 0; i < a.size(); ++i) {
     const float noise = std::clamp(static_cast<float>(c_.target_noise_std * rng.normal()), -clip, clip);
     a.data()[i] = std::clamp(a.data()[i] + noise, -1.0f, 1.0f);
   }
-  return a;
 }
 
 UpdateStats Td3::update(const Batch& b, Rng& rng) {
   UpdateStats st;
   const float B = static_cast<float>(b.reward.size());
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a~')
-  const Mat x2 = concat_rows(b.next_obs, target_action(b.next_obs, rng));
-  const Eigen::RowVectorXf qmin = q1_t_.predict(x2).row(0).cwiseMin(q2_t_.predict(x2).row(0));
-  const Eigen::RowVectorXf y = b.reward.transpose().array() + static_cast<float>(c_.discount) *
-                                                                  (1.0f - b.terminated.transpose().array()) *
-                                                                  qmin.array();
-  const Mat x = concat_rows(b.obs, b.act);
+  // every intermediate lives in s_, sized by the first batch: an update allocates nothing
+  target_action_into(b.next_obs, rng, s_.a2);
+  concat_rows_into(s_.x2, b.next_obs, s_.a2);
+  s_.qmin = q1_t_.forward(s_.x2).row(0).cwiseMin(q2_t_.forward(s_.x2).row(0));
+  s_.y = b.reward.transpose().array() +
+         static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * s_.qmin.array();
+  concat_rows_into(s_.x, b.obs, b.act);
   CriticFit fit[2];
-  run_in_parallel([&] { fit[0] = fit_critic(q1_, q1_opt_, x, y); }, [&] { fit[1] = fit_critic(q2_, q2_opt_, x, y); });
+  run_pair(
+      static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork,
+      [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
+      [&] { fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]); });
   st.critic_loss = fit[0].loss + fit[1].loss;
   st.q_mean = fit[0].q_mean;
   st.critic_grad_norm = fit[0].grad_norm;
@@ -60,9 +69,10 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
   if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
     // actor: maximise Q1(s, mu(s))
     actor_opt_.zero_grad();
-    const Mat& mu = actor_.forward(b.obs);
-    st.actor_loss = -q1_.forward(concat_rows(b.obs, mu)).mean();
-    const Mat dx = q1_.backward(Mat::Constant(1, b.obs.cols(), -1.0f / B), false);  // dL/d(s, a) only
+    concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
+    st.actor_loss = -q1_.forward(s_.xa).mean();
+    s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
+    const Mat& dx = q1_.backward(s_.dq, false);  // dL/d(s, a) only
     actor_.backward(dx.bottomRows(act_dim_));
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();

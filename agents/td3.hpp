@@ -33,6 +33,7 @@ public:
 
   /// Target action with clipped smoothing noise: clip(mu'(s') + clip(N(0, s), -c, c), -1, 1).
   nn::Mat target_action(const nn::Mat& next_obs, Rng& rng);
+  void target_action_into(const nn::Mat& next_obs, Rng& rng, nn::Mat& a);
   nn::MLP& actor() { return actor_; }
   nn::MLP& actor_target() { return actor_t_; }
   int64_t updates() const { return static_cast<int64_t>(updates_.value); }
@@ -43,6 +44,11 @@ private:
   nn::MLP actor_, actor_t_, q1_, q1_t_, q2_, q2_t_;
   nn::Adam actor_opt_, q1_opt_, q2_opt_;
   Counter updates_;
+  struct Scratch {
+    nn::Mat a2, x, x2, xa, dq;
+    Eigen::RowVectorXf qmin, y;
+    CriticScratch critic[2];
+  } s_;
 };
 
 }  // namespace ductile

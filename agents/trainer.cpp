@@ -481,7 +481,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
         std::fprintf(stderr, "\r[%-30s] %5.1f%%  step %lld  eval %.1f  best %.1f  ETA %.0f s   ",
                      std::string(static_cast<size_t>(30 * frac), '#').c_str(), 100 * frac,
                      static_cast<long long>(ls.step), ev.mean, ls.best, eta);
-      } else {
+      } else if (!opt.quiet) {
         std::fprintf(stderr, "step %lld  eval return %.2f +/- %.2f  best %.2f  %.0f updates/s  %.0f s\n",
                      static_cast<long long>(ls.step), ev.mean, ev.stdev, ls.best, ups, wall);
       }

@@ -76,6 +76,7 @@ struct TrainOptions {
   std::string out_dir;
   bool resume = false;
   bool force = false;         ///< start over in a directory that holds a run (its files are removed)
+  bool quiet = false;         ///< no progress lines (benchmarks)
   bool progress_bar = false;  ///< a terminal: redraw one line; else print a line per evaluation
   EvalObserver on_eval_step;  ///< optional
 };

@@ -604,6 +604,29 @@ void register_bench_agents(CLI::App& app) {
         const double sps = steps / std::chrono::duration<double>(clock_type::now() - t0).count();
         j[algo] = {{"updates_per_s", ups}, {"env_steps_per_s", sps}};
       }
+      // the small configuration end to end: `ductile train` on Pendulum, 64x64 networks, batch
+      // 100, learning from step 100, 10,000 steps, one evaluation at the end (10 episodes)
+      for (const auto& algo : algorithm_names()) {
+        RunSpec spec;
+        spec.algo = algo;
+        spec.env = "pendulum";
+        Settings s;
+        bind(s, spec);
+        for (const char* kv : {"hidden1=64", "hidden2=64", "batch_size=100", "min_steps_learn=100"})
+          s.apply_override(algo + "." + kv);
+        spec.train.steps = spec.train.eval_interval = spec.train.checkpoint_interval = 10000;
+        TrainOptions opt;
+        opt.out_dir = (fs::temp_directory_path() / ("ductile_bench_small_" + std::to_string(::getpid()))).string();
+        opt.force = true;
+        opt.quiet = true;
+        const auto t0 = clock_type::now();
+        if (train(spec, opt) != 0) throw std::runtime_error("the small configuration's training failed");
+        const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
+        const CsvTable t = read_csv_table(opt.out_dir + "/progress.csv");
+        const double ups = t.rows.back()[t.column("updates_per_s", "progress.csv")];
+        fs::remove_all(opt.out_dir);
+        j["small"][algo] = {{"wall_s", wall}, {"updates_per_s", ups}, {"env_steps_per_s", 10000 / wall}};
+      }
       if (o->json) {
         std::printf("%s\n", j.dump(2).c_str());
       } else {
@@ -612,6 +635,12 @@ void register_bench_agents(CLI::App& app) {
         for (const auto& algo : algorithm_names())
           std::printf("%6s %16.0f %22.0f\n", algo.c_str(), j[algo]["updates_per_s"].get<double>(),
                       j[algo]["env_steps_per_s"].get<double>());
+        std::printf("small: Pendulum, 64x64, batch 100, 10,000 steps of `ductile train` (one evaluation)\n");
+        std::printf("%6s %10s %16s %22s\n", "algo", "wall s", "updates/s", "env steps/s");
+        for (const auto& algo : algorithm_names())
+          std::printf("%6s %10.2f %16.0f %22.0f\n", algo.c_str(), j["small"][algo]["wall_s"].get<double>(),
+                      j["small"][algo]["updates_per_s"].get<double>(),
+                      j["small"][algo]["env_steps_per_s"].get<double>());
       }
       return 0;
     });

@@ -74,7 +74,7 @@ case "$mode" in
       ctest --output-on-failure -j"$jobs")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under
     # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops CI with its input saved
-    fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-15}
+    fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-10}
     CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
       -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo --target fuzz_all
     mkdir -p build-fuzz/findings

@@ -104,3 +104,51 @@ TEST(NN, SoftUpdateIsPolyakAveraging) {
   b.soft_update_from(a, 1.0f);
   EXPECT_TRUE(b.layers()[1].b.isApprox(a.layers()[1].b));
 }
+
+// The buffered forward and backward against a reference written with plain loops in double
+// precision, for every activation, over repeated calls with two batch sizes (buffers reused and
+// resized): within 1e-6 relative to the largest value.
+TEST(NN, BufferedPassesMatchAPlainLoopReference) {
+  for (Activation act : {Activation::ReLU, Activation::Tanh, Activation::Identity}) {
+    Rng rng(11);
+    MLP net(6, {9, 7}, 3, act, Activation::Tanh, rng);
+    for (int batch : {5, 12, 5}) {
+      const Mat x = Mat::Random(6, batch), w = Mat::Random(3, batch);
+      // reference forward: keep every layer's input, in double
+      std::vector<Eigen::MatrixXd> h = {x.cast<double>()};
+      for (size_t l = 0; l < net.layers().size(); ++l) {
+        const Linear& L = net.layers()[l];
+        Eigen::MatrixXd y(L.W.rows(), batch);
+        const Activation a = l + 1 == net.layers().size() ? Activation::Tanh : act;
+        for (int b = 0; b < batch; ++b)
+          for (Eigen::Index o = 0; o < L.W.rows(); ++o) {
+            double s = L.b[o];
+            for (Eigen::Index i = 0; i < L.W.cols(); ++i) s += double(L.W(o, i)) * h.back()(i, b);
+            y(o, b) = a == Activation::ReLU ? std::max(s, 0.0) : a == Activation::Tanh ? std::tanh(s) : s;
+          }
+        h.push_back(y);
+      }
+      // reference backward of sum(w .* y)
+      std::vector<Eigen::MatrixXd> dW(net.layers().size());
+      Eigen::MatrixXd g = w.cast<double>();
+      for (size_t k = net.layers().size(); k-- > 0;) {
+        const Activation a = k + 1 == net.layers().size() ? Activation::Tanh : act;
+        for (Eigen::Index i = 0; i < g.size(); ++i) {
+          const double y = h[k + 1].data()[i];
+          g.data()[i] *= a == Activation::ReLU ? (y > 0 ? 1.0 : 0.0) : a == Activation::Tanh ? 1 - y * y : 1.0;
+        }
+        dW[k] = g * h[k].transpose();
+        g = net.layers()[k].W.cast<double>().transpose() * g;
+      }
+      net.zero_grad();
+      const Mat y = net.forward(x);
+      const Mat dx = net.backward(w);
+      auto close = [](const Mat& got, const Eigen::MatrixXd& want) {
+        return (got.cast<double>() - want).cwiseAbs().maxCoeff() <= 1e-6 * std::max(1.0, want.cwiseAbs().maxCoeff());
+      };
+      EXPECT_TRUE(close(y, h.back())) << "forward, batch " << batch;
+      EXPECT_TRUE(close(dx, g)) << "input gradient, batch " << batch;
+      for (size_t k = 0; k < dW.size(); ++k) EXPECT_TRUE(close(net.layers()[k].dL_dW, dW[k])) << "layer " << k;
+    }
+  }
+}

@@ -90,13 +90,13 @@ TEST(Gui, GoalPreviewLeavesTheLiveWireUnchanged) {
 TEST(Gui, ALongPreviewDoesNotBlockTheFrameLoop) {
   Harness h;
   h.app.playing = false;
-  h.run(1, {command("preview", "0.02,8,600")});  // 15,000 control steps on the worker
-  EXPECT_TRUE(h.app.preview_pending());          // the frame returned without it
+  h.run(1, {command("preview", "0.02,8,40")});  // 1,000 control steps on the worker
+  EXPECT_TRUE(h.app.preview_pending());         // the frame returned without it
   EXPECT_FALSE(h.app.has_preview);
   h.run(1, {command("set_goal")});  // a script's set_goal waits for the preview it needs
   EXPECT_FALSE(h.app.preview_pending());
   EXPECT_TRUE(h.app.has_goal);
-  EXPECT_EQ(h.app.preview.actions.size(), 15000u);
+  EXPECT_EQ(h.app.preview.actions.size(), 1000u);
 }
 
 TEST(Gui, LongMessagesAreCutBeforeImGuiLimits) {

@@ -1,0 +1,60 @@
+// ductile — two independent jobs at once on a persistent helper thread (the twin critics'
+// updates). Starting a std::thread per update cost tens of microseconds, a large share of an
+// update of small networks; the helper spins briefly between jobs, then sleeps.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <type_traits>
+#include <utility>
+
+namespace ductile {
+
+/// Networks at least this large (hidden1 x hidden2 x batch) update their twin critics on two
+/// cores; smaller ones on one, where handing work to another core costs more than it saves.
+inline constexpr long long kParallelCriticWork = 1LL << 20;
+
+class PairRunner {
+public:
+  /// The process's helper, started on first use.
+  static PairRunner& instance();
+  ~PairRunner();
+  /// Runs `second` on the helper and `first` on the caller; returns when both are done and
+  /// rethrows an exception of either. False (nothing run) when another thread holds the helper.
+  bool run(void (*first)(void*), void* first_ctx, void (*second)(void*), void* second_ctx);
+
+private:
+  PairRunner();
+  void loop();
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::atomic<int> state_{0};  ///< 0 idle, 1 a job posted, 2 the job done
+  std::atomic<bool> in_use_{false}, sleeping_{false}, stop_{false};
+  void (*fn_)(void*) = nullptr;
+  void* ctx_ = nullptr;
+  std::exception_ptr error_;
+  std::thread thread_;
+};
+
+/// Runs two independent jobs, at once when `parallel` (`second` on the helper thread, or a new
+/// thread if the helper is busy), else one after the other on the caller. Each job touches only
+/// its own network, so the result does not depend on the choice or the scheduling.
+template <class F1, class F2>
+void run_pair(bool parallel, F1&& first, F2&& second) {
+  if (!parallel) {
+    first();
+    second();
+    return;
+  }
+  auto call1 = [](void* p) { (*static_cast<std::remove_reference_t<F1>*>(p))(); };
+  auto call2 = [](void* p) { (*static_cast<std::remove_reference_t<F2>*>(p))(); };
+  if (PairRunner::instance().run(call1, &first, call2, &second)) return;
+  std::thread t(std::forward<F2>(second));
+  first();
+  t.join();
+}
+
+}  // namespace ductile
