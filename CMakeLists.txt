@@ -186,7 +186,8 @@ if(DUCTILE_BUILD_TESTS)
     tests/agents/replay_test.cpp
     tests/agents/algorithms_test.cpp
     tests/agents/checkpoint_test.cpp
-    tests/agents/trainer_test.cpp)
+    tests/agents/trainer_test.cpp
+    tests/agents/pair_runner_test.cpp)
   target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
   target_compile_definitions(agents_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_executable(app_tests tests/app/gui_test.cpp)

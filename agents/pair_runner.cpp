@@ -1,23 +1,26 @@
 #include "agents/pair_runner.hpp"
 
+#include <pthread.h>
+
 #include <chrono>
 
 namespace ductile {
 
+namespace {
+// a child forked after the helper started has no helper thread: it runs pairs on new threads
+std::atomic<bool> forked_child{false};
+}  // namespace
+
 PairRunner& PairRunner::instance() {
-  static PairRunner runner;
-  return runner;
+  // never destroyed: the helper sleeps or spins on the object's own fields until the process
+  // ends, and nothing is left to join at exit (or in a forked child, where the thread is gone)
+  static PairRunner* runner = new PairRunner;
+  return *runner;
 }
 
-PairRunner::PairRunner() : thread_([this] { loop(); }) {}
-
-PairRunner::~PairRunner() {
-  {
-    std::lock_guard<std::mutex> lock(m_);
-    stop_ = true;
-  }
-  cv_.notify_one();
-  thread_.join();
+PairRunner::PairRunner() : thread_([this] { loop(); }) {
+  static const int registered = ::pthread_atfork(nullptr, nullptr, [] { forked_child = true; });
+  (void)registered;
 }
 
 void PairRunner::loop() {
@@ -25,15 +28,14 @@ void PairRunner::loop() {
   for (;;) {
     // spin for up to 100 us after a job (an update's next critic job comes within that), then sleep
     const auto spin_until = clock::now() + std::chrono::microseconds(100);
-    while (state_.load(std::memory_order_acquire) != 1 && !stop_.load() && clock::now() < spin_until) {
+    while (state_.load(std::memory_order_acquire) != 1 && clock::now() < spin_until) {
     }
     if (state_.load(std::memory_order_acquire) != 1) {
       std::unique_lock<std::mutex> lock(m_);
       sleeping_ = true;
-      cv_.wait(lock, [&] { return state_.load(std::memory_order_acquire) == 1 || stop_.load(); });
+      cv_.wait(lock, [&] { return state_.load(std::memory_order_acquire) == 1; });
       sleeping_ = false;
     }
-    if (stop_.load() && state_.load() != 1) return;
     try {
       fn_(ctx_);
     } catch (...) {
@@ -45,7 +47,7 @@ void PairRunner::loop() {
 
 bool PairRunner::run(void (*first)(void*), void* first_ctx, void (*second)(void*), void* second_ctx) {
   bool expected = false;
-  if (!in_use_.compare_exchange_strong(expected, true)) return false;
+  if (forked_child.load() || !in_use_.compare_exchange_strong(expected, true)) return false;
   fn_ = second;
   ctx_ = second_ctx;
   error_ = nullptr;

@@ -21,7 +21,6 @@ class PairRunner {
 public:
   /// The process's helper, started on first use.
   static PairRunner& instance();
-  ~PairRunner();
   /// Runs `second` on the helper and `first` on the caller; returns when both are done and
   /// rethrows an exception of either. False (nothing run) when another thread holds the helper.
   bool run(void (*first)(void*), void* first_ctx, void (*second)(void*), void* second_ctx);
@@ -32,7 +31,7 @@ private:
   std::mutex m_;
   std::condition_variable cv_;
   std::atomic<int> state_{0};  ///< 0 idle, 1 a job posted, 2 the job done
-  std::atomic<bool> in_use_{false}, sleeping_{false}, stop_{false};
+  std::atomic<bool> in_use_{false}, sleeping_{false};
   void (*fn_)(void*) = nullptr;
   void* ctx_ = nullptr;
   std::exception_ptr error_;
