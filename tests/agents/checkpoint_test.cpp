@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "agents/registry.hpp"
+#include "tests/agents/seal.hpp"
 #include "core/io.hpp"
 
 using namespace ductile;
@@ -101,14 +102,7 @@ std::string by_hand_text(std::string h, const std::string& data, bool seal = tru
   std::string file(8, '\0');
   for (int i = 0; i < 8; ++i) file[i] = static_cast<char>((h.size() >> (8 * i)) & 0xff);
   file += h + data;
-  if (seal) {
-    uint64_t v = 14695981039346656037ULL;
-    for (unsigned char c : file) v = (v ^ c) * 1099511628211ULL;
-    char digits[17];
-    std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(v));
-    file.replace(file.find("\"checksum\":\"") + 12, 16, digits);
-  }
-  return file;
+  return seal ? ductile_test::sealed(file) : file;
 }
 std::string by_hand(nlohmann::json header, const std::string& data, bool seal = true) {
   header["__metadata__"]["format"] = "ductile-checkpoint";
@@ -140,14 +134,8 @@ TEST(Checkpoint, AFileWrittenFromTheDocumentedLayoutLoads) {
   const std::string p = tmp("sealed.safetensors");
   save_checkpoint(p, {{"algo", "td3"}}, {{"w", w, g, 2, {2}}});
   const std::string f = slurp(p);
-  std::string zeroed = f;
-  const size_t at = zeroed.find("\"checksum\":\"") + 12;
-  zeroed.replace(at, 16, "0000000000000000");
-  uint64_t v = 14695981039346656037ULL;
-  for (unsigned char c : zeroed) v = (v ^ c) * 1099511628211ULL;
-  char digits[17];
-  std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(v));
-  EXPECT_EQ(f.substr(at, 16), digits);
+  const size_t at = f.find("\"checksum\":\"") + 12;
+  EXPECT_EQ(f.substr(at, 16), ductile_test::sealed(f).substr(at, 16));
 }
 
 TEST(Checkpoint, EveryHeaderFieldIsValidated) {

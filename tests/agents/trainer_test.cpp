@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io.hpp"
+#include "tests/agents/seal.hpp"
 #include "core/pendulum.hpp"
 #include <sstream>
 
@@ -124,14 +125,7 @@ void edit_metadata(const std::string& path, const std::string& key, const std::s
   const uint64_t m = text.size();
   std::string out(reinterpret_cast<const char*>(&m), 8);
   out += text + raw.substr(8 + n);
-  if (reseal) {
-    uint64_t h = 14695981039346656037ULL;
-    for (unsigned char c : out) h = (h ^ c) * 1099511628211ULL;
-    char digits[17];
-    std::snprintf(digits, sizeof digits, "%016llx", static_cast<unsigned long long>(h));
-    out.replace(out.find("\"checksum\":\"") + 12, 16, digits);
-  }
-  std::ofstream(path, std::ios::binary) << out;
+  std::ofstream(path, std::ios::binary) << (reseal ? ductile_test::sealed(out) : out);
 }
 
 TEST(Trainer, EditedResumeCountersAreRefusedNotTrusted) {

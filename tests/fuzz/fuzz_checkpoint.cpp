@@ -4,26 +4,13 @@
 // reach the checks behind the checksum.
 #include "agents/checkpoint.hpp"
 #include "agents/trainer.hpp"
+#include "tests/agents/seal.hpp"
 #include "tests/fuzz/fuzz.hpp"
-
-namespace {
-std::string resealed(std::string file) {
-  const std::string key = "\"checksum\":\"";
-  const size_t at = file.find(key);
-  if (file.size() < 8 || at == std::string::npos || at + key.size() + 16 > file.size()) return file;
-  file.replace(at + key.size(), 16, "0000000000000000");
-  uint64_t h = 14695981039346656037ULL;
-  for (unsigned char c : file) h = (h ^ c) * 1099511628211ULL;
-  static const char* hex = "0123456789abcdef";
-  for (int i = 15; i >= 0; --i, h >>= 4) file[at + key.size() + static_cast<size_t>(i)] = hex[h & 15];
-  return file;
-}
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace ductile;
   const std::string bytes = fuzz::text(data, size);
-  for (const std::string& file : {bytes, resealed(bytes)}) {
+  for (const std::string& file : {bytes, ductile_test::sealed(bytes)}) {
     CheckpointData ck;
     bool parsed = false;
     fuzz::refuse_or_accept([&] {
