@@ -48,6 +48,8 @@ add_library(ductile_core STATIC
   core/config.cpp
   core/material.cpp
   core/wire.cpp
+  core/wire_contact.cpp
+  core/contact.cpp
   core/box2d_chain.cpp
   core/curvature.cpp
   core/env.cpp
@@ -166,6 +168,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/material_test.cpp
     tests/core/wire_test.cpp
     tests/core/box2d_chain_test.cpp
+    tests/core/contact_test.cpp
     tests/core/env_test.cpp
     tests/core/goal_test.cpp
     tests/core/goal_family_test.cpp

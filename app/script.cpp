@@ -88,6 +88,8 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
   if (d >= 2) traj << ",grip_angle";
   traj << ",F_x,F_y,F_z,tau_x,tau_y,tau_z,L,reward";
   for (int i = 0; i < nk; ++i) traj << ",kappa_" << i;
+  const size_t obstacles = env.model().obstacles.size();
+  for (size_t o = 0; o < obstacles; ++o) traj << ",contact" << o << "_fx,contact" << o << "_fy,contact" << o << "_gap";
   traj << "\n";
   const double tc = cfg.sim.dt * cfg.sim.action_repeat;
   EpisodeSummary sum;
@@ -105,6 +107,12 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
       traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]);  // tau in N m
     traj << "," << num(r.info.distance) << "," << num(r.reward);
     for (int i = 0; i < nk; ++i) traj << "," << num(r.observation[i]);
+    for (size_t o = 0; o < obstacles; ++o) {
+      const ContactForce c = o < r.info.contacts.size() ? r.info.contacts[o] : ContactForce{};
+      traj << "," << num(c.total().x()) << "," << num(c.total().y()) << "," << num(std::isfinite(c.gap) ? c.gap : 0.0);
+      sum.min_contact_gap = std::min(sum.min_contact_gap, c.gap);
+      sum.peak_contact_force = std::max(sum.peak_contact_force, c.total().norm());
+    }
     traj << "\n";
     if (r.info.distance < cfg.task.threshold && !r.info.blowup) {  // a blow-up is never a success
       if (sum.success_step < 0) sum.success_step = k;
@@ -139,7 +147,12 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
                             {"blowup_reason", sum.blowup_reason},
                             {"success", sum.success_step >= 0},
                             {"success_step", sum.success_step}};
-  write_file_atomic(dir + "/summary.json", j.dump(2) + "\n");
+  nlohmann::json out = j;
+  if (obstacles > 0) {
+    out["min_contact_gap"] = std::isfinite(sum.min_contact_gap) ? sum.min_contact_gap : 0.0;
+    out["peak_contact_force"] = sum.peak_contact_force;
+  }
+  write_file_atomic(dir + "/summary.json", out.dump(2) + "\n");
   return sum;
 }
 

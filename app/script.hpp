@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <limits>
 #include <string>
 
 #include "agents/agent.hpp"
@@ -47,6 +48,9 @@ struct EpisodeSummary {
   bool truncated = false, blowup = false;
   std::string blowup_reason;
   int success_step = -1;  ///< first step from which L stayed below the threshold (-1: never)
+  /// with obstacles (scene.*): the smallest gap to any of them at the end of a control step (m)
+  /// and the largest force the wire put on one of them (N)
+  double min_contact_gap = std::numeric_limits<double>::infinity(), peak_contact_force = 0;
 };
 
 /// Runs `steps` control steps from the environment's current state and writes

@@ -1,5 +1,6 @@
 #include "core/config.hpp"
 
+#include "core/contact.hpp"
 #include "core/io.hpp"
 #include "core/material.hpp"
 
@@ -334,6 +335,18 @@ void bind(Settings& s, Config& c) {
         "range [min, max] of the factor on material.youngs_modulus");
   s.add("domain.grip_stiffness_scale", c.domain.grip_stiffness_scale, 0.0, 100.0, 2, 2, "-",
         "range [min, max] of the factor on grip.stiffness");
+  s.add("scene.pins", c.scene.pins, -100.0, 100.0, 0, 4 * kMaxObstacles, "m, m, m, -",
+        "pins: x, y, radius, friction of each (4 values per pin)");
+  s.add("scene.boxes", c.scene.boxes, -100.0, 100.0, 0, 6 * kMaxObstacles, "m, m, m, m, rad, -",
+        "blocks: centre x, y, half width, half height, rotation, friction of each (6 values per box)");
+  s.add("scene.floor", c.scene.floor, 0, 1, "-", "a table below the wire at y = floor_height");
+  s.add("scene.floor_height", c.scene.floor_height, -100.0, 100.0, "m", "height of the table");
+  s.add("scene.floor_friction", c.scene.floor_friction, 0.0, 10.0, "-", "Coulomb friction coefficient of the table");
+  s.add("scene.contact_distance", c.scene.contact_distance, 1e-9, 1e-2, "m",
+        "gap below which the contact barrier acts (d-hat)");
+  s.add("scene.contact_stiffness", c.scene.contact_stiffness, 1e-3, 1e12, "N/m", "stiffness of the contact barrier");
+  s.add("scene.friction_speed", c.scene.friction_speed, 1e-9, 10.0, "m/s",
+        "sliding speed below which friction is smoothed (sticking)");
 }
 
 const std::vector<FieldInfo>& config_fields() {
@@ -404,6 +417,55 @@ void validate(const Config& c) {
     throw ConfigError("material.fibres: " + std::to_string(c.material.fibres) +
                       " must be even (the strips are symmetric about the neutral axis)");
   FibreLaw::from_material(c.material);  // throws for a curve no fibre law can represent
+  validate_scene(c);
+}
+
+void validate_scene(const Config& c) {
+  const SceneDef& sc = c.scene;
+  auto item = [](const char* key, size_t i) { return std::string(key) + "[" + std::to_string(i) + "]"; };
+  if (sc.pins.size() % 4 != 0)
+    throw ConfigError("scene.pins: " + std::to_string(sc.pins.size()) +
+                      " values, expected 4 per pin (x, y, radius, friction)");
+  if (sc.boxes.size() % 6 != 0)
+    throw ConfigError("scene.boxes: " + std::to_string(sc.boxes.size()) +
+                      " values, expected 6 per box (x, y, half width, half height, rotation, friction)");
+  for (size_t k = 0; k < sc.pins.size() / 4; ++k) {
+    const double* p = &sc.pins[4 * k];
+    if (!(p[2] >= 1e-5 && p[2] <= 1.0))
+      throw ConfigError(item("scene.pins", 4 * k + 2) + ": pin " + std::to_string(k) + " radius " +
+                        format_number(p[2]) + " m is out of range [1e-05, 1]");
+    if (!(p[3] >= 0 && p[3] <= 10))
+      throw ConfigError(item("scene.pins", 4 * k + 3) + ": pin " + std::to_string(k) + " friction " +
+                        format_number(p[3]) + " is out of range [0, 10]");
+  }
+  for (size_t k = 0; k < sc.boxes.size() / 6; ++k) {
+    const double* b = &sc.boxes[6 * k];
+    for (int a = 2; a < 4; ++a)
+      if (!(b[a] >= 1e-5 && b[a] <= 10.0))
+        throw ConfigError(item("scene.boxes", 6 * k + a) + ": box " + std::to_string(k) +
+                          (a == 2 ? " half width " : " half height ") + format_number(b[a]) +
+                          " m is out of range [1e-05, 10]");
+    if (!(std::abs(b[4]) <= 7.0))
+      throw ConfigError(item("scene.boxes", 6 * k + 4) + ": box " + std::to_string(k) + " rotation " +
+                        format_number(b[4]) + " rad is out of range [-7, 7]");
+    if (!(b[5] >= 0 && b[5] <= 10))
+      throw ConfigError(item("scene.boxes", 6 * k + 5) + ": box " + std::to_string(k) + " friction " +
+                        format_number(b[5]) + " is out of range [0, 10]");
+  }
+  if (sc.contact_distance > 0.5 * c.wire.radius)
+    throw ConfigError("scene.contact_distance: " + format_number(sc.contact_distance) +
+                      " m is more than half the wire's radius (" + format_number(c.wire.radius) + " m)");
+  // an obstacle may not touch the straight wire
+  const int n = segment_count(c);
+  Eigen::VectorXd straight = Eigen::VectorXd::Zero(2 * (n + 1));
+  for (int i = 0; i <= n; ++i) straight[2 * i] = i * c.wire.length / n;
+  for (const Obstacle& o : scene_obstacles(c)) {
+    const double gap = wire_gap(o, Eigen::Vector2d::Zero(), straight, c.wire.radius);
+    if (!(gap > sc.contact_distance))
+      throw ConfigError(o.key + ": " + o.name + " overlaps the straight wire at the start (gap " + format_number(gap) +
+                        " m; contact needs more than scene.contact_distance = " + format_number(sc.contact_distance) +
+                        " m)");
+  }
 }
 
 std::string to_toml(const Config& cfg) {

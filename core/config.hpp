@@ -108,6 +108,23 @@ struct DomainDef {
   std::vector<double> grip_stiffness_scale = {0.5, 2.0};    ///< -, multiplies grip.stiffness
 };
 
+/// Obstacles around the wire and how contact with them is resolved (docs/physics.md, "Contact").
+/// Positions are in the plane of the wire: the fixed grip at the origin, the straight wire along
+/// +x, gravity along -y. Empty arrays and no floor (the default) make the wire of the paper.
+struct SceneDef {
+  /// pins and mandrels (circles), 4 values each: x (m), y (m), radius (m), friction coefficient (-)
+  std::vector<double> pins;
+  /// blocks (rectangles), 6 values each: centre x, y (m), half width, half height (m), rotation
+  /// (rad, counter-clockwise), friction coefficient (-)
+  std::vector<double> boxes;
+  bool floor = false;              ///< a table below the wire: the line y = floor_height
+  double floor_height = -0.03;     ///< m
+  double floor_friction = 0.3;     ///< -, Coulomb coefficient of the table
+  double contact_distance = 1e-5;  ///< m, gap below which the contact barrier acts (d-hat)
+  double contact_stiffness = 1e5;  ///< N/m, stiffness kappa of the barrier kappa (d - dhat)^2 ln(dhat / d)
+  double friction_speed = 1e-4;    ///< m/s, sliding speed below which friction is smoothed (sticking)
+};
+
 /// The whole configuration: the immutable model of one wire, gripper and task.
 struct Config {
   WireDef wire;
@@ -118,6 +135,7 @@ struct Config {
   TaskDef task;
   GoalFamilyDef goals;
   DomainDef domain;
+  SceneDef scene;
 };
 
 /// Configuration error: the message names the key and what is allowed. Maps to exit code 2.
@@ -195,6 +213,11 @@ void apply_override(Config& cfg, const std::string& assignment);
 int segment_count(const Config& cfg);
 /// Checks ranges and cross-field constraints. Throws ConfigError.
 void validate(const Config& cfg);
+/// The scene's part of validate(): array lengths, radii, sizes, friction. (Whether an obstacle
+/// overlaps the straight wire is checked when the wire's model is built.)
+void validate_scene(const Config& cfg);
+/// Most pins and most boxes a scene may hold.
+constexpr int kMaxObstacles = 64;
 /// The resolved configuration as a TOML document.
 std::string to_toml(const Config& cfg);
 /// Value of one key as a double (booleans 0/1). Throws ConfigError for an unknown key.

@@ -282,6 +282,7 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   r.info.gripper_position = state_.x[2 * model().n];
   r.info.max_plastic_rotation = WireSolver::max_plastic_rotation(state_);
   r.info.motor_force = state_.motor_force;
+  r.info.contacts = state_.contacts;
   return r;
 }
 

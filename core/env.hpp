@@ -36,6 +36,8 @@ struct StepInfo {
   bool blowup = false;                ///< the simulation failed for good (the episode terminates)
   BlowUp blowup_kind = BlowUp::None;  ///< why
   int solver_iterations = 0;          ///< Newton iterations of the last substep
+  /// per obstacle of scene.*: the force of the wire on it and the smallest gap, last substep
+  std::vector<ContactForce> contacts;
 };
 
 /// Result of one control step.

@@ -108,14 +108,15 @@ const std::vector<std::string> kShapeKeys = {"wire.",
                                              "sim.inertia_scale",
                                              "task.tracked_points",
                                              "task.curvature_scale",
-                                             "task.signed_curvature"};
+                                             "task.signed_curvature",
+                                             "scene."};
 
 }  // namespace
 
 void save_goal(const Goal& g, const std::string& path) {
   json j;
   j["format"] = "ductile-goal";
-  j["version"] = 1;
+  j["version"] = 2;
   j["curvature"] = g.curvature;
   j["tracked_points"] = points_json(g.points);
   j["wire"] = points_json(g.wire);
@@ -150,13 +151,15 @@ const json& member(const json& j, const std::string& name, const char* field, bo
   return *it;
 }
 
-// the configuration a goal records, every key of `ductile config`, each of its type and range
-Config goal_config(const json& j, const std::string& name) {
+// the configuration a goal records, every key of `ductile config`, each of its type and range;
+// version 1 files predate the scene's keys, which then keep their defaults (no obstacles)
+Config goal_config(const json& j, const std::string& name, int version) {
   Config made;
   std::vector<std::string> missing;
   for (const FieldInfo& f : config_fields()) {
     const auto it = j.find(f.key);
     if (it == j.end()) {
+      if (version == 1 && f.key.rfind("scene.", 0) == 0) continue;
       missing.push_back(f.key);
       continue;
     }
@@ -224,10 +227,13 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     for (const auto& item : j.items())
       if (std::find(std::begin(kGoalFields), std::end(kGoalFields), item.key()) == std::end(kGoalFields))
         throw InputError(name + ": unknown field \"" + printable(item.key(), 60) + "\"");
-    const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1");
-    if (version.get<int64_t>() != 1) throw InputError(name + ": unsupported goal file version " + json_brief(version));
+    const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1 or 2");
+    if (version.get<int64_t>() != 1 && version.get<int64_t>() != 2)
+      throw InputError(name + ": unsupported goal file version " + json_brief(version) +
+                       " (this ductile reads 1 and 2)");
     Goal g;
-    g.config = goal_config(member(j, name, "config", &json::is_object, "the configuration it was made with"), name);
+    g.config = goal_config(member(j, name, "config", &json::is_object, "the configuration it was made with"), name,
+                           static_cast<int>(version.get<int64_t>()));
     const Config& made = g.config;
     const int m = made.task.tracked_points;
     for (const json& v : member(j, name, "curvature", &json::is_array, "an array of numbers"))

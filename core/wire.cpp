@@ -83,6 +83,8 @@ WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   m.grip_b = grip_joint_law(m, kb, true);
   m.has_joint_a = ka > 0;
   m.has_joint_b = scene.end_mode != EndMode::Free && kb > 0;
+  m.obstacles = scene_obstacles(cfg);
+  m.barrier = {cfg.scene.contact_distance, cfg.scene.contact_stiffness};
   return m;
 }
 
@@ -96,6 +98,11 @@ WireSolver::WireSolver(const WireModel& model) : m_(model) {
   H_.resize(N, kBand);
   Hbase_.resize(N, kBand);
   fixed_.assign(N, 0);
+  if (has_contact()) {
+    world_ = std::make_shared<ContactWorld>(m_.obstacles);
+    offsets_.assign(m_.obstacles.size(), Eigen::Vector2d::Zero());
+    offsets_committed_ = offsets_;
+  }
 }
 
 // the moving grip's joint angle when its axis is turned by psi: psi - phi(e), wrapped into
@@ -308,6 +315,8 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
     if (hessian) g_.segment<2>(2 * n) -= m_.scene.tip_load;
   }
 
+  if (has_contact()) E += contact_energy(x, hessian);
+
   if (hessian)
     for (int d = 0; d < N; ++d)
       if (fixed_[d]) {
@@ -325,12 +334,14 @@ void WireSolver::begin_substep(const WireState& s, double h, double command) {
   psi_ref_ = s.grip_angle + h * omega_;  // the rotation motor's target for the end of the substep
   for (int j = 0; j <= m_.n; ++j) theta0_[j] = joint_angle(s, j);
   pred_ = s.x + h * s.v;
+  if (has_contact()) lag_friction(s);
 }
 
 double WireSolver::incremental_potential(const WireState& s, double h, double command, const Eigen::VectorXd& x,
                                          Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
   begin_substep(s, h, command);
   std::fill(fixed_.begin(), fixed_.end(), 0);
+  gather_pairs(x, nullptr);
   const double E = evaluate(x, grad || hess);
   if (grad) *grad = g_;
   if (hess) {
@@ -399,6 +410,14 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     }
   };
   apply_limit();
+  if (has_contact()) {
+    // from the start, only as far towards the guess as no gap closes (fixed dofs as prescribed)
+    dx_ = x - s.x;
+    const double a = step_bound(s.x, dx_);
+    if (a < 1.0)
+      for (int d = 0; d < N; ++d)
+        if (!fixed_[d]) x[d] = s.x[d] + a * dx_[d];
+  }
 
   // Newton's method with a backtracking line search, accepted only at a local minimum
   bool small_step = false, definite = false;
@@ -406,6 +425,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     const bool limit_active = limit != 0;
     fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
     if (mode == EndMode::Free) fixed_[gx] = 0;
+    gather_pairs(x, nullptr);
     const double E = evaluate(x, true);
     st.residual = g_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(E) || !std::isfinite(st.residual)) break;
@@ -456,11 +476,13 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     for (int d = 0; d < N; ++d)
       if (fixed_[d]) dx_[d] = 0;
     const double slope = g_.dot(dx_);
-    double alpha = 1.0;
+    // the longest step that closes no gap (contact); the pairs then cover the whole step
+    const double alpha_max = has_contact() ? step_bound(x, dx_) : 1.0;
+    double alpha = alpha_max;
     bool accepted = false;
     if (-slope < 1e-12 * std::max(std::abs(E), 1e-12)) {
       // the predicted decrease is below the energy's rounding: take the full Newton step
-      trial_ = x + dx_;
+      trial_ = x + alpha * dx_;
       accepted = trial_.allFinite();
     }
     // the motor's potential is linear outside a 0.1 um kink; when the full step crosses into or
@@ -473,7 +495,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
         alpha_edge = ((s_now > 0 ? 0.999 : -0.999) * kMotorSmoothing - s_now) / dx_[gx];
     }
     for (int ls = 0; ls < 30 && !accepted; ++ls) {
-      if (ls == 1 && alpha_edge > 0 && alpha_edge < 1) alpha = alpha_edge;
+      if (ls == 1 && alpha_edge > 0 && alpha_edge < alpha_max) alpha = alpha_edge;
       trial_ = x + alpha * dx_;
       const double Et = evaluate(trial_, false);
       if (std::isfinite(Et) && Et <= E + 1e-4 * alpha * slope + 1e-14 * std::abs(E)) {
@@ -482,6 +504,10 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
         // energy keeps falling
         double Ebest = Et;
         for (int ex = 0; shift > 0 && alpha == 1.0 && ex < 12; ++ex) {
+          if (has_contact()) {
+            w_ = 2.0 * dx_;
+            if (step_bound(x, w_) < 1.0) break;
+          }
           dx_ *= 2.0;
           trial_ = x + dx_;
           const double Ee = evaluate(trial_, false);
@@ -516,6 +542,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     const bool limit_active = limit != 0;
     fixed_[gx] = (mode == EndMode::Kinematic || limit_active) ? 1 : 0;
     if (mode == EndMode::Free) fixed_[gx] = 0;
+    gather_pairs(x, nullptr);
     const double E = evaluate(x, true);
     st.residual = g_.lpNorm<Eigen::Infinity>();
     definite = std::isfinite(E) && H_.factorize();
@@ -534,6 +561,7 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
     }
     return st;
   }
+  if (has_contact()) contact_report(x, s);
   s.v = (x - s.x) / h;
   s.x.swap(x);
   if (m_.angular) s.grip_angle = psi_ref_;  // commit() takes off what the grip slipped
@@ -676,8 +704,12 @@ bool WireSolver::negative_curvature_step(Eigen::VectorXd& x, double E) {
   }
   v_ *= sign;
   // step length: from 1e-3 segment lengths, doubled while the energy falls, at most 16 segments
-  double best_t = 0, best_E = E;
-  for (double t = t0; t <= 16 * m_.l; t *= 2) {
+  double best_t = 0, best_E = E, t_max = 16 * m_.l;
+  if (has_contact()) {
+    w_ = t_max * v_;
+    t_max *= step_bound(x, w_);
+  }
+  for (double t = t0; t <= t_max; t *= 2) {
     trial_ = x + t * v_;
     const double Et = evaluate(trial_, false);
     if (!(Et < best_E)) {

@@ -9,6 +9,7 @@
 //         + sum_s k_a / 2 (|e_s| - l)^2                                        segment length
 //         + sum_j psi_j(theta_j) + c_j / (2 h) (theta_j - theta_j^0)^2          material (material.hpp)
 //         + F_max rho(x_n - x_n^0 - h v_target) + m_g / (2 h^2) (x_n - x_n^pred)^2   motor
+//         + sum_pairs B(d_k(x)) + sum_touching D_k(x)                               contact (contact.hpp)
 //
 // by Newton's method on a banded Hessian with a line search; the motor's dissipation potential
 // rho is a Huber function, which reproduces a velocity servo whose force saturates at F_max.
@@ -19,11 +20,13 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "core/banded.hpp"
 #include "core/config.hpp"
+#include "core/contact.hpp"
 #include "core/material.hpp"
 
 namespace ductile {
@@ -57,7 +60,9 @@ struct WireModel {
   JointLaw inner;               ///< inner joints 1 .. n-1 (length l)
   JointLaw grip_a, grip_b;      ///< the grip joints 0 and n (length l / 2, in series with the grip spring)
   bool has_joint_a = true, has_joint_b = true;
-  bool angular = false;  ///< the moving grip rotates under its motor (task.action is not "linear")
+  bool angular = false;             ///< the moving grip rotates under its motor (task.action is not "linear")
+  std::vector<Obstacle> obstacles;  ///< the scene's pins, boxes and floor (scene.*)
+  Barrier barrier;                  ///< scene.contact_distance and scene.contact_stiffness
 
   /// Builds the model. Throws ConfigError for an invalid configuration.
   static WireModel build(const Config& cfg, const WireScene& scene = {});
@@ -102,6 +107,7 @@ struct WireState {
   // the moving grip's own degrees of freedom in the angular action modes (0 and NaN otherwise)
   double grip_angle = 0;                 ///< rad, rotation of the grip's hinge axis from +x (counter-clockwise)
   double grip_stiffness = std::nan("");  ///< N m/rad, commanded grip stiffness (NaN: grip.stiffness)
+  std::vector<ContactForce> contacts;    ///< per obstacle: what it took from the wire in the last substep
 };
 
 /// Diagnostics of the last substep.
@@ -167,6 +173,18 @@ public:
   /// Maximum |rest angle| over all joints (rad).
   static double max_plastic_rotation(const WireState& s);
 
+  /// Moves obstacle k by `offset` (m) from where the scene puts it, from the next substep on
+  /// (a kinematic obstacle: the checks' pusher, a pin dragged in the GUI).
+  void set_obstacle_offset(int k, const Eigen::Vector2d& offset);
+  const Eigen::Vector2d& obstacle_offset(int k) const { return offsets_[k]; }
+  /// Box2D's world of the obstacles (null without obstacles).
+  const ContactWorld* contact_world() const { return world_.get(); }
+  /// Seconds spent in Box2D's broad phase since construction, and the number of queries.
+  double box2d_query_seconds() const { return query_seconds_; }
+  int64_t box2d_queries() const { return queries_; }
+  /// Times the broad phase (steady clock around the queries; off by default).
+  void set_profiling(bool on) { profile_ = on; }
+
 private:
   void begin_substep(const WireState& s, double h, double command);
   double evaluate(const Eigen::VectorXd& x, bool hessian);
@@ -175,6 +193,13 @@ private:
   bool negative_curvature_step(Eigen::VectorXd& x, double E);
   void commit(WireState& s) const;
   bool dof_fixed(int d) const { return fixed_[d] != 0; }
+  // contact (wire_contact.cpp)
+  void gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* dx);
+  double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx);
+  void lag_friction(const WireState& s);
+  double contact_energy(const Eigen::VectorXd& x, bool hessian);
+  void contact_report(const Eigen::VectorXd& x_new, WireState& s);
+  bool has_contact() const { return !m_.obstacles.empty(); }
 
   WireModel m_;
   // per-substep context
@@ -185,6 +210,23 @@ private:
   // scratch
   Eigen::VectorXd g_, dx_, trial_, v_, w_;
   mutable std::vector<std::pair<double, int>> order_;  // check_state's segments sorted by x
+  // contact: Box2D's obstacles (shared by copies of the solver; only queried), where they are,
+  // the pairs within reach of the current iterate, the friction lagged at the substep's start
+  struct FrictionLag {
+    ContactPair pair;
+    double force = 0;         ///< N, mu lambda
+    Eigen::Vector2d tangent;  ///< contact tangent at the start
+    double t = 0;             ///< the wire point's parameter on its segment (NodeEdge: 0)
+    Eigen::Vector2d shift;    ///< m, the obstacle's displacement since the last substep
+  };
+  std::shared_ptr<ContactWorld> world_;
+  std::vector<Eigen::Vector2d> offsets_, offsets_committed_;
+  std::vector<ContactPair> pairs_;
+  std::vector<FrictionLag> lag_;
+  std::vector<int> hits_;
+  double query_seconds_ = 0;
+  int64_t queries_ = 0;
+  bool profile_ = false;
   BandMatrix H_, Hbase_;
 };
 

@@ -115,7 +115,18 @@ TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   EXPECT_EQ(refusal([](auto&) {}), "accepted");
   EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version"))
       << refusal([](auto& j) { j["version"] = true; });
-  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 2; }), "version 2"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 3; }), "version 3"));
+  // version 1 predates the scene: its keys may be missing there (defaults), not in version 2
+  EXPECT_EQ(
+      refusal([](auto& j) {
+        j["version"] = 1;
+        for (const char* k : {"scene.pins", "scene.boxes", "scene.floor", "scene.floor_height", "scene.floor_friction",
+                              "scene.contact_distance", "scene.contact_stiffness", "scene.friction_speed"})
+          j["config"].erase(k);
+      }),
+      "accepted");
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"].erase("scene.pins"); }), "scene.pins"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["scene.pins"] = {0.05, 0.0, 0.001, 0.3}; }), "scene.pins[0]"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["config"] = {{"wire.radius", 5e-4}}; }), "lacks"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["wire.nonsense"] = 1; }), "wire.nonsense"));
   EXPECT_TRUE(has(refusal([](auto& j) { j["config"]["sim.substeps"] = 2.5; }), "integer"));
