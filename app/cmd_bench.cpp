@@ -20,14 +20,18 @@ double seconds_since(clock_type::time_point t) { return std::chrono::duration<do
 
 // [SECTION] bench sim
 struct SimFigures {
+  std::string scene = "free";
   int segments = 0;
   double control_steps_per_s = 0, solver_share = 0, box2d_share = 0, outside_share = 0;
+  double contact_query_share = 0;  ///< Box2D's broad phase for contact (inside the solver's share)
+  double touching = 0;             ///< share of control steps with an obstacle inside the barrier's reach
 };
 
 // a reproducible workload: a smooth random walk of the action, an episode reset every
 // task.episode_steps; runs for at least `min_seconds` and `min_steps` control steps
 SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps) {
   WireEnv env(cfg, {});
+  env.set_profiling(true);
   env.reset(0);
   uint64_t rng = 12345;
   auto uniform = [&rng] {
@@ -37,11 +41,13 @@ SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps) {
   Eigen::VectorXd a = Eigen::VectorXd::Zero(1);
   const auto t0 = clock_type::now();
   const auto timing0 = env.timing();
-  int steps = 0;
+  int steps = 0, touching = 0;
   while (steps < min_steps || seconds_since(t0) < min_seconds) {
     a[0] = std::clamp(0.9 * a[0] + 0.3 * uniform(), -1.0, 1.0);
     const StepResult r = env.step(a);
     ++steps;
+    touching +=
+        std::any_of(r.info.contacts.begin(), r.info.contacts.end(), [](const ContactForce& c) { return c.pairs > 0; });
     if (r.truncated || r.terminated) env.reset(steps);
   }
   const double total = seconds_since(t0);
@@ -51,11 +57,17 @@ SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps) {
   f.solver_share = (env.timing().solver_s - timing0.solver_s) / total;
   f.box2d_share = (env.timing().box2d_s - timing0.box2d_s) / total;
   f.outside_share = 1.0 - f.solver_share - f.box2d_share;
+  f.contact_query_share = (env.timing().contact_query_s - timing0.contact_query_s) / total;
+  f.touching = static_cast<double>(touching) / steps;
+  if (!env.model().obstacles.empty()) f.scene = std::to_string(env.model().obstacles.size()) + " obstacles";
   return f;
 }
 
 nlohmann::json to_json(const SimFigures& f) {
-  return {{"segments", f.segments},
+  return {{"scene", f.scene},
+          {"contact_query_share", f.contact_query_share},
+          {"touching_share", f.touching},
+          {"segments", f.segments},
           {"control_steps_per_s", f.control_steps_per_s},
           {"solver_share", f.solver_share},
           {"box2d_share", f.box2d_share},
@@ -78,6 +90,15 @@ void register_bench_sim(CLI::App* bench) {
     cli::exit_code() = cli::guarded([&] {
       const Config base = o->cfg.resolve();
       const SimFigures def = measure_sim(base, o->seconds, 200);
+      // the contact scene: three pins (assets/scenes/three_pins.toml) on the same wire
+      Config pinned = base;
+      pinned.scene.pins = {0.03, -0.007, 0.0015, 0.3, 0.05, 0.006, 0.0015, 0.3, 0.07, -0.007, 0.0015, 0.3};
+      for (size_t k = 0; k < pinned.scene.pins.size(); k += 4) {  // at the same places along the wire
+        pinned.scene.pins[k] *= base.wire.length / 0.1;
+        pinned.scene.pins[k + 1] *= base.wire.length / 0.1;
+      }
+      validate(pinned);
+      const SimFigures pins = measure_sim(pinned, o->seconds, 200);
       std::vector<SimFigures> scaling;
       for (int segs : {200, 400, 1000}) {
         Config c = base;
@@ -87,16 +108,24 @@ void register_bench_sim(CLI::App* bench) {
       if (o->json) {
         nlohmann::json j;
         j["default"] = to_json(def);
+        j["three_pins"] = to_json(pins);
         j["scaling"] = nlohmann::json::array();
         for (const auto& f : scaling) j["scaling"].push_back(to_json(f));
         std::printf("%s\n", j.dump(2).c_str());
       } else {
-        std::printf("%9s %18s %13s %13s %13s\n", "segments", "control steps/s", "wire solver", "box2d", "elsewhere");
+        std::printf("%9s %12s %18s %13s %13s %13s\n", "segments", "scene", "control steps/s", "wire solver", "box2d",
+                    "elsewhere");
         std::vector<SimFigures> rows{def};
         rows.insert(rows.end(), scaling.begin(), scaling.end());
         for (const SimFigures& f : rows)
-          std::printf("%9d %18.0f %12.1f%% %12.1f%% %12.1f%%\n", f.segments, f.control_steps_per_s,
-                      100 * f.solver_share, 100 * f.box2d_share, 100 * f.outside_share);
+          std::printf("%9d %12s %18.0f %12.1f%% %12.1f%% %12.1f%%\n", f.segments, f.scene.c_str(),
+                      f.control_steps_per_s, 100 * f.solver_share, 100 * f.box2d_share, 100 * f.outside_share);
+        std::printf("%9d %12s %18.0f %12.1f%% %12.1f%% %12.1f%%\n", pins.segments, "3 pins", pins.control_steps_per_s,
+                    100 * pins.solver_share, 100 * pins.box2d_share, 100 * pins.outside_share);
+        std::printf(
+            "3 pins: %.1f%% of the time in Box2D's contact queries (inside the solver's share); an obstacle "
+            "within reach in %.0f%% of the control steps\n",
+            100 * pins.contact_query_share, 100 * pins.touching);
       }
       return 0;
     });

@@ -85,6 +85,7 @@ void WireEnv::apply_scales(double yield, double modulus, double grip) {
       c.material.youngs_modulus == now.material.youngs_modulus && c.grip.stiffness == now.grip.stiffness)
     return;
   solver_ = WireSolver(WireModel::build(c));
+  solver_.set_profiling(profiling_);
   initial_ = solver_.initial_state();
 }
 
@@ -253,12 +254,14 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   StepResult r;
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
+  const double queried = solver_.box2d_query_seconds();
   for (int k = 0; k < c.sim.action_repeat && !state_.blown_up; ++k) {
     const SolveStats st = solver_.step(state_, a * c.gripper.max_speed);
     r.info.solver_iterations = st.iterations;
   }
   const auto t1 = clock::now();
   timing_.solver_s += std::chrono::duration<double>(t1 - t0).count();
+  timing_.contact_query_s += solver_.box2d_query_seconds() - queried;
   ++steps_;
   if (state_.blown_up) {
     // the state is the last valid substep's; the episode terminates (nothing to bootstrap from)

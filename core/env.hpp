@@ -139,7 +139,13 @@ public:
   /// Wall time spent in the wire solver and in Box2D since construction (for benchmarks).
   struct Timing {
     double solver_s = 0, box2d_s = 0;
+    double contact_query_s = 0;  ///< of solver_s: Box2D's broad phase for contact (with profiling on)
   };
+  /// Times Box2D's contact queries inside the solver (for benchmarks; off by default).
+  void set_profiling(bool on) {
+    profiling_ = on;
+    solver_.set_profiling(on);
+  }
   const Timing& timing() const { return timing_; }
 
 private:
@@ -162,6 +168,7 @@ private:
   Eigen::VectorXd obs_;
   std::unique_ptr<Box2DChain> chain_;
   Timing timing_;
+  bool profiling_ = false;
 };
 
 }  // namespace ductile

@@ -224,6 +224,7 @@ private:
   std::vector<ContactPair> pairs_;
   std::vector<FrictionLag> lag_;
   std::vector<int> hits_;
+  Eigen::VectorXd ccd_;  // step_bound's points along the step
   double query_seconds_ = 0;
   int64_t queries_ = 0;
   bool profile_ = false;

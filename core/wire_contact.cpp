@@ -122,18 +122,37 @@ void WireSolver::gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* d
   if (profile_) query_seconds_ += std::chrono::duration<double>(clock::now() - t0).count();
 }
 
-// the largest fraction of the step dx from x after which every gap is still at least a tenth of
-// what it is at x: a point-segment distance changes by at most the largest displacement of the
-// points that define it (capped at 1; gathers the pairs of the whole step)
+// the largest fraction of the step dx from x (at most 1) along which no gap falls below a tenth
+// of what it is at x, by additive continuous collision detection (Li et al. 2021): a point-segment
+// distance changes by at most the largest displacement of the points that define it, so from a
+// point of the path with gap d the path may go on by (d - d_min) / move. A step that slides along
+// an obstacle advances in many such pieces, each checked; one that approaches stops short of it.
+// Gathers the pairs of the whole step.
 double WireSolver::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) {
   gather_pairs(x, &dx);
   double alpha = 1.0;
+  ccd_ = x;  // a pair's gap reads only its own dofs, which are set before each read
   for (const ContactPair& p : pairs_) {
-    const double d = pair_gap(p, x);
-    if (!(d > 0)) return 0.0;
+    const double d0 = pair_gap(p, x);
+    if (!(d0 > 0)) return 0.0;
     double move = node(dx, p.wire).norm();
     if (p.kind == ContactPair::Kind::PointSegment) move = std::max(move, node(dx, p.wire + 1).norm());
-    if (move * alpha > 0.9 * d) alpha = 0.9 * d / move;
+    const double d_min = 0.1 * d0;
+    if (move * alpha <= d0 - d_min) continue;  // cannot come that close within the step
+    double t = 0, d = d0;
+    for (int it = 0; it < 64 && t < alpha; ++it) {
+      t += (d - d_min) / move;
+      if (t >= alpha) break;
+      const int first = p.first_dof(), k = p.dofs();
+      ccd_.segment(first, k) = x.segment(first, k) + t * dx.segment(first, k);
+      d = pair_gap(p, ccd_);
+      if (!(d > d_min)) {  // rounding: stop at the last safe point
+        t -= 0.5 * (d0 - d_min) / move;
+        break;
+      }
+      if (d - d_min < 1e-3 * (d0 - d_min)) break;  // it approaches: this is as far as it goes
+    }
+    alpha = std::clamp(t, 0.0, alpha);
   }
   return alpha;
 }

@@ -19,37 +19,41 @@ Config pinned_config(double friction = 0.3) {
   return c;
 }
 
-// positions after pushing the grip in for `steps` control steps at speed a
-WireState pushed(WireSolver& solver, int steps, double a = -1.0) {
-  WireState s = solver.initial_state();
-  const Config& c = solver.model().cfg;
-  for (int k = 0; k < steps * c.sim.action_repeat; ++k) solver.step(s, a * c.gripper.max_speed);
-  return s;
-}
-
-// gradient and Hessian of the incremental potential near s against central differences; the
-// perturbation `scale` stays well inside the contact gaps
-void expect_potential_derivatives(WireSolver& solver, const WireState& s, double scale, double eps,
+// gradient and Hessian of the contact part of the incremental potential near s (the potential
+// with the scene minus the one without: the material's yield kinks stay out of the differences)
+// against central differences; the perturbation `scale` stays well inside the contact gaps
+void expect_potential_derivatives(const Config& with, const WireState& s, double scale, double eps,
                                   const std::string& what) {
+  Config without = with;
+  without.scene = SceneDef{};
+  WireSolver a(WireModel::build(with)), b(WireModel::build(without));
+  const double h = 0.01, cmd = -0.01;
+  auto part = [&](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::MatrixXd* H) {
+    Eigen::VectorXd ga, gb;
+    Eigen::MatrixXd Ha, Hb;
+    const double E = a.incremental_potential(s, h, cmd, x, g ? &ga : nullptr, H ? &Ha : nullptr) -
+                     b.incremental_potential(s, h, cmd, x, g ? &gb : nullptr, H ? &Hb : nullptr);
+    if (g) *g = ga - gb;
+    if (H) *H = Ha - Hb;
+    return E;
+  };
   std::mt19937 rng(7);
   std::normal_distribution<double> n01;
   Eigen::VectorXd x = s.x;
   for (int i = 0; i < x.size(); ++i) x[i] += scale * n01(rng);
   Eigen::VectorXd g;
   Eigen::MatrixXd H;
-  const double h = 0.01, cmd = -0.01;
-  ASSERT_TRUE(std::isfinite(solver.incremental_potential(s, h, cmd, x, &g, &H))) << what;
+  ASSERT_TRUE(std::isfinite(part(x, &g, &H))) << what;
+  ASSERT_GT(g.lpNorm<Eigen::Infinity>(), 1e-3) << what << ": no contact force to check";
   for (int i = 0; i < x.size(); ++i) {
     Eigen::VectorXd xp = x, xm = x, gp, gm;
     xp[i] += eps;
     xm[i] -= eps;
-    const double fd =
-        (solver.incremental_potential(s, h, cmd, xp, &gp) - solver.incremental_potential(s, h, cmd, xm, &gm)) /
-        (2 * eps);
+    const double fd = (part(xp, &gp, nullptr) - part(xm, &gm, nullptr)) / (2 * eps);
     EXPECT_NEAR(g[i], fd, 1e-5 * (1 + std::abs(g[i]))) << what << ": gradient dof " << i;
     const Eigen::VectorXd col = (gp - gm) / (2 * eps);
     for (int j = 0; j < x.size(); ++j)
-      EXPECT_NEAR(H(j, i), col[j], 1e-4 * (1 + H.col(i).lpNorm<Eigen::Infinity>()))
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * (1 + H.col(i).lpNorm<Eigen::Infinity>()))
           << what << ": hessian " << j << "," << i;
   }
 }
@@ -155,17 +159,22 @@ TEST(Contact, IncrementalPotentialDerivativesMatchWithPinsBoxesTheFloorAndFricti
     c.scene.floor_height = -0.012;
     c.scene.friction_speed = friction_speed;
     WireSolver solver(WireModel::build(c));
-    const WireState s = pushed(solver, 40);
-    ASSERT_FALSE(s.blown_up);
+    // push until two obstacles touch
+    WireState s = solver.initial_state();
     int touching = 0;
-    for (const ContactForce& f : s.contacts) touching += f.pairs > 0;
+    for (int k = 0; k < 200 && touching < 2 && !s.blown_up; ++k) {
+      solver.step(s, -c.gripper.max_speed);
+      touching = 0;
+      for (const ContactForce& f : s.contacts) touching += f.pairs > 0;
+    }
+    ASSERT_FALSE(s.blown_up);
     ASSERT_GE(touching, 2) << "the test needs obstacles in contact";
     double gap = 1e300;
     for (const ContactForce& f : s.contacts) gap = std::min(gap, f.gap);
     // perturbations well inside the smallest gap; difference steps well inside the friction's
     // smoothing width friction_speed h (its second derivative has kinks at 0 and there)
     const double fd = std::min(1e-4 * gap, 1e-3 * friction_speed * 0.01);
-    expect_potential_derivatives(solver, s, 0.02 * gap, fd, "friction speed " + std::to_string(friction_speed));
+    expect_potential_derivatives(c, s, 0.02 * gap, fd, "friction speed " + std::to_string(friction_speed));
     // and the contact part is really there: positive, and no mere rounding
     EXPECT_GT(contact_part(c, s, s.x), 1e-12);
   }
