@@ -56,6 +56,7 @@ add_library(ductile_core STATIC
   core/goal.cpp
   core/goal_family.cpp
   core/verify.cpp
+  core/verify_contact.cpp
   core/baseline.cpp
   core/pendulum.cpp
   core/io.cpp)

@@ -465,6 +465,7 @@ std::vector<Check> run_checks(const Config& cfg) {
                             check_springback(cfg),         check_reverse_yield(cfg),    check_hardening_cantilever(cfg),
                             check_buckling(cfg),           check_buckling_gravity(cfg), check_circle_curvature(cfg)};
   for (auto& c : check_mesh_objectivity(cfg)) out.push_back(c);
+  for (auto& c : contact_checks(cfg)) out.push_back(c);
   return out;
 }
 

@@ -64,6 +64,19 @@ GoalFigures default_goal_figures(const Config& cfg);
 /// relative change from the finest, for L(straight, goal), the peak curvature and the plastic zone.
 std::vector<Check> check_mesh_objectivity(const Config& cfg);
 
+/// Contact (verify_contact.cpp): a free wire on two pins pushed at mid-span by a third, elastic,
+/// F / delta vs 48 E I / S^3.
+Check check_three_point_bending(const Config& cfg);
+/// A clamped cantilever under a tip load resting on a pin: the pin's reaction vs beam theory, and
+/// the smallest gap at any substep (Box2D's b2Distance) against -1 % of the wire's radius.
+std::vector<Check> check_pin_reaction(const Config& cfg);
+/// A thin elastic wire pulled over a frictional pin, wrap pi / 2: T_out / T_in vs exp(mu phi).
+Check check_capstan(const Config& cfg);
+/// A cantilever swung by a sudden tip load onto a pin 0.2 mm across in one step: no tunnelling.
+Check check_tunnelling(const Config& cfg);
+/// The contact checks above.
+std::vector<Check> contact_checks(const Config& cfg);
+
 /// All checks above.
 std::vector<Check> run_checks(const Config& cfg);
 

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace ductile {
 namespace {
@@ -81,7 +83,7 @@ WireModel WireModel::build(const Config& cfg, const WireScene& scene) {
   m.grip_a = grip_joint_law(m, ka);
   m.angular = cfg.task.action != "linear" && scene.end_mode == EndMode::Motor;
   m.grip_b = grip_joint_law(m, kb, true);
-  m.has_joint_a = ka > 0;
+  m.has_joint_a = ka > 0 && scene.hold_start;
   m.has_joint_b = scene.end_mode != EndMode::Free && kb > 0;
   m.obstacles = scene_obstacles(cfg);
   m.barrier = {cfg.scene.contact_distance, cfg.scene.contact_stiffness};
@@ -129,6 +131,19 @@ WireState WireSolver::initial_state() const {
   s.v.setZero();
   s.time = 0;
   s.substeps = 0;
+  return s;
+}
+
+WireState WireSolver::state_at(const Eigen::VectorXd& x) const {
+  if (x.size() != m_.num_dofs())
+    throw std::invalid_argument("state_at: " + std::to_string(x.size()) + " coordinates for " +
+                                std::to_string(m_.num_dofs()));
+  WireState s;
+  s.x = x;
+  s.v.setZero(x.size());
+  s.eps_p.assign(static_cast<size_t>(m_.n + 1) * m_.section.state_size(), 0.0);
+  s.plastic.assign(m_.n + 1, JointPlastic{});
+  refresh_caches(s);
   return s;
 }
 
@@ -314,6 +329,10 @@ double WireSolver::evaluate(const Eigen::VectorXd& x, bool hessian) {
     E -= m_.scene.tip_load.dot(node(x, n));
     if (hessian) g_.segment<2>(2 * n) -= m_.scene.tip_load;
   }
+  if (!m_.scene.hold_start) {
+    E -= m_.scene.start_load.dot(node(x, 0));
+    if (hessian) g_.segment<2>(0) -= m_.scene.start_load;
+  }
 
   if (has_contact()) E += contact_energy(x, hessian);
 
@@ -365,7 +384,17 @@ SolveStats WireSolver::solve_adaptive(WireState& s, double h, double command, in
   if (st.converged || s.blown_up || depth == kMaxDepth) return st;
   const bool kin = m_.scene.end_mode == EndMode::Kinematic;
   const double mid = kin ? 0.5 * (s.x[2 * m_.n] + command) : command;
+  // obstacles moved since the last substep (set_obstacle_offset) go half of the way in the first half
+  const bool moved = offsets_ != offsets_committed_;
+  std::vector<Eigen::Vector2d> target;
+  if (moved) {
+    target = offsets_;
+    for (size_t k = 0; k < offsets_.size(); ++k)
+      set_obstacle_offset(static_cast<int>(k), 0.5 * (offsets_committed_[k] + target[k]));
+  }
   SolveStats a = solve_adaptive(s, 0.5 * h, mid, depth + 1);
+  if (moved)
+    for (size_t k = 0; k < offsets_.size(); ++k) set_obstacle_offset(static_cast<int>(k), target[k]);
   if (s.blown_up) return a;
   SolveStats b = solve_adaptive(s, 0.5 * h, command, depth + 1);
   b.iterations += a.iterations + st.iterations;
@@ -385,9 +414,11 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   // fixed degrees of freedom and the starting guess
   std::fill(fixed_.begin(), fixed_.end(), 0);
   Eigen::VectorXd x = pred_;
-  fixed_[0] = fixed_[1] = 1;
-  x[0] = s.x[0];
-  x[1] = s.x[1];
+  if (m_.scene.hold_start) {
+    fixed_[0] = fixed_[1] = 1;
+    x[0] = s.x[0];
+    x[1] = s.x[1];
+  }
   int limit = s.at_limit;
   if (mode != EndMode::Free) {
     fixed_[gx + 1] = 1;

@@ -41,10 +41,12 @@ enum class EndMode {
 /// Boundary conditions of a scene built on a configuration.
 struct WireScene {
   EndMode end_mode = EndMode::Motor;
-  double grip_a_stiffness = -1;        ///< N m/rad; < 0 uses grip.stiffness; inf clamps
-  double grip_b_stiffness = -1;        ///< N m/rad; < 0 uses grip.stiffness; inf clamps
-  bool gravity = true;                 ///< apply sim.gravity
-  Eigen::Vector2d tip_load{0.0, 0.0};  ///< N, point load on the free end
+  double grip_a_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  double grip_b_stiffness = -1;          ///< N m/rad; < 0 uses grip.stiffness; inf clamps
+  bool gravity = true;                   ///< apply sim.gravity
+  Eigen::Vector2d tip_load{0.0, 0.0};    ///< N, point load on the free end
+  bool hold_start = true;                ///< the fixed grip holds node 0; false: node 0 is free
+  Eigen::Vector2d start_load{0.0, 0.0};  ///< N, point load on node 0 when it is free
 };
 
 /// Immutable description of one wire built from a Config and a scene.
@@ -134,6 +136,8 @@ public:
 
   /// The straight wire at rest between the grips.
   WireState initial_state() const;
+  /// A virgin wire (no plastic strain) at rest at node positions x (2 (n + 1)), not settled.
+  WireState state_at(const Eigen::VectorXd& x) const;
 
   /// Advances one substep of h seconds. `command` is the motor's target speed (m/s) in Motor
   /// mode or the grip's target x position (m) in Kinematic mode; ignored when Free.
