@@ -213,6 +213,34 @@ double wire_gap(const Obstacle& o, const Vector2d& offset, const Eigen::VectorXd
   return best;
 }
 
+Vector2d nearest_wire_point(const Obstacle& o, const Vector2d& offset, const Eigen::VectorXd& x) {
+  const int nodes = static_cast<int>(x.size() / 2);
+  const Vector2d c = o.center + offset;
+  double best = std::numeric_limits<double>::infinity();
+  Vector2d out(x[0], x[1]);
+  auto consider = [&](const Vector2d& q, const Vector2d& A, const Vector2d& B, bool wire_point_on_segment) {
+    double t;
+    const double d = point_segment_sq(q, A, B, &t);
+    if (d < best) {
+      best = d;
+      out = wire_point_on_segment ? Vector2d(A + t * (B - A)) : q;
+    }
+  };
+  for (int i = 0; i + 1 < nodes; ++i) {
+    const Vector2d A(x[2 * i], x[2 * i + 1]), B(x[2 * i + 2], x[2 * i + 3]);
+    if (o.kind == Obstacle::Kind::Pin) {
+      consider(c, A, B, true);
+      continue;
+    }
+    for (const Vector2d& q : o.corners) consider(c + q, A, B, true);
+  }
+  if (o.kind != Obstacle::Kind::Pin)
+    for (int i = 0; i < nodes; ++i)
+      for (const auto& [ea, eb] : o.edges)
+        consider(Vector2d(x[2 * i], x[2 * i + 1]), c + o.corners[ea], c + o.corners[eb], false);
+  return out;
+}
+
 // [SECTION] Box2D
 
 ContactWorld::ContactWorld(const std::vector<Obstacle>& obstacles) {

@@ -101,6 +101,9 @@ struct FrictionSmoothing {
 /// `offset`, by exhaustive search over every primitive pair, in double precision.
 double wire_gap(const Obstacle& o, const Eigen::Vector2d& offset, const Eigen::VectorXd& x, double r);
 
+/// The point of the wire (nodes x, centre line) nearest to obstacle o moved by `offset`.
+Eigen::Vector2d nearest_wire_point(const Obstacle& o, const Eigen::Vector2d& offset, const Eigen::VectorXd& x);
+
 /// The obstacles as Box2D static bodies: broad phase for the solver, narrow phase for the checks.
 /// Box2D works in the internal units of box2d_chain.hpp (1 unit = 1 cm).
 class ContactWorld {

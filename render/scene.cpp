@@ -33,6 +33,19 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
     const Vector2f p = v.to_px(lim, 0);
     dl.line({p.x(), p.y() - 10}, {p.x(), p.y() + 10}, 2.5f, t.limit);
   }
+  // obstacles: pins, boxes, the table
+  for (const Obstacle& o : m.obstacles) {
+    const Vector2f c = v.to_px(o.center.x(), o.center.y());
+    if (o.kind == Obstacle::Kind::Pin) {
+      dl.circle_filled(c, std::max(2.0f, static_cast<float>(o.radius) * v.pixels_per_metre), t.obstacle, 32);
+    } else if (o.kind == Obstacle::Kind::Box) {
+      std::vector<Vector2f> poly;
+      for (const Eigen::Vector2d& q : o.corners) poly.push_back(v.to_px(o.center.x() + q.x(), o.center.y() + q.y()));
+      dl.convex_filled(poly, t.obstacle);
+    } else {
+      dl.rect_filled({v.min.x(), c.y()}, {v.max.x(), std::min(v.max.y(), c.y() + 12)}, t.obstacle);
+    }
+  }
   const float wire_w = std::max(3.0f, static_cast<float>(2 * m.cfg.wire.radius) * v.pixels_per_metre);
   auto ghost = [&](const Eigen::MatrixXd& w, Color c) {
     if (w.rows() < 2) return;
@@ -71,6 +84,20 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
     dl.rect_filled({std::min(p.x(), p.x() + dir * 26), p.y() - 9}, {std::max(p.x(), p.x() + dir * 26), p.y() + 9},
                    t.gripper);
     dl.circle_filled(p, 4.5f, Color{245, 245, 245, 255}, 16);
+  }
+  // contact: the wire's point nearest each touching obstacle, and the force on the obstacle
+  for (size_t k = 0; k < m.obstacles.size() && k < s.contacts.size(); ++k) {
+    if (s.contacts[k].pairs == 0) continue;
+    const Eigen::Vector2d p = nearest_wire_point(m.obstacles[k], Eigen::Vector2d::Zero(), s.x);
+    const Vector2f q = v.to_px(p.x(), p.y());
+    dl.circle_filled(q, 3.5f, t.contact, 12);
+    const Eigen::Vector2d F = s.contacts[k].total();
+    const float len = std::min(90.0f, static_cast<float>(F.norm()) * t.force_pixels_per_newton);
+    if (len < 2) continue;
+    const Vector2f dir(static_cast<float>(F.x() / F.norm()), static_cast<float>(-F.y() / F.norm()));
+    const Vector2f tip = q + len * dir, side(-dir.y(), dir.x());
+    dl.line(q, tip, 2.0f, t.contact);
+    dl.convex_filled({tip, tip - 7 * dir + 4 * side, tip - 7 * dir - 4 * side}, t.contact);
   }
   if (m.angular) {
     // the moving grip's hinge axis, turned by its rotation motor (screen y points down)
@@ -136,7 +163,14 @@ std::string hud_text(const FrameContent& f) {
   std::snprintf(buf, sizeof buf,
                 "t %.2f s   step %ld   action %+.2f   force %.3f N   L %.4f   reward %+.3f   return %.2f", f.time,
                 f.step, f.action, f.force, f.distance, f.reward, f.episode_return);
-  return buf;
+  std::string out = buf;
+  if (f.state && !f.state->contacts.empty()) {
+    double total = 0;
+    for (const ContactForce& c : f.state->contacts) total += c.total().norm();
+    std::snprintf(buf, sizeof buf, "   contact %.3f N", total);
+    out += buf;
+  }
+  return out;
 }
 
 FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire, const std::vector<double>& history,

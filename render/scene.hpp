@@ -27,6 +27,9 @@ struct Theme {
   Color axis{150, 150, 150, 255};
   Color limit{200, 80, 80, 255};
   Color text{25, 25, 25, 255};
+  Color obstacle{150, 130, 110, 255};  ///< pins, boxes, the table
+  Color contact{200, 40, 160, 255};    ///< contact points and the forces on the obstacles
+  float force_pixels_per_newton = 150.0f;  ///< length of a contact force arrow (capped at 90 px)
   float rest_curvature_full = 50.0f;  ///< 1/m of permanent bend (rest curvature) shown as fully `plastic`
   float curvature_full = 100.0f;      ///< 1/m shown as fully `plastic` when colouring by curvature
   float strain_full = 0.05f;          ///< peak outer-fibre strain shown as fully `plastic`
