@@ -87,6 +87,8 @@ void GuiApp::rebuild(const Config& c) {
     validate(c);
     auto next = std::make_unique<WireEnv>(c, has_goal ? goal.curvature : std::vector<double>{});
     cfg = c;
+    edit.scene = c.scene;  // the material panel's edit keeps the scene
+    dragged_pin = -1;
     env = std::move(next);
     env->reset(0);
     selected_joint = env->model().n / 2;  // the middle of the wire, where the bend forms
@@ -95,6 +97,101 @@ void GuiApp::rebuild(const Config& c) {
     error.clear();
   } catch (const std::exception& e) {
     set_error(e.what());
+  }
+}
+
+// [SECTION] scene: pins placed, dragged with the mouse, saved and loaded
+
+void GuiApp::load_goal_and_scene(const std::string& path) {
+  Goal g = load_goal(path, cfg, true);
+  if (!differing_keys(g.config, cfg, {"scene."}).empty()) {
+    set_scene(g.config.scene);
+    if (!error.empty()) throw InputError(error);
+  }
+  goal = std::move(g);
+  has_goal = true;
+  env->set_goal(goal.curvature);
+  error.clear();
+}
+
+void GuiApp::add_pin(double x, double y, double radius, double friction) {
+  Config c = cfg;
+  c.scene.pins.insert(c.scene.pins.end(), {x, y, radius, friction});
+  rebuild(c);
+}
+
+void GuiApp::set_scene(const SceneDef& scene) {
+  Config c = cfg;
+  c.scene = scene;
+  rebuild(c);
+}
+
+// a dragged pin follows the mouse by at most 0.2 mm a control step, so that the wire it pushes
+// can follow it
+void GuiApp::move_dragged_pin() {
+  if (dragged_pin < 0) return;
+  const Eigen::Vector2d home(cfg.scene.pins[4 * dragged_pin], cfg.scene.pins[4 * dragged_pin + 1]);
+  const Eigen::Vector2d now = home + env->solver().obstacle_offset(dragged_pin);
+  Eigen::Vector2d d = drag_target - now;
+  constexpr double kMaxMove = 2e-4;  // m per control step
+  if (d.norm() > kMaxMove) d *= kMaxMove / d.norm();
+  env->move_obstacle(dragged_pin, now + d - home);
+}
+
+// the pin stays where it was dropped: the configuration (saved with goals and scenes) takes its
+// place; the live wire keeps its state
+void GuiApp::drop_pin() {
+  if (dragged_pin < 0) return;
+  const Eigen::Vector2d p = Eigen::Vector2d(cfg.scene.pins[4 * dragged_pin], cfg.scene.pins[4 * dragged_pin + 1]) +
+                            env->solver().obstacle_offset(dragged_pin);
+  cfg.scene.pins[4 * dragged_pin] = p.x();
+  cfg.scene.pins[4 * dragged_pin + 1] = p.y();
+  edit.scene = cfg.scene;
+  dragged_pin = -1;
+}
+
+void GuiApp::scene_panel() {
+  if (!ImGui::CollapsingHeader("Scene (obstacles)")) return;
+  const int pins = static_cast<int>(cfg.scene.pins.size() / 4);
+  ImGui::TextWrapped("%d pin(s)%s; drag a pin with the mouse while the simulation runs", pins,
+                     cfg.scene.floor ? " and the table" : "");
+  for (int k = 0; k < pins; ++k) {
+    const double* p = &cfg.scene.pins[4 * k];
+    ImGui::Text("pin %d: (%.1f, %.1f) mm, r %.2f mm, mu %.2f", k, 1e3 * p[0], 1e3 * p[1], 1e3 * p[2], p[3]);
+    if (k < static_cast<int>(env->state().contacts.size())) {
+      ImGui::SameLine();
+      ImGui::Text(" %.3f N", env->state().contacts[k].total().norm());
+    }
+  }
+  const double L = cfg.wire.length;
+  if (ImGui::Button("Add pin")) add_pin(0.5 * L, -0.15 * L, 0.015 * L, 0.3);
+  ImGui::SameLine();
+  if (ImGui::Button("Remove last pin") && pins > 0) {
+    SceneDef s = cfg.scene;
+    s.pins.resize(s.pins.size() - 4);
+    set_scene(s);
+  }
+  bool floor = cfg.scene.floor;
+  if (ImGui::Checkbox("table", &floor)) {
+    SceneDef s = cfg.scene;
+    s.floor = floor;
+    set_scene(s);
+  }
+  ImGui::InputText("scene file", scene_path, sizeof scene_path);
+  if (ImGui::Button("Save scene")) {
+    try {
+      save_scene(cfg, scene_path);
+    } catch (const std::exception& e) {
+      set_error(e.what());
+    }
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("Load scene")) {
+    try {
+      set_scene(load_scene(cfg, scene_path));
+    } catch (const std::exception& e) {
+      set_error(e.what());
+    }
   }
 }
 
@@ -145,6 +242,7 @@ void GuiApp::advance(double dt) {
       if (a.size() >= 2) a[1] = std::clamp(turn_buttons + turn_keys, -1, 1) * jog_fraction;
       if (a.size() >= 3) a[2] = env->stiffness_action(grip_stiffness);
     }
+    move_dragged_pin();
     control_step(a);
     accumulator_ -= tc;
     ++steps;
@@ -159,15 +257,30 @@ void GuiApp::apply(const GuiEvent& e) {
       if (panning_) pan_ += Eigen::Vector2f(e.x - mouse_x_, e.y - mouse_y_);
       mouse_x_ = e.x;
       mouse_y_ = e.y;
+      if (dragged_pin >= 0) drag_target = view.to_world({e.x, e.y});
       io.MousePos = ImVec2(e.x, e.y);
       break;
     case GuiEvent::MouseDown:
       io.MouseDown[0] = true;
       panning_ = !io.WantCaptureMouse && mouse_x_ < io.DisplaySize.x - kSidePanel;
+      if (panning_) {  // on a pin: drag it instead
+        const Eigen::Vector2d at = view.to_world({mouse_x_, mouse_y_});
+        for (size_t k = 0; k < cfg.scene.pins.size() / 4; ++k) {
+          const double* p = &cfg.scene.pins[4 * k];
+          const Eigen::Vector2d c = Eigen::Vector2d(p[0], p[1]) + env->solver().obstacle_offset(static_cast<int>(k));
+          if ((at - c).norm() <= p[2] + 6.0 / view.pixels_per_metre) {
+            dragged_pin = static_cast<int>(k);
+            drag_target = c;
+            panning_ = false;
+            break;
+          }
+        }
+      }
       break;
     case GuiEvent::MouseUp:
       io.MouseDown[0] = false;
       panning_ = false;
+      drop_pin();
       break;
     case GuiEvent::Wheel:
       io.MouseWheel += e.y;
@@ -202,10 +315,14 @@ void GuiApp::apply(const GuiEvent& e) {
           has_goal = true;
           env->set_goal(goal.curvature);
         } else if (e.command == "load_goal") {
-          goal = load_goal(e.argument, cfg);
-          has_goal = true;
-          env->set_goal(goal.curvature);
-          error.clear();
+          load_goal_and_scene(e.argument);
+        } else if (e.command == "add_pin") {
+          const std::array<double, 4> v = parse_pin_spec(e.argument);
+          add_pin(v[0], v[1], v[2], v[3]);
+        } else if (e.command == "save_scene") {
+          save_scene(cfg, e.argument);
+        } else if (e.command == "load_scene") {
+          set_scene(load_scene(cfg, e.argument));
         } else if (e.command == "save_goal" && has_goal) {
           save_goal(goal, e.argument);
         } else if (e.command == "load_policy") {
@@ -316,15 +433,13 @@ void GuiApp::build_ui(int width, int height) {
     ImGui::SameLine();
     if (ImGui::Button("Load goal")) {
       try {
-        goal = load_goal(goal_path, cfg);
-        has_goal = true;
-        env->set_goal(goal.curvature);
-        error.clear();
+        load_goal_and_scene(goal_path);
       } catch (const std::exception& e) {
         set_error(e.what());
       }
     }
   }
+  scene_panel();
   // policy
   if (ImGui::CollapsingHeader("Policy")) {
     ImGui::InputText("checkpoint", policy_path, sizeof policy_path);

@@ -72,6 +72,13 @@ public:
   StepResult last;
   std::vector<double> distance_history;
   std::vector<std::pair<float, float>> trace;  ///< (curvature 1/m, moment N m) of selected_joint
+  int dragged_pin = -1;                        ///< the pin the mouse is dragging (-1: none)
+  Eigen::Vector2d drag_target{0, 0};           ///< m, where the mouse wants it
+  char scene_path[512] = "assets/scenes/my_scene.toml";
+  /// Adds a pin (x, y, radius in m, friction) to the scene and rebuilds the wire.
+  void add_pin(double x, double y, double radius, double friction);
+  /// Replaces the scene (scene.* of the configuration) and rebuilds the wire.
+  void set_scene(const SceneDef& scene);
 
 private:
   void apply(const GuiEvent& e);
@@ -94,6 +101,11 @@ private:
   bool mouse_down_ = false, panning_ = false;
   float mouse_x_ = 0, mouse_y_ = 0, wheel_ = 0;
   float zoom_ = 1.0f;
+  void move_dragged_pin();
+  void drop_pin();
+  void scene_panel();
+  /// Loads a goal; a goal made with another scene brings its scene along (the wire is rebuilt).
+  void load_goal_and_scene(const std::string& path);
   Eigen::Vector2f pan_{0, 0};
 };
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <functional>
 #include <sstream>
 
@@ -107,7 +108,18 @@ std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& t
         script_number(e.argument, 1, kMaxScriptFrame, bad, "random");
       }
       if (what == "jog_speed") script_number(e.argument, 0, 1, bad, "jog_speed");
-    } else if (what == "load_goal" || what == "save_goal" || what == "load_policy") {
+    } else if (what == "add_pin") {
+      e.kind = GuiEvent::Command;
+      e.command = what;
+      arity(1, "X,Y,R,MU (m, m, m, -)");
+      e.argument = w[2];
+      try {
+        parse_pin_spec(e.argument);
+      } catch (const InputError& ex) {
+        throw bad(ex.what());
+      }
+    } else if (what == "load_goal" || what == "save_goal" || what == "load_policy" || what == "save_scene" ||
+               what == "load_scene") {
       e.kind = GuiEvent::Command;
       e.command = what;
       const size_t at = line.find(what) + what.size();
@@ -125,6 +137,26 @@ std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& t
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;
+}
+
+std::array<double, 4> parse_pin_spec(const std::string& text) {
+  std::array<double, 4> v{};
+  size_t at = 0;
+  for (int k = 0; k < 4; ++k) {
+    const size_t end = k < 3 ? text.find(',', at) : text.size();
+    const std::string cell = end == std::string::npos ? std::string() : text.substr(at, end - at);
+    double x = 0;
+    const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), x);
+    if (cell.empty() || r.ec != std::errc() || r.ptr != cell.data() + cell.size() || !std::isfinite(x))
+      throw InputError("add_pin: '" + printable(text, 80) + "' is not X,Y,R,MU (four numbers)");
+    v[k] = x;
+    if (end == std::string::npos) break;
+    at = end + 1;
+  }
+  if (std::abs(v[0]) > 100 || std::abs(v[1]) > 100) throw InputError("add_pin: the position is beyond 100 m");
+  if (!(v[2] >= 1e-5 && v[2] <= 1)) throw InputError("add_pin: radius " + num(v[2]) + " m is out of range [1e-05, 1]");
+  if (!(v[3] >= 0 && v[3] <= 10)) throw InputError("add_pin: friction " + num(v[3]) + " is out of range [0, 10]");
+  return v;
 }
 
 }  // namespace ductile

@@ -2,6 +2,7 @@
 // and bug reports (docs/gui.md). Parsing needs no window, no GL and no ImGui.
 #pragma once
 
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +25,8 @@ struct GuiEvent {
 std::vector<std::pair<int, GuiEvent>> parse_gui_script(const std::string& path);
 /// The same on a script's text; `name` is used in the messages.
 std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& text, const std::string& name);
+/// "X,Y,R,MU" of a pin (m, m, m, -) as the add_pin event takes it. Throws InputError.
+std::array<double, 4> parse_pin_spec(const std::string& text);
 inline constexpr int kMaxScriptFrame = 10'000'000;  ///< frames a script may name (about 46 h at 60 Hz)
 inline constexpr size_t kMaxScriptPath = 4096;      ///< characters of a path in a script (PATH_MAX)
 

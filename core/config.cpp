@@ -359,6 +359,25 @@ const std::vector<FieldInfo>& config_fields() {
   return fields;
 }
 
+void check_toml_sections(const std::string& text, const std::string& source, const std::vector<std::string>& allowed) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << source << ":" << e.source().begin.line << ": " << e.description();
+    throw ConfigError(s.str());
+  }
+  for (auto&& [section, node] : root) {
+    const std::string sec(section.str());
+    if (std::find(allowed.begin(), allowed.end(), sec) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "[" : ", [") + a + "]";
+      throw ConfigError(source + ": '" + printable(sec, 60) + "' is not allowed here (only " + list + ")");
+    }
+  }
+}
+
 void apply_toml(Config& cfg, const std::string& text, const std::string& source) {
   Settings s;
   bind(s, cfg);

@@ -205,6 +205,9 @@ const std::vector<FieldInfo>& config_fields();
 
 /// Applies a TOML document (file contents) to `cfg`. Throws ConfigError naming the key.
 void apply_toml(Config& cfg, const std::string& toml_text, const std::string& source);
+/// Refuses (ConfigError) a TOML document with a table other than `allowed` ones.
+void check_toml_sections(const std::string& toml_text, const std::string& source,
+                         const std::vector<std::string>& allowed);
 /// Loads a TOML file onto `cfg`. Throws ConfigError.
 void load_config_file(Config& cfg, const std::string& path);
 /// Applies one "section.key=value" override. The value is parsed as a TOML value.

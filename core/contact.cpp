@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/box2d_chain.hpp"
+#include "core/io.hpp"
 
 namespace ductile {
 namespace {
@@ -76,6 +77,28 @@ std::vector<Obstacle> scene_obstacles(const Config& cfg) {
     out.push_back(o);
   }
   return out;
+}
+
+void save_scene(const Config& cfg, const std::string& path) {
+  std::string out = "# ductile scene: obstacles around the wire (docs/physics.md, \"Contact\")\n[scene]\n";
+  for (const FieldInfo& f : config_fields())
+    if (f.key.rfind("scene.", 0) == 0) out += f.key.substr(6) + " = " + get_text(cfg, f.key) + "\n";
+  write_file_atomic(path, out);
+}
+
+SceneDef load_scene(const Config& cfg, const std::string& path) {
+  const std::string name = printable(path, 200);
+  const std::string text = read_text_file(path);
+  Config c = cfg;
+  c.scene = SceneDef{};
+  try {
+    check_toml_sections(text, name, {"scene"});
+    apply_toml(c, text, name);
+    validate(c);
+  } catch (const ConfigError& e) {
+    throw InputError(std::string(e.what()));
+  }
+  return c.scene;
 }
 
 // [SECTION] gaps and their derivatives

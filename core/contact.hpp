@@ -101,6 +101,12 @@ struct FrictionSmoothing {
 /// `offset`, by exhaustive search over every primitive pair, in double precision.
 double wire_gap(const Obstacle& o, const Eigen::Vector2d& offset, const Eigen::VectorXd& x, double r);
 
+/// Writes the scene of `cfg` as a TOML file of one [scene] table (atomically). Throws InputError.
+void save_scene(const Config& cfg, const std::string& path);
+/// Reads a scene file (a TOML file whose only table is [scene]) onto cfg's scene; the result is
+/// validated against cfg's wire. Throws InputError naming the file and key.
+SceneDef load_scene(const Config& cfg, const std::string& path);
+
 /// The point of the wire (nodes x, centre line) nearest to obstacle o moved by `offset`.
 Eigen::Vector2d nearest_wire_point(const Obstacle& o, const Eigen::Vector2d& offset, const Eigen::VectorXd& x);
 

@@ -130,8 +130,8 @@ void save_goal(const Goal& g, const std::string& path) {
   write_file_atomic(path, j.dump(1) + "\n");
 }
 
-Goal load_goal(const std::string& path, const Config& current) {
-  return parse_goal(read_text_file(path), printable(path, 200), current);
+Goal load_goal(const std::string& path, const Config& current, bool adopt_scene) {
+  return parse_goal(read_text_file(path), printable(path, 200), current, adopt_scene);
 }
 
 namespace {
@@ -214,7 +214,7 @@ std::string count_text(size_t n, const char* what) { return std::to_string(n) + 
 
 }  // namespace
 
-Goal parse_goal(const std::string& text, const std::string& name, const Config& current) {
+Goal parse_goal(const std::string& text, const std::string& name, const Config& current, bool adopt_scene) {
   json j;
   try {
     j = json::parse(text);
@@ -269,7 +269,9 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     if (static_cast<int>(g.actions.size()) != sine_steps(made, g.sine))
       throw InputError(name + ": \"actions\" holds " + count_text(g.actions.size(), "actions") + ", its sine runs " +
                        std::to_string(sine_steps(made, g.sine)) + " control steps");
-    const auto diff = differing_keys(made, current, kShapeKeys);
+    Config compare = current;
+    if (adopt_scene) compare.scene = made.scene;
+    const auto diff = differing_keys(made, compare, kShapeKeys);
     if (!diff.empty()) {
       std::string msg = name + ": goal was made with a different configuration: ";
       for (size_t i = 0; i < diff.size(); ++i) msg += (i ? ", " : "") + diff[i];

@@ -57,8 +57,9 @@ void save_goal(const Goal& g, const std::string& path);
 /// differs from `current` in anything that changes the shape, naming the differing keys.
 /// Every field is checked against docs/formats.md: types, the full configuration, lengths that
 /// agree with it (curvature, tracked_points, wire, actions), values in range.
-Goal load_goal(const std::string& path, const Config& current);
+Goal load_goal(const std::string& path, const Config& current, bool adopt_scene = false);
 /// The same on a file's text; `name` is used in the messages.
-Goal parse_goal(const std::string& text, const std::string& name, const Config& current);
+/// With `adopt_scene`, the goal's scene (scene.*) may differ from current's: the caller takes it.
+Goal parse_goal(const std::string& text, const std::string& name, const Config& current, bool adopt_scene = false);
 
 }  // namespace ductile

@@ -34,7 +34,12 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
     dl.line({p.x(), p.y() - 10}, {p.x(), p.y() + 10}, 2.5f, t.limit);
   }
   // obstacles: pins, boxes, the table
-  for (const Obstacle& o : m.obstacles) {
+  auto offset = [&](size_t k) {
+    return k < f.obstacle_offsets.size() ? f.obstacle_offsets[k] : Eigen::Vector2d(Eigen::Vector2d::Zero());
+  };
+  for (size_t k = 0; k < m.obstacles.size(); ++k) {
+    Obstacle o = m.obstacles[k];
+    o.center += offset(k);
     const Vector2f c = v.to_px(o.center.x(), o.center.y());
     if (o.kind == Obstacle::Kind::Pin) {
       dl.circle_filled(c, std::max(2.0f, static_cast<float>(o.radius) * v.pixels_per_metre), t.obstacle, 32);
@@ -88,7 +93,7 @@ void draw_scene(DrawList& dl, const FrameContent& f, const SceneView& v, const T
   // contact: the wire's point nearest each touching obstacle, and the force on the obstacle
   for (size_t k = 0; k < m.obstacles.size() && k < s.contacts.size(); ++k) {
     if (s.contacts[k].pairs == 0) continue;
-    const Eigen::Vector2d p = nearest_wire_point(m.obstacles[k], Eigen::Vector2d::Zero(), s.x);
+    const Eigen::Vector2d p = nearest_wire_point(m.obstacles[k], offset(k), s.x);
     const Vector2f q = v.to_px(p.x(), p.y());
     dl.circle_filled(q, 3.5f, t.contact, 12);
     const Eigen::Vector2d F = s.contacts[k].total();
@@ -178,6 +183,8 @@ FrameContent frame_from_env(const WireEnv& env, const Eigen::MatrixXd& goal_wire
   FrameContent f;
   f.model = &env.model();
   f.state = &env.state();
+  for (size_t k = 0; k < env.model().obstacles.size(); ++k)
+    f.obstacle_offsets.push_back(env.solver().obstacle_offset(static_cast<int>(k)));
   f.goal_wire = goal_wire;
   const int nk = env.config().task.tracked_points - 2;
   f.kappa.assign(env.observation().data(), env.observation().data() + nk);

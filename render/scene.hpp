@@ -27,12 +27,12 @@ struct Theme {
   Color axis{150, 150, 150, 255};
   Color limit{200, 80, 80, 255};
   Color text{25, 25, 25, 255};
-  Color obstacle{150, 130, 110, 255};  ///< pins, boxes, the table
-  Color contact{200, 40, 160, 255};    ///< contact points and the forces on the obstacles
+  Color obstacle{150, 130, 110, 255};      ///< pins, boxes, the table
+  Color contact{200, 40, 160, 255};        ///< contact points and the forces on the obstacles
   float force_pixels_per_newton = 150.0f;  ///< length of a contact force arrow (capped at 90 px)
-  float rest_curvature_full = 50.0f;  ///< 1/m of permanent bend (rest curvature) shown as fully `plastic`
-  float curvature_full = 100.0f;      ///< 1/m shown as fully `plastic` when colouring by curvature
-  float strain_full = 0.05f;          ///< peak outer-fibre strain shown as fully `plastic`
+  float rest_curvature_full = 50.0f;       ///< 1/m of permanent bend (rest curvature) shown as fully `plastic`
+  float curvature_full = 100.0f;           ///< 1/m shown as fully `plastic` when colouring by curvature
+  float strain_full = 0.05f;               ///< peak outer-fibre strain shown as fully `plastic`
 };
 
 /// What the wire's colour shows.
@@ -53,6 +53,7 @@ struct FrameContent {
   double control_dt = 0.04;               ///< s per control step (x axis of the L plot)
   double threshold = 0.06;
   ColorBy color_by = ColorBy::Plastic;
+  std::vector<Eigen::Vector2d> obstacle_offsets;  ///< m, per obstacle: moved from where the scene puts it
   // heads-up line
   double time = 0, action = 0, force = 0, distance = 0, reward = 0, episode_return = 0;
   long step = 0;
@@ -69,6 +70,10 @@ struct SceneView {
   Eigen::Vector2f to_px(double x, double y) const {
     return {origin.x() + static_cast<float>(x) * pixels_per_metre,
             origin.y() - static_cast<float>(y) * pixels_per_metre};
+  }
+  /// World metres of a pixel position.
+  Eigen::Vector2d to_world(Eigen::Vector2f p) const {
+    return {(p.x() - origin.x()) / pixels_per_metre, (origin.y() - p.y()) / pixels_per_metre};
   }
 };
 

@@ -169,3 +169,51 @@ TEST(Gui, ScriptErrorsNameTheLine) {
   std::ofstream(p) << "3 key_down escape\n";
   EXPECT_THROW(parse_gui_script(p.string()), std::exception);
 }
+
+TEST(Gui, APinIsPlacedDraggedWithTheMouseIntoTheWireAndSavedWithTheGoal) {
+  Harness h;
+  const double L = h.app.cfg.wire.length;
+  h.run(1, {command("add_pin", "0.05,-0.008,0.0015,0.3")});
+  ASSERT_EQ(h.app.cfg.scene.pins.size(), 4u) << h.app.error;
+  ASSERT_EQ(h.app.env->model().obstacles.size(), 1u);
+  h.run(2);
+  // press on the pin and drag it up through the wire's line to 5 mm above it
+  auto px = [&](double x, double y) { return h.app.view.to_px(x, y); };
+  const Eigen::Vector2f on = px(0.05, -0.008), to = px(0.05, 0.005);
+  GuiEvent move{GuiEvent::MouseMove, on.x(), on.y()}, down{GuiEvent::MouseDown, on.x(), on.y()};
+  h.run(1, {move});
+  h.run(1, {down});
+  ASSERT_EQ(h.app.dragged_pin, 0);
+  h.run(1, {GuiEvent{GuiEvent::MouseMove, to.x(), to.y()}});
+  h.run(240);  // 4 s: 100 control steps of at most 0.2 mm
+  const int mid = h.app.env->model().n / 2;
+  const WireState& s = h.app.env->state();
+  EXPECT_GT(s.x[2 * mid + 1], 0.002) << "the pin pushed the wire up";
+  ASSERT_EQ(s.contacts.size(), 1u);
+  EXPECT_GT(s.contacts[0].pairs, 0);
+  EXPECT_GT(s.contacts[0].gap, 0.0);
+  h.run(1, {GuiEvent{GuiEvent::MouseUp, to.x(), to.y()}});
+  EXPECT_EQ(h.app.dragged_pin, -1);
+  EXPECT_NEAR(h.app.cfg.scene.pins[1], 0.005, 1e-4);  // dropped where the mouse let go (to a pixel)
+  // the scene goes with a goal made on it, and comes back with it
+  const auto dir = std::filesystem::temp_directory_path() / "ductile_gui_scene";
+  std::filesystem::create_directories(dir);
+  Goal g = make_sine_goal(h.app.cfg, {0.01, 8.0, 1.0});
+  save_goal(g, (dir / "goal.json").string());
+  h.run(1, {command("save_scene", (dir / "scene.toml").string())});
+  EXPECT_TRUE(h.app.error.empty()) << h.app.error;
+  Harness fresh;
+  fresh.run(1, {command("load_goal", (dir / "goal.json").string())});
+  EXPECT_TRUE(fresh.app.error.empty()) << fresh.app.error;
+  EXPECT_TRUE(fresh.app.has_goal);
+  EXPECT_EQ(fresh.app.cfg.scene.pins, h.app.cfg.scene.pins);
+  EXPECT_EQ(fresh.app.env->model().obstacles.size(), 1u);
+  Harness other;
+  other.run(1, {command("load_scene", (dir / "scene.toml").string())});
+  EXPECT_EQ(other.app.cfg.scene.pins, h.app.cfg.scene.pins);
+  // a scene file with anything but [scene] is refused
+  std::ofstream(dir / "bad.toml") << "[scene]\npins = []\n[wire]\nlength = 0.2\n";
+  other.run(1, {command("load_scene", (dir / "bad.toml").string())});
+  EXPECT_NE(other.app.error.find("wire"), std::string::npos) << other.app.error;
+  (void)L;
+}
