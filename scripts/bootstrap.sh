@@ -69,7 +69,7 @@ case "$mode" in
       -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py")
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
-    (cd build-asan && DUCTILE_STRESS_STEPS=5000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under
