@@ -76,6 +76,18 @@ py::dict step_info(const GymStep& s) {
   d["blowup"] = s.info.blowup;
   d["blowup_kind"] = blowup_name(s.info.blowup_kind);
   d["solver_iterations"] = s.info.solver_iterations;
+  if (!s.info.contacts.empty()) {  // with obstacles (scene.*): the force of the wire on each, and its gap
+    const auto k = static_cast<py::ssize_t>(s.info.contacts.size());
+    py::array_t<double> force({k, static_cast<py::ssize_t>(2)}), gap(k);
+    for (py::ssize_t i = 0; i < k; ++i) {
+      const ContactForce& c = s.info.contacts[static_cast<size_t>(i)];
+      force.mutable_at(i, 0) = c.total().x();
+      force.mutable_at(i, 1) = c.total().y();
+      gap.mutable_at(i) = c.gap;
+    }
+    d["contact_forces"] = force;
+    d["contact_gaps"] = gap;
+  }
   return d;
 }
 

@@ -298,5 +298,25 @@ expect 2 "unknown configuration key 'xxx" "$bin" rollout --actions "$tmp/a.csv" 
 sed 's/"curvature": \[/"curvature": [1e400,/' "$tmp/g.json" >"$tmp/big.json"
 expect 2 "not valid JSON" "$bin" rollout --actions "$tmp/a.csv" --goal "$tmp/big.json" --out "$tmp/bad"
 
+# contact: obstacles from the command line, bad ones refused naming the key
+expect 2 "scene.pins\[2\].*radius" "$bin" rollout --sine 0.02,8,3 --set 'scene.pins=[0.05,-0.01,-0.002,0.3]' --out "$tmp/bad"
+expect 2 "scene.pins\[0\].*overlaps" "$bin" rollout --sine 0.02,8,3 --set 'scene.pins=[0.05,0.0,0.001,0.3]' --out "$tmp/bad"
+expect 2 "scene.pins.*finite|scene.pins.*nan" "$bin" rollout --sine 0.02,8,3 --set 'scene.pins=[0.05,nan,0.001,0.3]' --out "$tmp/bad"
+expect 2 "4 per pin" "$bin" rollout --sine 0.02,8,3 --set 'scene.pins=[0.05,-0.01,0.001]' --out "$tmp/bad"
+expect 2 "scene.boxes\[3\].*half height" "$bin" goal --sine 0.02,8,3 --set 'scene.boxes=[0.05,-0.02,0.01,-1,0,0.3]' --out "$tmp/bad.json"
+expect 2 "scene.contact_distance" "$bin" rollout --sine 0.02,8,3 --set scene.contact_distance=0.01 --out "$tmp/bad"
+[ ! -e "$tmp/bad.json" ] || { echo "FAIL: a refused goal left a file"; fails=$((fails + 1)); }
+expect 0 "" "$bin" rollout --sine 0.03,8,2 --config "$src/assets/scenes/three_pins.toml" --out "$tmp/pins"
+python3 - "$tmp/pins" <<'PY' || { echo "FAIL: contact columns"; fails=$((fails + 1)); }
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1] + "/trajectory.csv")))
+assert all(f"contact{k}_{c}" in rows[0] for k in range(3) for c in ("fx", "fy", "gap")), rows[0].keys()
+assert max(abs(float(r["contact0_fx"])) + abs(float(r["contact0_fy"])) for r in rows) > 1e-3
+assert min(float(r[f"contact{k}_gap"]) for r in rows for k in range(3)) > 0
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert s["min_contact_gap"] > 0 and s["peak_contact_force"] > 0
+PY
+expect 0 "3 pins" "$bin" bench sim --seconds 0.05
+
 if [ "$fails" = 0 ]; then echo "cli_test: all passed"; else echo "cli_test: $fails failures"; fi
 [ "$fails" = 0 ]

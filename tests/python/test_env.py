@@ -175,6 +175,23 @@ def test_frames():
     assert ductile.make("WireShape-v0").render() is None  # no render_mode: Gymnasium returns None
 
 
+def test_contact_info_with_pins(root):
+    env = ductile.make("WireShape-v0", config_file=os.path.join(root, "assets", "scenes", "three_pins.toml"))
+    env.reset(seed=0)
+    touched = False
+    for _ in range(60):
+        _, _, _, _, info = env.step(np.array([-1.0], dtype=np.float32))
+        assert info["contact_forces"].shape == (3, 2) and info["contact_gaps"].shape == (3,)
+        assert np.all(info["contact_gaps"] > 0)
+        touched = touched or np.abs(info["contact_forces"]).max() > 1e-3
+    assert touched
+    free = ductile.make("WireShape-v0")
+    free.reset(seed=0)
+    assert "contact_forces" not in free.step(np.array([0.0], dtype=np.float32))[4]
+    with pytest.raises(ValueError, match=r"scene.pins\[2\]"):
+        ductile.make("WireShape-v0", config={"scene.pins": [0.05, -0.01, -0.002, 0.3]})
+
+
 def test_bad_configuration():
     with pytest.raises(ValueError, match="wire.radius"):
         ductile.make("WireShape-v0", config={"wire.radius": -1.0})
