@@ -123,7 +123,7 @@ void register_bench_sim(CLI::App* bench) {
         std::printf("%9d %12s %18.0f %12.1f%% %12.1f%% %12.1f%%\n", pins.segments, "3 pins", pins.control_steps_per_s,
                     100 * pins.solver_share, 100 * pins.box2d_share, 100 * pins.outside_share);
         std::printf(
-            "3 pins: %.1f%% of the time in Box2D's contact queries (inside the solver's share); an obstacle "
+            "3 pins: %.1f%% of the time in the contact queries (Box2D's broad phase and the pairs it yields, inside the solver's share); an obstacle "
             "within reach in %.0f%% of the control steps\n",
             100 * pins.contact_query_share, 100 * pins.touching);
       }

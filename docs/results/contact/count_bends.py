@@ -6,7 +6,7 @@ on the free wire (`ductile goal --sine A,P,D`, the same configuration without th
 bends of both shapes are counted: a bend is a maximal run of the wire's nodes whose signed
 curvature has one sign, with a peak |curvature| of at least --min-curvature (1/m), away from the
 grips (the first and last tenth of the wire, where the grips' rotational springs bend it). Standard library
-only. Usage: count_bends.py [--goals DIR] [--exe build/ductile] [--min-curvature 20]
+only. Usage: count_bends.py [--goals DIR] [--exe build/ductile] [--min-curvature 20] [--margin 0.1]
 """
 import argparse
 import json
@@ -47,6 +47,7 @@ def main():
     ap.add_argument("--goals", default="assets/goals/pins")
     ap.add_argument("--exe", default="build/ductile")
     ap.add_argument("--min-curvature", type=float, default=20.0)
+    ap.add_argument("--margin", type=float, default=0.1, help="fraction of the wire left out at either end")
     a = ap.parse_args()
     names = sorted(f for f in os.listdir(a.goals) if f.startswith("goal_") and f.endswith(".json"))
     if not names:
@@ -65,10 +66,10 @@ def main():
             free = os.path.join(tmp, name)
             subprocess.run([a.exe, "goal", "--sine", f"{s['amplitude']!r},{s['period']!r},{s['duration']!r}",
                             "--out", free], check=True, stdout=subprocess.DEVNULL)
-            rows.append((name, s, bends(json.load(open(free))["wire"], a.min_curvature),
-                         bends(g["wire"], a.min_curvature)))
-    print(f"bends (runs of one curvature sign peaking at >= {a.min_curvature:g} 1/m, 0.1 L to 0.9 L) of the goals "
-          f"in {a.goals}")
+            rows.append((name, s, bends(json.load(open(free))["wire"], a.min_curvature, a.margin),
+                         bends(g["wire"], a.min_curvature, a.margin)))
+    print(f"bends (runs of one curvature sign peaking at >= {a.min_curvature:g} 1/m, {a.margin:g} L to "
+          f"{1 - a.margin:g} L) of the goals in {a.goals}")
     print(f"{'goal':<16}{'A (mm)':>8}{'P (s)':>8}{'D (s)':>8}{'free':>7}{'pins':>7}")
     for name, s, f, p in rows:
         print(f"{name:<16}{1e3 * s['amplitude']:>8.1f}{s['period']:>8.2f}{s['duration']:>8.2f}{f:>7}{p:>7}")
