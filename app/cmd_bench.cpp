@@ -29,9 +29,9 @@ struct SimFigures {
 
 // a reproducible workload: a smooth random walk of the action, an episode reset every
 // task.episode_steps; runs for at least `min_seconds` and `min_steps` control steps
-SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps) {
+SimFigures measure_sim(const Config& cfg, double min_seconds, int min_steps, bool profile_contact = false) {
   WireEnv env(cfg, {});
-  env.set_profiling(true);
+  env.set_profiling(profile_contact);
   env.reset(0);
   uint64_t rng = 12345;
   auto uniform = [&rng] {
@@ -98,7 +98,11 @@ void register_bench_sim(CLI::App* bench) {
         pinned.scene.pins[k + 1] *= base.wire.length / 0.1;
       }
       validate(pinned);
-      const SimFigures pins = measure_sim(pinned, o->seconds, 200);
+      // its speed without the contact queries' clock, then their share with it
+      SimFigures pins = measure_sim(pinned, o->seconds, 200);
+      const SimFigures timed = measure_sim(pinned, o->seconds, 200, true);
+      pins.contact_query_share = timed.contact_query_share;
+      const double timed_speed = timed.control_steps_per_s;
       std::vector<SimFigures> scaling;
       for (int segs : {200, 400, 1000}) {
         Config c = base;
@@ -109,6 +113,7 @@ void register_bench_sim(CLI::App* bench) {
         nlohmann::json j;
         j["default"] = to_json(def);
         j["three_pins"] = to_json(pins);
+        j["three_pins"]["timed_control_steps_per_s"] = timed_speed;
         j["scaling"] = nlohmann::json::array();
         for (const auto& f : scaling) j["scaling"].push_back(to_json(f));
         std::printf("%s\n", j.dump(2).c_str());
@@ -123,9 +128,11 @@ void register_bench_sim(CLI::App* bench) {
         std::printf("%9d %12s %18.0f %12.1f%% %12.1f%% %12.1f%%\n", pins.segments, "3 pins", pins.control_steps_per_s,
                     100 * pins.solver_share, 100 * pins.box2d_share, 100 * pins.outside_share);
         std::printf(
-            "3 pins: %.1f%% of the time in the contact queries (Box2D's broad phase and the pairs it yields, inside the solver's share); an obstacle "
+            "3 pins: %.1f%% of the time in the contact queries (Box2D's broad phase and the pairs it yields, inside "
+            "the solver's share); an obstacle "
             "within reach in %.0f%% of the control steps\n",
             100 * pins.contact_query_share, 100 * pins.touching);
+        std::printf("(the share timed in a second run, at %.0f control steps/s with the clock)\n", timed_speed);
       }
       return 0;
     });

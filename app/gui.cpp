@@ -130,7 +130,8 @@ void GuiApp::set_scene(const SceneDef& scene) {
 // can follow it
 void GuiApp::move_dragged_pin() {
   if (dragged_pin < 0) return;
-  const Eigen::Vector2d home(cfg.scene.pins[4 * dragged_pin], cfg.scene.pins[4 * dragged_pin + 1]);
+  // offsets are from where the live wire's model put the pin
+  const Eigen::Vector2d home = env->model().obstacles[dragged_pin].center;
   const Eigen::Vector2d now = home + env->solver().obstacle_offset(dragged_pin);
   Eigen::Vector2d d = drag_target - now;
   constexpr double kMaxMove = 2e-4;  // m per control step
@@ -138,15 +139,22 @@ void GuiApp::move_dragged_pin() {
   env->move_obstacle(dragged_pin, now + d - home);
 }
 
-// the pin stays where it was dropped: the configuration (saved with goals and scenes) takes its
-// place; the live wire keeps its state
+// the pin stays where it was dropped, and the configuration (saved with goals and scenes) takes
+// its place, if a wire could start there: a pin across the straight wire's line stays for the live
+// wire only, and a reset puts it back
 void GuiApp::drop_pin() {
   if (dragged_pin < 0) return;
-  const Eigen::Vector2d p = Eigen::Vector2d(cfg.scene.pins[4 * dragged_pin], cfg.scene.pins[4 * dragged_pin + 1]) +
-                            env->solver().obstacle_offset(dragged_pin);
-  cfg.scene.pins[4 * dragged_pin] = p.x();
-  cfg.scene.pins[4 * dragged_pin + 1] = p.y();
-  edit.scene = cfg.scene;
+  const Eigen::Vector2d p = env->model().obstacles[dragged_pin].center + env->solver().obstacle_offset(dragged_pin);
+  Config c = cfg;
+  c.scene.pins[4 * dragged_pin] = p.x();
+  c.scene.pins[4 * dragged_pin + 1] = p.y();
+  try {
+    validate(c);
+    cfg.scene = c.scene;
+    edit.scene = cfg.scene;
+  } catch (const ConfigError& e) {
+    set_error(std::string("the pin stays for this wire only, a reset puts it back: ") + e.what());
+  }
   dragged_pin = -1;
 }
 
@@ -220,7 +228,16 @@ void GuiApp::control_step(const Eigen::VectorXd& action) {
   trace.emplace_back(static_cast<float>(env->solver().joint_curvature(env->state(), j)),
                      static_cast<float>(env->solver().joint_moment(env->state(), j)));
   if (trace.size() > 4000) trace.erase(trace.begin(), trace.begin() + 1000);
-  if (last.truncated && !last.info.blowup) env->reset(0), distance_history.clear();
+  if (last.truncated && !last.info.blowup) {
+    // a moved pin may lie across the straight wire: start again from the configuration's scene
+    bool moved = false;
+    for (size_t k = 0; k < env->model().obstacles.size(); ++k)
+      moved = moved || env->solver().obstacle_offset(static_cast<int>(k)) != Eigen::Vector2d::Zero();
+    if (moved)
+      rebuild(cfg);
+    else
+      env->reset(0), distance_history.clear();
+  }
   if (last.info.blowup) set_error("the simulation blew up; press R to reset");
 }
 
@@ -265,10 +282,10 @@ void GuiApp::apply(const GuiEvent& e) {
       panning_ = !io.WantCaptureMouse && mouse_x_ < io.DisplaySize.x - kSidePanel;
       if (panning_) {  // on a pin: drag it instead
         const Eigen::Vector2d at = view.to_world({mouse_x_, mouse_y_});
-        for (size_t k = 0; k < cfg.scene.pins.size() / 4; ++k) {
-          const double* p = &cfg.scene.pins[4 * k];
-          const Eigen::Vector2d c = Eigen::Vector2d(p[0], p[1]) + env->solver().obstacle_offset(static_cast<int>(k));
-          if ((at - c).norm() <= p[2] + 6.0 / view.pixels_per_metre) {
+        const auto& obstacles = env->model().obstacles;
+        for (size_t k = 0; k < obstacles.size() && obstacles[k].kind == Obstacle::Kind::Pin; ++k) {
+          const Eigen::Vector2d c = obstacles[k].center + env->solver().obstacle_offset(static_cast<int>(k));
+          if ((at - c).norm() <= obstacles[k].radius + 6.0 / view.pixels_per_metre) {
             dragged_pin = static_cast<int>(k);
             drag_target = c;
             panning_ = false;

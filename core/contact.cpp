@@ -223,7 +223,18 @@ double wire_gap(const Obstacle& o, const Vector2d& offset, const Eigen::VectorXd
       for (const auto& [ea, eb] : o.edges)
         best = std::min(best, std::sqrt(point_segment_sq(P, c + o.corners[ea], c + o.corners[eb])) - r);
     }
-  // a node inside a box (or below the floor) has a positive distance to every edge: signed
+  // a wire segment through an edge (between its nodes) and a node inside a box (or below the floor)
+  // have positive point-segment distances: penetration, whatever the distances say
+  if (o.kind != Obstacle::Kind::Pin)
+    for (int i = 0; i + 1 < nodes; ++i) {
+      const Vector2d A(x[2 * i], x[2 * i + 1]), B(x[2 * i + 2], x[2 * i + 3]);
+      for (const auto& [ea, eb] : o.edges) {
+        const Vector2d P = c + o.corners[ea], Q = c + o.corners[eb];
+        const double d1 = cross(B - A, P - A), d2 = cross(B - A, Q - A), d3 = cross(Q - P, A - P),
+                     d4 = cross(Q - P, B - P);
+        if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return -r;
+      }
+    }
   if (o.kind != Obstacle::Kind::Pin)
     for (int i = 0; i < nodes; ++i) {
       const Vector2d P = Vector2d(x[2 * i], x[2 * i + 1]) - c;

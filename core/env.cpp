@@ -124,6 +124,7 @@ double WireEnv::stiffness_action(double k) const {
 }
 
 Eigen::VectorXd WireEnv::start_episode() {
+  solver_.reset_obstacles();  // moved obstacles (move_obstacle) go back where the scene puts them
   state_ = initial_;
   solver_.set_angular_speed(0.0);
   steps_ = 0;
@@ -234,6 +235,7 @@ void WireEnv::load_state(const std::vector<double>& v) {
   return_ = v[k++];
   distance_ = v[k++];
   for (Eigen::Index i = 0; i < obs_.size(); ++i) obs_[i] = v[k++];
+  state_.contacts.clear();  // diagnostics of a substep the flattened state does not hold
   chain_->sync(state_, 0.0);
 }
 

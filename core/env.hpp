@@ -134,8 +134,8 @@ public:
   double episode_return() const { return return_; }
   double distance() const { return distance_; }
   /// Moves obstacle k (scene.*) by `offset` (m) from where the configuration puts it, from the next
-  /// control step on: the wire is pushed by it (interactive use: a pin dragged in the GUI; the
-  /// offset is not part of snapshots or saved states).
+  /// control step on: the wire is pushed by it (interactive use: a pin dragged in the GUI). The
+  /// offset lasts until the next reset; it is not part of snapshots or saved states.
   void move_obstacle(int k, const Eigen::Vector2d& offset) { solver_.set_obstacle_offset(k, offset); }
   /// The Box2D revolute-joint chain, synchronised after every control step.
   Box2DChain& chain() { return *chain_; }

@@ -410,6 +410,13 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   const EndMode mode = m_.scene.end_mode;
   const int gx = 2 * n;  // dof of the moving grip along its axis
   begin_substep(s, h, command);
+  auto give_up = [&] {  // at the finest level, for good
+    if (last_try) {
+      s.blown_up = true;
+      s.blowup = BlowUp::NotConverged;
+    }
+    return st;
+  };
 
   // fixed degrees of freedom and the starting guess
   std::fill(fixed_.begin(), fixed_.end(), 0);
@@ -442,12 +449,28 @@ SolveStats WireSolver::solve_once(WireState& s, double h, double command, bool l
   };
   apply_limit();
   if (has_contact()) {
-    // from the start, only as far towards the guess as no gap closes (fixed dofs as prescribed)
+    // an obstacle moved since the last substep must not pass through the wire: it may move by
+    // less than half its gap (otherwise the caller splits the substep and its move)
+    for (size_t k = 0; k < offsets_.size(); ++k) {
+      const double moved = (offsets_[k] - offsets_committed_[k]).norm();
+      if (moved > 0 && !(moved < 0.5 * wire_gap(m_.obstacles[k], offsets_committed_[k], s.x, c.wire.radius)))
+        return give_up();
+    }
+    // the prescribed dofs first, which must not close a gap, then the free ones towards the guess
+    // only as far as no gap closes
     dx_ = x - s.x;
-    const double a = step_bound(s.x, dx_);
-    if (a < 1.0)
-      for (int d = 0; d < N; ++d)
-        if (!fixed_[d]) x[d] = s.x[d] + a * dx_[d];
+    ccd_start_ = s.x;
+    for (int d = 0; d < N; ++d)
+      if (fixed_[d]) {
+        ccd_start_[d] = x[d];
+        dx_[d] = x[d] - s.x[d];
+      } else {
+        dx_[d] = 0;
+      }
+    if (dx_.lpNorm<Eigen::Infinity>() > 0 && step_bound(s.x, dx_) < 1.0) return give_up();
+    dx_ = x - ccd_start_;
+    const double a = step_bound(ccd_start_, dx_);
+    if (a < 1.0) x = ccd_start_ + a * dx_;  // (at 1, x stays the guess bit for bit)
   }
 
   // Newton's method with a backtracking line search, accepted only at a local minimum

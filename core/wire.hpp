@@ -181,6 +181,8 @@ public:
   /// (a kinematic obstacle: the checks' pusher, a pin dragged in the GUI).
   void set_obstacle_offset(int k, const Eigen::Vector2d& offset);
   const Eigen::Vector2d& obstacle_offset(int k) const { return offsets_[k]; }
+  /// Puts every obstacle back where the scene puts it, at once (a state that starts again).
+  void reset_obstacles();
   /// Box2D's world of the obstacles (null without obstacles).
   const ContactWorld* contact_world() const { return world_.get(); }
   /// Seconds spent in Box2D's broad phase since construction, and the number of queries.
@@ -198,7 +200,8 @@ private:
   void commit(WireState& s) const;
   bool dof_fixed(int d) const { return fixed_[d] != 0; }
   // contact (wire_contact.cpp)
-  void gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* dx);
+  void gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* dx,
+                    const std::vector<Eigen::Vector2d>* offsets = nullptr);
   double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx);
   void lag_friction(const WireState& s);
   double contact_energy(const Eigen::VectorXd& x, bool hessian);
@@ -228,7 +231,7 @@ private:
   std::vector<ContactPair> pairs_;
   std::vector<FrictionLag> lag_;
   std::vector<int> hits_;
-  Eigen::VectorXd ccd_;  // step_bound's points along the step
+  Eigen::VectorXd ccd_, ccd_start_;  // step_bound's points along the step; the start of a substep
   double query_seconds_ = 0;
   int64_t queries_ = 0;
   bool profile_ = false;

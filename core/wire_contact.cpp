@@ -52,9 +52,17 @@ void WireSolver::set_obstacle_offset(int k, const Eigen::Vector2d& offset) {
   world_->set_offset(k, offset);
 }
 
+void WireSolver::reset_obstacles() {
+  for (size_t k = 0; k < offsets_.size(); ++k)
+    if (offsets_[k] != Vector2d::Zero()) set_obstacle_offset(static_cast<int>(k), Vector2d::Zero());
+  offsets_committed_ = offsets_;
+}
+
 // every primitive pair whose obstacle's fixture overlaps a wire segment's box at x (and, with dx,
 // at every point of the straight path from x to x + dx), grown by the wire's radius and dhat
-void WireSolver::gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* dx) {
+void WireSolver::gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* dx,
+                              const std::vector<Eigen::Vector2d>* offsets) {
+  const std::vector<Eigen::Vector2d>& at = offsets ? *offsets : offsets_;
   pairs_.clear();
   if (!has_contact()) return;
   using clock = std::chrono::steady_clock;
@@ -88,7 +96,7 @@ void WireSolver::gather_pairs(const Eigen::VectorXd& x, const Eigen::VectorXd* d
       ++queries_;
       for (const int k : hits_) {
         const Obstacle& o = m_.obstacles[k];
-        const Vector2d c = o.center + offsets_[k];
+        const Vector2d c = o.center + at[k];
         ContactPair p;
         p.obstacle = k;
         p.friction = o.friction;
@@ -164,7 +172,9 @@ void WireSolver::lag_friction(const WireState& s) {
   bool any = false;
   for (const Obstacle& o : m_.obstacles) any = any || o.friction > 0;
   if (!any) return;
-  gather_pairs(s.x, nullptr);
+  // where the obstacles were at the start (a moved one is less than half its gap away: the
+  // broad phase, which sees it moved, still finds the pairs)
+  gather_pairs(s.x, nullptr, &offsets_committed_);
   for (const ContactPair& p : pairs_) {
     if (!(p.friction > 0)) continue;
     const double d = pair_gap(p, s.x);

@@ -195,6 +195,18 @@ TEST(Gui, APinIsPlacedDraggedWithTheMouseIntoTheWireAndSavedWithTheGoal) {
   h.run(1, {GuiEvent{GuiEvent::MouseUp, to.x(), to.y()}});
   EXPECT_EQ(h.app.dragged_pin, -1);
   EXPECT_NEAR(h.app.cfg.scene.pins[1], 0.005, 1e-4);  // dropped where the mouse let go (to a pixel)
+  // a second drag starts where the pin is and follows the mouse there
+  const Eigen::Vector2f on2 = px(0.05, h.app.cfg.scene.pins[1]), to2 = px(0.06, h.app.cfg.scene.pins[1]);
+  h.run(1, {GuiEvent{GuiEvent::MouseMove, on2.x(), on2.y()}});
+  h.run(1, {GuiEvent{GuiEvent::MouseDown, on2.x(), on2.y()}});
+  ASSERT_EQ(h.app.dragged_pin, 0);
+  h.run(1, {GuiEvent{GuiEvent::MouseMove, to2.x(), to2.y()}});
+  h.run(240);
+  h.run(1, {GuiEvent{GuiEvent::MouseUp, to2.x(), to2.y()}});
+  EXPECT_NEAR(h.app.cfg.scene.pins[0], 0.06, 1e-4);
+  const Eigen::Vector2d at = h.app.env->model().obstacles[0].center + h.app.env->solver().obstacle_offset(0);
+  EXPECT_NEAR(at.x(), 0.06, 1e-4);
+  EXPECT_GT(h.app.env->state().contacts[0].gap, 0.0);
   // the scene goes with a goal made on it, and comes back with it
   const auto dir = std::filesystem::temp_directory_path() / "ductile_gui_scene";
   std::filesystem::create_directories(dir);

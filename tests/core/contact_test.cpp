@@ -159,24 +159,29 @@ TEST(Contact, IncrementalPotentialDerivativesMatchWithPinsBoxesTheFloorAndFricti
     c.scene.floor_height = -0.012;
     c.scene.friction_speed = friction_speed;
     WireSolver solver(WireModel::build(c));
-    // push until two obstacles touch
+    // push; check where the pin and the box touch at once (early), then the pin and the table
     WireState s = solver.initial_state();
-    int touching = 0;
-    for (int k = 0; k < 200 && touching < 2 && !s.blown_up; ++k) {
+    bool box_checked = false, floor_checked = false;
+    for (int k = 0; k < 200 && !(box_checked && floor_checked) && !s.blown_up; ++k) {
       solver.step(s, -c.gripper.max_speed);
-      touching = 0;
-      for (const ContactForce& f : s.contacts) touching += f.pairs > 0;
+      auto touching = [&](int o) { return s.contacts[o].pairs > 0; };
+      bool& done = touching(1) ? box_checked : floor_checked;
+      if (done || !touching(0) || !(touching(1) || touching(2))) continue;
+      done = true;
+      double gap = 1e300;
+      for (const ContactForce& f : s.contacts) gap = std::min(gap, f.gap);
+      // perturbations well inside the smallest gap; difference steps well inside the friction's
+      // smoothing width friction_speed h (its second derivative has kinks at 0 and there)
+      const double fd = std::min(1e-4 * gap, 1e-3 * friction_speed * 0.01);
+      expect_potential_derivatives(c, s, 0.02 * gap, fd,
+                                   std::string(touching(1) ? "pin and box" : "pin and table") + ", friction speed " +
+                                       std::to_string(friction_speed));
+      // and the contact part is really there: positive, and no mere rounding
+      EXPECT_GT(contact_part(c, s, s.x), 1e-12);
     }
     ASSERT_FALSE(s.blown_up);
-    ASSERT_GE(touching, 2) << "the test needs obstacles in contact";
-    double gap = 1e300;
-    for (const ContactForce& f : s.contacts) gap = std::min(gap, f.gap);
-    // perturbations well inside the smallest gap; difference steps well inside the friction's
-    // smoothing width friction_speed h (its second derivative has kinks at 0 and there)
-    const double fd = std::min(1e-4 * gap, 1e-3 * friction_speed * 0.01);
-    expect_potential_derivatives(c, s, 0.02 * gap, fd, "friction speed " + std::to_string(friction_speed));
-    // and the contact part is really there: positive, and no mere rounding
-    EXPECT_GT(contact_part(c, s, s.x), 1e-12);
+    EXPECT_TRUE(box_checked) << "the pin and the box never touched at once";
+    EXPECT_TRUE(floor_checked) << "the pin and the table never touched at once";
   }
 }
 
@@ -251,6 +256,8 @@ TEST(Contact, BadObstaclesAreRefusedNamingTheKey) {
   EXPECT_NE(refusal("scene.pins=[0.05, -0.01, 0.002, 0.3, 0.05, 0.001, 0.001, 0.3]").find("overlaps"),
             std::string::npos);
   EXPECT_NE(refusal("scene.boxes=[0.05, 0.0, 0.01, 0.01, 0, 0.3]").find("scene.boxes[0]"), std::string::npos);
+  // a thin box the straight wire passes through between two nodes (50 um from each)
+  EXPECT_NE(refusal("scene.boxes=[0.0505, 0.0, 1e-4, 5e-3, 0, 0.3]").find("overlaps"), std::string::npos);
   EXPECT_NE(refusal("scene.boxes=[0.05, -0.05, 0.0, 0.01, 0, 0.3]").find("scene.boxes[2]"), std::string::npos);
   EXPECT_NE(refusal("scene.floor_height=0.0").find("accepted"), std::string::npos);  // no floor, no check
   EXPECT_NE(refusal("scene.floor=true").find("accepted"), std::string::npos);
@@ -329,4 +336,43 @@ TEST(Contact, RandomActionsWithPinsNeitherBlowUpNorPenetrate) {
   RecordProperty("touching_steps", touching_steps);
   std::printf("%d steps, %d episodes: %d steps touching, smallest gap %.3g m (Box2D %.3g m)\n", steps, episodes,
               touching_steps, min_gap, min_box2d);
+}
+
+TEST(Contact, AnObstacleMovedAcrossTheWireNeverPassesThroughIt) {
+  // a pin 2 mm below the middle of the wire moved 5 mm up: at once, the move is refused (the
+  // substep splits it down to 1/256 and the wire, 7 um away, cannot give way in time); 0.1 mm a
+  // step, it pushes the wire up
+  Config c;
+  c.sim.gravity = 0;
+  c.scene.pins = {0.05, -0.002, 0.001, 0.0};
+  WireSolver solver(WireModel::build(c));
+  const int mid = solver.model().n / 2;
+  WireState s = solver.initial_state();
+  solver.set_obstacle_offset(0, {0.0, 0.005});
+  solver.step(s, 0.0);
+  EXPECT_TRUE(s.blown_up);
+  EXPECT_EQ(s.blowup, BlowUp::NotConverged);
+  EXPECT_LT(std::abs(s.x[2 * mid + 1]), 1e-9) << "the refused move left the wire where it was";
+  WireSolver slow(WireModel::build(c));
+  s = slow.initial_state();
+  for (int k = 1; k <= 50; ++k) {
+    slow.set_obstacle_offset(0, {0.0, 1e-4 * k});
+    slow.step(s, 0.0);
+  }
+  ASSERT_FALSE(s.blown_up) << blowup_name(s.blowup);
+  EXPECT_GT(s.x[2 * mid + 1], 0.003 + 0.001 - 1e-4) << "the wire rides on the pin's top";
+  ASSERT_EQ(s.contacts.size(), 1u);
+  EXPECT_GT(s.contacts[0].gap, 0.0);
+  EXPECT_GT(s.contacts[0].pairs, 0);
+  // a wire crossing a box between its nodes is a penetration, not a positive gap
+  Obstacle box = scene_obstacles([] {
+    Config b;
+    b.scene.boxes = {0.5, 0.5, 1e-4, 5e-3, 0.0, 0.3};
+    return b;
+  }())[0];
+  Eigen::VectorXd x(4);
+  x << 0.4995, 0.5, 0.5005, 0.5;  // one segment straight through, its nodes 0.4 mm outside
+  EXPECT_LT(wire_gap(box, Eigen::Vector2d::Zero(), x, 1e-5), 0.0);
+  ContactWorld w({box});
+  EXPECT_LT(w.box2d_wire_gap(x, 1e-5, 0), 0.0);
 }
