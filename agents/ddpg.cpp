@@ -33,19 +33,30 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   const float gamma = static_cast<float>(c_.discount);
   // critic: y = r + gamma (1 - terminated) Q'(s', mu'(s')); loss = mean (Q(s, a) - y)^2
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
-  concat_rows_into(s_.x2, b.next_obs, actor_t_.forward(b.next_obs));
-  const Mat& q2 = critic_t_.forward(s_.x2);
-  s_.y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
-  concat_rows_into(s_.x, b.obs, b.act);
-  const CriticFit fit = fit_critic(critic_, critic_opt_, s_.x, s_.y, s_.critic);
+  // for large networks the actor's forward pass for its update runs on a second core beside the
+  // critic's target and fit (they touch other networks: the result is that of one core)
+  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
+  updates_.value += 1;
+  const bool policy_step = static_cast<int64_t>(updates_.value) % c_.policy_delay == 0;
+  CriticFit fit;
+  run_pair(
+      parallel,
+      [&] {
+        concat_rows_into(s_.x2, b.next_obs, actor_t_.forward(b.next_obs));
+        const Mat& q2 = critic_t_.forward(s_.x2);
+        s_.y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
+        concat_rows_into(s_.x, b.obs, b.act);
+        fit = fit_critic(critic_, critic_opt_, s_.x, s_.y, s_.critic);
+      },
+      [&] {
+        if (policy_step) concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
+      });
   st.critic_loss = fit.loss;
   st.q_mean = fit.q_mean;
   st.critic_grad_norm = fit.grad_norm;
   // actor: loss = -mean Q(s, mu(s)), the deterministic policy gradient, eq. (4) of the seed paper
-  updates_.value += 1;
-  if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
+  if (policy_step) {
     actor_opt_.zero_grad();
-    concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
     st.actor_loss = -critic_.forward(s_.xa).mean();
     s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
     const Mat& dx = critic_.backward(s_.dq, false);  // dL/d(s, a) only
@@ -53,8 +64,9 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     // target averaging
-    actor_t_.soft_update_from(actor_, static_cast<float>(c_.tau));
-    critic_t_.soft_update_from(critic_, static_cast<float>(c_.tau));
+    run_pair(
+        parallel, [&] { actor_t_.soft_update_from(actor_, static_cast<float>(c_.tau)); },
+        [&] { critic_t_.soft_update_from(critic_, static_cast<float>(c_.tau)); });
   }
   return st;
 }

@@ -1,8 +1,12 @@
 #include "agents/nn.hpp"
 
+#include <chrono>
 #include <cmath>
 
 namespace ductile::nn {
+
+std::atomic<bool> ProductClock::on{false};
+std::atomic<long long> ProductClock::nanoseconds{0};
 
 Linear::Linear(int in, int out, Rng& rng) : W(out, in), dL_dW(Mat::Zero(out, in)), b(out), dL_db(Vec::Zero(out)) {
   const double bound = 1.0 / std::sqrt(static_cast<double>(in));
@@ -11,6 +15,20 @@ Linear::Linear(int in, int out, Rng& rng) : W(out, in), dL_dW(Mat::Zero(out, in)
 }
 
 namespace {
+// runs one product, timed while the clock is on
+template <class F>
+inline void product(F&& f) {
+  if (!ProductClock::on.load(std::memory_order_relaxed)) {
+    f();
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  ProductClock::nanoseconds.fetch_add(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count(),
+      std::memory_order_relaxed);
+}
+
 void activate(Mat& y, Activation a) {
   if (a == Activation::ReLU)
     y = y.cwiseMax(0.0f);
@@ -42,7 +60,7 @@ const Mat& MLP::forward(const Eigen::Ref<const Mat>& x) {
   input_ = x;  // the same shape as last time: no allocation
   for (size_t l = 0; l < layers_.size(); ++l) {
     Mat& y = outputs_[l];
-    y.noalias() = layers_[l].W * (l == 0 ? input_ : outputs_[l - 1]);
+    product([&] { y.noalias() = layers_[l].W * (l == 0 ? input_ : outputs_[l - 1]); });
     y.colwise() += layers_[l].b;
     activate(y, l + 1 == layers_.size() ? out_act_ : hidden_act_);
   }
@@ -67,10 +85,10 @@ const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads) {
     activate_backward(g, outputs_[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
     const Mat& in = k == 0 ? input_ : outputs_[k - 1];
     if (param_grads) {
-      layers_[k].dL_dW.noalias() += g * in.transpose();
+      product([&] { layers_[k].dL_dW.noalias() += g * in.transpose(); });
       layers_[k].dL_db += g.rowwise().sum();
     }
-    grad_in_[k].noalias() = layers_[k].W.transpose() * g;
+    product([&] { grad_in_[k].noalias() = layers_[k].W.transpose() * g; });
   }
   return grad_in_[0];
 }

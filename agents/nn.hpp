@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,14 @@ using Vec = Eigen::VectorXf;
 enum class Activation { Identity, ReLU, Tanh };
 
 /// A parameter tensor and its gradient, for optimisers and checkpoints.
+/// Time in the matrix products of forward and backward passes (the three GEMMs of a layer),
+/// summed over threads, while `on` (benchmarks: `ductile bench agents`; off by default, when it
+/// costs one relaxed load per product).
+struct ProductClock {
+  static std::atomic<bool> on;
+  static std::atomic<long long> nanoseconds;
+};
+
 struct ParamRef {
   std::string name;
   float* value;

@@ -41,9 +41,12 @@ private:
 /// Runs two independent jobs, at once when `parallel` (`second` on the helper thread, or a new
 /// thread if the helper is busy), else one after the other on the caller. Each job touches only
 /// its own network, so the result does not depend on the choice or the scheduling.
+/// Off: every pair runs on the caller, one job after the other (benchmarks measure one core).
+inline std::atomic<bool> g_pairs_parallel{true};
+
 template <class F1, class F2>
 void run_pair(bool parallel, F1&& first, F2&& second) {
-  if (!parallel) {
+  if (!parallel || !g_pairs_parallel.load(std::memory_order_relaxed)) {
     first();
     second();
     return;

@@ -98,31 +98,45 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   const float alpha = std::exp(log_alpha_);
   // soft target: y = r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s'));
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
+  // the twin networks' passes run on two cores for large networks: each job touches only its own
+  // network, so the results are those of running them one after the other
+  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
   sample(b.next_obs, rng, s_.next, nullptr);
   concat_rows_into(s_.x2, b.next_obs, s_.next.action);
-  s_.qmin = q1_t_.forward(s_.x2).row(0).cwiseMin(q2_t_.forward(s_.x2).row(0));
+  run_pair(
+      parallel, [&] { s_.qt1 = q1_t_.forward(s_.x2).row(0); }, [&] { s_.qt2 = q2_t_.forward(s_.x2).row(0); });
+  s_.qmin = s_.qt1.cwiseMin(s_.qt2);
   s_.y = static_cast<float>(c_.reward_scale) * b.reward.transpose().array() +
          static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) *
              (s_.qmin.array() - alpha * s_.next.log_prob.array());
   concat_rows_into(s_.x, b.obs, b.act);
-  CriticFit fit[2];
-  run_pair(
-      static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork,
-      [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
-      [&] { fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]); });
-  st.critic_loss = fit[0].loss + fit[1].loss;
-  st.q_mean = fit[0].q_mean;
-  st.critic_grad_norm = fit[0].grad_norm;
-  // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
+  // the policy's sample, next in the random stream; the critics' fits do not touch the actor
   actor_opt_.zero_grad();
   sample(b.obs, rng, s_.cur, &s_.raw);
   const SquashedSample& cur = s_.cur;
   concat_rows_into(s_.xa, b.obs, cur.action);
   s_.ones.setConstant(1, b.obs.cols(), 1.0f);
-  s_.v1 = q1_.forward(s_.xa).row(0);
-  const Mat& dx1 = q1_.backward(s_.ones, false);
-  s_.v2 = q2_.forward(s_.xa).row(0);
-  const Mat& dx2 = q2_.backward(s_.ones, false);
+  // each critic's fit, then its value and its gradient in the action at the policy's sample
+  CriticFit fit[2];
+  const Mat* dx[2] = {nullptr, nullptr};
+  run_pair(
+      parallel,
+      [&] {
+        fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]);
+        s_.v1 = q1_.forward(s_.xa).row(0);
+        dx[0] = &q1_.backward(s_.ones, false);
+      },
+      [&] {
+        fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]);
+        s_.v2 = q2_.forward(s_.xa).row(0);
+        dx[1] = &q2_.backward(s_.ones, false);
+      });
+  st.critic_loss = fit[0].loss + fit[1].loss;
+  st.q_mean = fit[0].q_mean;
+  st.critic_grad_norm = fit[0].grad_norm;
+  // policy: minimise mean(alpha log pi(a~|s) - min Q(s, a~)), a~ reparameterised
+  const Mat& dx1 = *dx[0];
+  const Mat& dx2 = *dx[1];
   s_.dL_da.resize(act_dim_, b.obs.cols());
   for (Eigen::Index k = 0; k < b.obs.cols(); ++k)
     s_.dL_da.col(k) = -(s_.v1[k] <= s_.v2[k] ? dx1.col(k) : dx2.col(k)).bottomRows(act_dim_) / B;

@@ -70,7 +70,7 @@ private:
   struct Scratch {  // every intermediate of an update, sized by the first batch
     SquashedSample next, cur;
     nn::Mat eps, raw, x, x2, xa, ones, dL_da, dmean, dls, dout;
-    Eigen::RowVectorXf qmin, y, v1, v2, dL_dlogp;
+    Eigen::RowVectorXf qt1, qt2, qmin, y, v1, v2, dL_dlogp;
     CriticScratch critic[2];
   } s_;
 };

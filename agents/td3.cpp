@@ -51,25 +51,33 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
   const float B = static_cast<float>(b.reward.size());
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a~')
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
+  // the twin networks' passes run on two cores for large networks: each job touches only its own
+  // networks, so the results are those of running them one after the other
+  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
   target_action_into(b.next_obs, rng, s_.a2);
   concat_rows_into(s_.x2, b.next_obs, s_.a2);
-  s_.qmin = q1_t_.forward(s_.x2).row(0).cwiseMin(q2_t_.forward(s_.x2).row(0));
+  run_pair(
+      parallel, [&] { s_.qt1 = q1_t_.forward(s_.x2).row(0); }, [&] { s_.qt2 = q2_t_.forward(s_.x2).row(0); });
+  s_.qmin = s_.qt1.cwiseMin(s_.qt2);
   s_.y = b.reward.transpose().array() +
          static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * s_.qmin.array();
   concat_rows_into(s_.x, b.obs, b.act);
+  updates_.value += 1;
+  const bool policy_step = static_cast<int64_t>(updates_.value) % c_.policy_delay == 0;
   CriticFit fit[2];
   run_pair(
-      static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork,
-      [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
-      [&] { fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]); });
+      parallel, [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
+      [&] {
+        fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]);
+        // the actor's action for its update (the actor loss needs Q1 after its fit, not Q2)
+        if (policy_step) concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
+      });
   st.critic_loss = fit[0].loss + fit[1].loss;
   st.q_mean = fit[0].q_mean;
   st.critic_grad_norm = fit[0].grad_norm;
-  updates_.value += 1;
-  if (static_cast<int64_t>(updates_.value) % c_.policy_delay == 0) {
+  if (policy_step) {
     // actor: maximise Q1(s, mu(s))
     actor_opt_.zero_grad();
-    concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
     st.actor_loss = -q1_.forward(s_.xa).mean();
     s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
     const Mat& dx = q1_.backward(s_.dq, false);  // dL/d(s, a) only
@@ -77,9 +85,13 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     const float tau = static_cast<float>(c_.tau);
-    actor_t_.soft_update_from(actor_, tau);
-    q1_t_.soft_update_from(q1_, tau);
-    q2_t_.soft_update_from(q2_, tau);
+    run_pair(
+        parallel,
+        [&] {
+          actor_t_.soft_update_from(actor_, tau);
+          q1_t_.soft_update_from(q1_, tau);
+        },
+        [&] { q2_t_.soft_update_from(q2_, tau); });
   }
   return st;
 }

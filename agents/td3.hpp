@@ -46,7 +46,7 @@ private:
   Counter updates_;
   struct Scratch {
     nn::Mat a2, x, x2, xa, dq;
-    Eigen::RowVectorXf qmin, y;
+    Eigen::RowVectorXf qt1, qt2, qmin, y;
     CriticScratch critic[2];
   } s_;
 };

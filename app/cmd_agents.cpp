@@ -14,6 +14,8 @@
 #include <sstream>
 
 #include "agents/checkpoint.hpp"
+#include "agents/nn.hpp"
+#include "agents/pair_runner.hpp"
 #include "agents/trainer.hpp"
 #include "app/cli_common.hpp"
 #include "app/frames.hpp"
@@ -586,6 +588,21 @@ void register_bench_agents(CLI::App& app) {
           ++updates;
         }
         const double ups = updates / std::chrono::duration<double>(clock_type::now() - t0).count();
+        // the same on one core, with the matrix products timed: their share of an update
+        g_pairs_parallel = false;
+        nn::ProductClock::nanoseconds = 0;
+        nn::ProductClock::on = true;
+        t0 = clock_type::now();
+        int updates1 = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++updates1;
+        }
+        const double wall1 = std::chrono::duration<double>(clock_type::now() - t0).count();
+        nn::ProductClock::on = false;
+        g_pairs_parallel = true;
+        const double share1 = 1e-9 * static_cast<double>(nn::ProductClock::nanoseconds.load()) / wall1;
         // end to end on the wire: act, step, store, update
         WireEnv env(cfg, make_sine_goal(cfg, parse_sine(kDefaultSine)).curvature);
         Eigen::VectorXd obs = env.reset(0);
@@ -602,7 +619,10 @@ void register_bench_agents(CLI::App& app) {
           ++steps;
         }
         const double sps = steps / std::chrono::duration<double>(clock_type::now() - t0).count();
-        j[algo] = {{"updates_per_s", ups}, {"env_steps_per_s", sps}};
+        j[algo] = {{"updates_per_s", ups},
+                   {"env_steps_per_s", sps},
+                   {"updates_per_s_one_core", updates1 / wall1},
+                   {"product_share_one_core", share1}};
       }
       // the small configuration end to end: `ductile train` on Pendulum, 64x64 networks, batch
       // 100, learning from step 100, 10,000 steps, one evaluation at the end (10 episodes)
@@ -625,22 +645,54 @@ void register_bench_agents(CLI::App& app) {
         const CsvTable t = read_csv_table(opt.out_dir + "/progress.csv");
         const double ups = t.rows.back()[t.column("updates_per_s", "progress.csv")];
         fs::remove_all(opt.out_dir);
-        j["small"][algo] = {{"wall_s", wall}, {"updates_per_s", ups}, {"env_steps_per_s", 10000 / wall}};
+        // the share of the matrix products in its updates, timed apart (the clock's cost is a
+        // large part of a product of these sizes, so it stays out of the wall time above)
+        double small_share = 0;
+        {
+          auto agent = make_agent(algo, spec.agents, 3, 1, 1);
+          ReplayBuffer rb(3, 1, 5000);
+          Rng rng(1);
+          Eigen::VectorXf ob(3), a(1);
+          for (int i = 0; i < 5000; ++i) {
+            for (int k = 0; k < 3; ++k) ob[k] = static_cast<float>(rng.uniform(-1, 1));
+            a[0] = static_cast<float>(rng.uniform(-1, 1));
+            rb.add(ob, a, static_cast<float>(rng.normal()), ob, false, false);
+          }
+          Batch batch;
+          nn::ProductClock::nanoseconds = 0;
+          nn::ProductClock::on = true;
+          const auto u0 = clock_type::now();
+          while (std::chrono::duration<double>(clock_type::now() - u0).count() < std::min(1.0, o->seconds)) {
+            rb.sample(agent->batch_size(), rng, batch);
+            agent->update(batch, rng);
+          }
+          small_share = 1e-9 * static_cast<double>(nn::ProductClock::nanoseconds.load()) /
+                        std::chrono::duration<double>(clock_type::now() - u0).count();
+          nn::ProductClock::on = false;
+        }
+        j["small"][algo] = {{"wall_s", wall},
+                            {"updates_per_s", ups},
+                            {"env_steps_per_s", 10000 / wall},
+                            {"product_share_of_updates", small_share}};
       }
       if (o->json) {
         std::printf("%s\n", j.dump(2).c_str());
       } else {
         std::printf("single-core SGEMM (512x512, Eigen): %.1f GFLOP/s\n", j["sgemm_gflops"].get<double>());
-        std::printf("%6s %16s %22s\n", "algo", "updates/s", "wire training steps/s");
+        std::printf("default sizes (256x256; batch 256 for SAC, 100 for TD3 and DDPG)\n");
+        std::printf("%6s %16s %22s %18s %22s\n", "algo", "updates/s", "wire training steps/s", "updates/s, 1 core",
+                    "matrix products, 1 core");
         for (const auto& algo : algorithm_names())
-          std::printf("%6s %16.0f %22.0f\n", algo.c_str(), j[algo]["updates_per_s"].get<double>(),
-                      j[algo]["env_steps_per_s"].get<double>());
+          std::printf("%6s %16.0f %22.0f %18.0f %21.1f%%\n", algo.c_str(), j[algo]["updates_per_s"].get<double>(),
+                      j[algo]["env_steps_per_s"].get<double>(), j[algo]["updates_per_s_one_core"].get<double>(),
+                      100 * j[algo]["product_share_one_core"].get<double>());
         std::printf("small: Pendulum, 64x64, batch 100, 10,000 steps of `ductile train` (one evaluation)\n");
-        std::printf("%6s %10s %16s %22s\n", "algo", "wall s", "updates/s", "env steps/s");
+        std::printf("%6s %10s %16s %22s %22s\n", "algo", "wall s", "updates/s", "env steps/s", "products in updates");
         for (const auto& algo : algorithm_names())
-          std::printf("%6s %10.2f %16.0f %22.0f\n", algo.c_str(), j["small"][algo]["wall_s"].get<double>(),
+          std::printf("%6s %10.2f %16.0f %22.0f %21.1f%%\n", algo.c_str(), j["small"][algo]["wall_s"].get<double>(),
                       j["small"][algo]["updates_per_s"].get<double>(),
-                      j["small"][algo]["env_steps_per_s"].get<double>());
+                      j["small"][algo]["env_steps_per_s"].get<double>(),
+                      100 * j["small"][algo]["product_share_of_updates"].get<double>());
       }
       return 0;
     });

@@ -4,7 +4,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <stdexcept>
+#include <vector>
+
+#include "agents/registry.hpp"
 
 using namespace ductile;
 
@@ -41,4 +45,39 @@ TEST(PairRunner, AForkedChildDoesNotWaitForTheParentsHelper) {
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "child status " << status;
+}
+
+// every tensor (networks, targets, optimiser moments) after a few updates at the default sizes,
+// where the twin networks' passes run on two cores
+std::vector<float> after_updates(const std::string& algo, bool two_cores) {
+  g_pairs_parallel = two_cores;
+  auto agent = make_agent(algo, AgentConfigs{}, 15, 1, 5);
+  ReplayBuffer rb(15, 1, 2000);
+  Rng rng(3);
+  for (int i = 0; i < 600; ++i) {
+    Eigen::VectorXf o(15), o2(15), a(1);
+    for (int k = 0; k < 15; ++k)
+      o[k] = static_cast<float>(rng.uniform(-1, 1)), o2[k] = static_cast<float>(rng.normal());
+    a[0] = static_cast<float>(rng.uniform(-1, 1));
+    rb.add(o, a, static_cast<float>(rng.normal()), o2, i % 50 == 49, false);
+  }
+  Batch b;
+  for (int i = 0; i < 4; ++i) {  // TD3 and DDPG update their actors every second time
+    rb.sample(agent->batch_size(), rng, b);
+    agent->update(b, rng);
+  }
+  g_pairs_parallel = true;
+  std::vector<float> out;
+  for (const auto& t : agent->tensors()) out.insert(out.end(), t.value, t.value + t.size);
+  return out;
+}
+
+TEST(PairRunner, TwoCoresGiveTheOneCoreResultBitForBit) {
+  for (const char* algo : {"ddpg", "td3", "sac"}) {
+    const std::vector<float> one = after_updates(algo, false), two = after_updates(algo, true);
+    ASSERT_EQ(one.size(), two.size()) << algo;
+    size_t differ = 0;
+    for (size_t i = 0; i < one.size(); ++i) differ += std::memcmp(&one[i], &two[i], sizeof(float)) != 0;
+    EXPECT_EQ(differ, 0u) << algo << ": " << differ << " of " << one.size() << " values differ";
+  }
 }
