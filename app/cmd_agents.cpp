@@ -679,7 +679,7 @@ void register_bench_agents(CLI::App& app) {
         std::printf("%s\n", j.dump(2).c_str());
       } else {
         std::printf("single-core SGEMM (512x512, Eigen): %.1f GFLOP/s\n", j["sgemm_gflops"].get<double>());
-        std::printf("default sizes (256x256; batch 256 for SAC, 100 for TD3 and DDPG)\n");
+        std::printf("default sizes (DDPG and TD3 400x300 with batch 100, SAC 256x256 with batch 256)\n");
         std::printf("%6s %16s %22s %18s %22s\n", "algo", "updates/s", "wire training steps/s", "updates/s, 1 core",
                     "matrix products, 1 core");
         for (const auto& algo : algorithm_names())
