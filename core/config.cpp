@@ -123,15 +123,19 @@ void Settings::set(const std::string& key, const void* toml_node) {
       e.ref);
 }
 
-void Settings::apply_toml(const std::string& text, const std::string& source) {
-  toml::table root;
+// a TOML document, or ConfigError naming the source and line
+static toml::table parse_toml(const std::string& text, const std::string& source) {
   try {
-    root = toml::parse(text, source);
+    return toml::parse(text, source);
   } catch (const toml::parse_error& e) {
     std::ostringstream s;
     s << source << ":" << e.source().begin.line << ": " << e.description();
     throw ConfigError(s.str());
   }
+}
+
+void Settings::apply_toml(const std::string& text, const std::string& source) {
+  const toml::table root = parse_toml(text, source);
   for (auto&& [section, node] : root) {
     const std::string sec(section.str());
     auto tbl = node.as_table();
@@ -360,14 +364,7 @@ const std::vector<FieldInfo>& config_fields() {
 }
 
 void check_toml_sections(const std::string& text, const std::string& source, const std::vector<std::string>& allowed) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << source << ":" << e.source().begin.line << ": " << e.description();
-    throw ConfigError(s.str());
-  }
+  const toml::table root = parse_toml(text, source);
   for (auto&& [section, node] : root) {
     const std::string sec(section.str());
     if (std::find(allowed.begin(), allowed.end(), sec) == allowed.end()) {

@@ -8,33 +8,15 @@
 #include "core/env.hpp"
 #include "core/goal.hpp"
 #include "core/material.hpp"
+#include "core/verify_theory.hpp"
 #include "core/wire.hpp"
 
 namespace ductile {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPiT = 3.14159265358979323846;  // the theory's own pi
+using namespace verify_theory;  // finish, kPiT, kNaN, theory_EI, theory_Me, theory_kappa_e
 
-Check finish(Check c) {
-  c.relative_error = c.model == c.theory ? 0.0 : std::abs(c.model - c.theory) / std::abs(c.theory);
-  c.pass = std::isfinite(c.relative_error) && c.relative_error <= c.tolerance;
-  return c;
-}
-
-// [SECTION] theory: closed forms of a solid round section, written apart from the model
-
-double theory_EI(const Config& cfg) {
-  const double r = cfg.wire.radius;
-  return cfg.material.youngs_modulus * kPiT * r * r * r * r / 4.0;
-}
-double theory_Me(const Config& cfg) {
-  const double r = cfg.wire.radius;
-  return cfg.material.yield_stress * kPiT * r * r * r / 4.0;
-}
-double theory_kappa_e(const Config& cfg) {
-  return cfg.material.yield_stress / (cfg.material.youngs_modulus * cfg.wire.radius);
-}
+// [SECTION] theory: closed forms, written apart from the model
 
 // linear hardening, sigma = E_t eps + (E - E_t) clamp(eps, +/- eps_y): M = E_t I kappa + (1 - E_t / E) M_epp
 double linear_hardening_moment(double E, double Et, double sy, double r, double kappa) {

@@ -7,35 +7,13 @@
 #include <string>
 
 #include "core/verify.hpp"
+#include "core/verify_theory.hpp"
 #include "core/wire.hpp"
 
 namespace ductile {
 namespace {
 
-constexpr double kPiT = 3.14159265358979323846;  // the theory's own pi
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-Check finish(Check c) {
-  c.relative_error = c.model == c.theory ? 0.0 : std::abs(c.model - c.theory) / std::abs(c.theory);
-  c.pass = std::isfinite(c.relative_error) && c.relative_error <= c.tolerance;
-  return c;
-}
-// a one-sided check: the model must not fall below the theory's bound
-Check finish_bound(Check c) {
-  c.tolerance = 0;
-  c.relative_error = c.model >= c.theory ? 0.0 : (c.theory - c.model) / std::abs(c.theory);
-  c.pass = std::isfinite(c.model) && c.model >= c.theory;
-  return c;
-}
-
-double theory_EI(const Config& cfg) {
-  const double r = cfg.wire.radius;
-  return cfg.material.youngs_modulus * kPiT * r * r * r * r / 4.0;
-}
-double theory_Me(const Config& cfg) {
-  const double r = cfg.wire.radius;
-  return cfg.material.yield_stress * kPiT * r * r * r / 4.0;
-}
+using namespace verify_theory;  // finish, finish_bound, kPiT, kNaN, theory_EI, theory_Me
 
 // the wire's height at abscissa x, interpolated between its nodes
 double height_at(const WireState& s, double x) {
