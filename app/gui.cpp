@@ -186,21 +186,9 @@ void GuiApp::scene_panel() {
     set_scene(s);
   }
   ImGui::InputText("scene file", scene_path, sizeof scene_path);
-  if (ImGui::Button("Save scene")) {
-    try {
-      save_scene(cfg, scene_path);
-    } catch (const std::exception& e) {
-      set_error(e.what());
-    }
-  }
+  if (ImGui::Button("Save scene")) attempt([&] { save_scene(cfg, scene_path); });
   ImGui::SameLine();
-  if (ImGui::Button("Load scene")) {
-    try {
-      set_scene(load_scene(cfg, scene_path));
-    } catch (const std::exception& e) {
-      set_error(e.what());
-    }
-  }
+  if (ImGui::Button("Load scene")) attempt([&] { set_scene(load_scene(cfg, scene_path)); });
 }
 
 void GuiApp::start_preview(const SineSpec& s) {
@@ -440,21 +428,9 @@ void GuiApp::build_ui(int width, int height) {
       env->set_goal(goal.curvature);
     }
     ImGui::InputText("goal file", goal_path, sizeof goal_path);
-    if (ImGui::Button("Save goal") && has_goal) {
-      try {
-        save_goal(goal, goal_path);
-      } catch (const std::exception& e) {
-        set_error(e.what());
-      }
-    }
+    if (ImGui::Button("Save goal") && has_goal) attempt([&] { save_goal(goal, goal_path); });
     ImGui::SameLine();
-    if (ImGui::Button("Load goal")) {
-      try {
-        load_goal_and_scene(goal_path);
-      } catch (const std::exception& e) {
-        set_error(e.what());
-      }
-    }
+    if (ImGui::Button("Load goal")) attempt([&] { load_goal_and_scene(goal_path); });
   }
   scene_panel();
   // policy

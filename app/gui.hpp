@@ -104,6 +104,15 @@ private:
   void move_dragged_pin();
   void drop_pin();
   void scene_panel();
+  /// Runs a file action of a button; an error is shown in the window.
+  template <class F>
+  void attempt(F&& f) {
+    try {
+      f();
+    } catch (const std::exception& e) {
+      set_error(e.what());
+    }
+  }
   /// Loads a goal; a goal made with another scene brings its scene along (the wire is rebuilt).
   void load_goal_and_scene(const std::string& path);
   Eigen::Vector2f pan_{0, 0};

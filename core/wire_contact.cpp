@@ -46,8 +46,10 @@ double slip(const Lag& f, const Eigen::VectorXd& x, const Eigen::VectorXd& x0) {
 
 void WireSolver::set_obstacle_offset(int k, const Eigen::Vector2d& offset) {
   if (k < 0 || k >= static_cast<int>(offsets_.size())) throw std::out_of_range("no obstacle " + std::to_string(k));
-  if (world_.use_count() > 1) world_ = std::make_shared<ContactWorld>(m_.obstacles);  // copies keep theirs
-  for (int j = 0; j < static_cast<int>(offsets_.size()); ++j) world_->set_offset(j, offsets_[j]);
+  if (world_.use_count() > 1) {  // copies of the solver keep theirs
+    world_ = std::make_shared<ContactWorld>(m_.obstacles);
+    for (int j = 0; j < static_cast<int>(offsets_.size()); ++j) world_->set_offset(j, offsets_[j]);
+  }
   offsets_[k] = offset;
   world_->set_offset(k, offset);
 }
