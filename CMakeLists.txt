@@ -24,6 +24,10 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-maybe-uninitialized)
 endif()
+# Eigen's matrix products take their packing buffers (up to 300 KiB each at the default network
+# sizes) from the stack below this size, instead of from malloc at every product; at most two such
+# buffers are live per thread (a thread's stack is 8 MiB by default)
+add_compile_definitions(EIGEN_STACK_ALLOCATION_LIMIT=524288)
 if(DUCTILE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "DUCTILE_FUZZ needs clang: cmake -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ ...")

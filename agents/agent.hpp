@@ -105,6 +105,12 @@ inline void add_exploration_noise(Eigen::VectorXf& a, double std, Rng& rng) {
     a[i] = std::clamp(a[i] + static_cast<float>(std * rng.normal()), -1.0f, 1.0f);
 }
 
+/// Networks large enough (hidden1 x hidden2 x batch) to share their work between two cores.
+template <class C>
+bool large_networks(const C& c) {
+  return static_cast<long long>(c.hidden1) * c.hidden2 * c.batch_size >= kParallelCriticWork;
+}
+
 /// What one critic step measured.
 struct CriticFit {
   float loss = 0, q_mean = 0, grad_norm = 0;
@@ -116,6 +122,10 @@ struct CriticScratch {
 };
 /// One Adam step of a critic on the mean squared TD error to targets y (1 x B).
 CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y, CriticScratch& s);
+/// The two parts of fit_critic(): the forward pass at x (which does not need the targets), then
+/// the step, on the network's last forward pass.
+void critic_forward(nn::MLP& q, const nn::Mat& x, CriticScratch& s);
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const Eigen::RowVectorXf& y, CriticScratch& s);
 /// L2 norm of the gradients an optimiser is about to apply.
 float grad_norm(nn::Adam& opt);
 

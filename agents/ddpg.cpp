@@ -17,7 +17,10 @@ Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
       critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
       critic_t_(critic_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
-      critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {}
+      critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {
+  for (nn::MLP* net : {&actor_, &actor_t_, &critic_, &critic_t_}) net->set_parallel(large_networks(c));
+  for (nn::Adam* opt : {&actor_opt_, &critic_opt_}) opt->set_parallel(large_networks(c));
+}
 
 Eigen::VectorXf Ddpg::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
 
@@ -33,24 +36,30 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
   const float gamma = static_cast<float>(c_.discount);
   // critic: y = r + gamma (1 - terminated) Q'(s', mu'(s')); loss = mean (Q(s, a) - y)^2
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
-  // for large networks the actor's forward pass for its update runs on a second core beside the
-  // critic's target and fit (they touch other networks: the result is that of one core)
-  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
+  // for large networks, pairs of passes through different networks run on two cores, and the
+  // large products of the rest are shared by the cores: each job writes only its own results, so
+  // they are those of running the jobs one after the other
+  const bool parallel = large_networks(c_);
   updates_.value += 1;
   const bool policy_step = static_cast<int64_t>(updates_.value) % c_.policy_delay == 0;
-  CriticFit fit;
+  // the target policy's action, and the actor's for its update (the critic's fit does not touch
+  // the actor)
   run_pair(
-      parallel,
-      [&] {
-        concat_rows_into(s_.x2, b.next_obs, actor_t_.forward(b.next_obs));
-        const Mat& q2 = critic_t_.forward(s_.x2);
-        s_.y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
-        concat_rows_into(s_.x, b.obs, b.act);
-        fit = fit_critic(critic_, critic_opt_, s_.x, s_.y, s_.critic);
-      },
+      parallel, [&] { concat_rows_into(s_.x2, b.next_obs, actor_t_.forward(b.next_obs)); },
       [&] {
         if (policy_step) concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
       });
+  // the target critic, and the critic's forward pass for its fit (which needs the targets only
+  // after it)
+  concat_rows_into(s_.x, b.obs, b.act);
+  run_pair(
+      parallel,
+      [&] {
+        const Mat& q2 = critic_t_.forward(s_.x2);
+        s_.y = b.reward.transpose().array() + gamma * (1.0f - b.terminated.transpose().array()) * q2.row(0).array();
+      },
+      [&] { critic_forward(critic_, s_.x, s_.critic); });
+  const CriticFit fit = fit_critic(critic_, critic_opt_, s_.y, s_.critic);
   st.critic_loss = fit.loss;
   st.q_mean = fit.q_mean;
   st.critic_grad_norm = fit.grad_norm;
@@ -60,7 +69,7 @@ UpdateStats Ddpg::update(const Batch& b, Rng&) {
     st.actor_loss = -critic_.forward(s_.xa).mean();
     s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
     const Mat& dx = critic_.backward(s_.dq, false);  // dL/d(s, a) only
-    actor_.backward(dx.bottomRows(act_dim_));
+    actor_.backward(dx.bottomRows(act_dim_), true, false);
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     // target averaging

@@ -1,7 +1,10 @@
 #include "agents/nn.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+
+#include "agents/pair_runner.hpp"
 
 namespace ductile::nn {
 
@@ -29,7 +32,8 @@ inline void product(F&& f) {
       std::memory_order_relaxed);
 }
 
-void activate(Mat& y, Activation a) {
+template <class M>
+void activate(M&& y, Activation a) {
   if (a == Activation::ReLU)
     y = y.cwiseMax(0.0f);
   else if (a == Activation::Tanh)
@@ -42,6 +46,14 @@ void activate_backward(Mat& g, const Mat& y, Activation a) {
   else if (a == Activation::Tanh)
     g = (g.array() * (1.0f - y.array().square())).matrix();
 }
+
+// a product of a parallel network worth handing half of to the other core (out x in x batch)
+bool worth_splitting(bool parallel, const Linear& L, Eigen::Index batch) {
+  return parallel && L.W.rows() * L.W.cols() * batch >= kSplitProductWork;
+}
+// where a batch is cut in two: a multiple of 4 columns, the width of Eigen's GEMM kernel here,
+// so that each column's sums are those of the whole product
+Eigen::Index half_batch(Eigen::Index batch) { return (batch / 2) & ~Eigen::Index{3}; }
 }  // namespace
 
 MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng)
@@ -52,19 +64,34 @@ MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act,
     prev = h;
   }
   layers_.emplace_back(prev, out, rng);
-  outputs_.resize(layers_.size());
   grad_in_.resize(layers_.size());
 }
 
-const Mat& MLP::forward(const Eigen::Ref<const Mat>& x) {
-  input_ = x;  // the same shape as last time: no allocation
+const Mat& MLP::forward(const Eigen::Ref<const Mat>& x, Tape& tape) const {
+  tape.input = x;  // the same shape as last time: no allocation
+  tape.outputs.resize(layers_.size());
+  const Eigen::Index batch = x.cols();
   for (size_t l = 0; l < layers_.size(); ++l) {
-    Mat& y = outputs_[l];
-    product([&] { y.noalias() = layers_[l].W * (l == 0 ? input_ : outputs_[l - 1]); });
-    y.colwise() += layers_[l].b;
-    activate(y, l + 1 == layers_.size() ? out_act_ : hidden_act_);
+    const Linear& L = layers_[l];
+    const Mat& in = l == 0 ? tape.input : tape.outputs[l - 1];
+    Mat& y = tape.outputs[l];
+    y.resize(L.W.rows(), batch);
+    const Activation act = l + 1 == layers_.size() ? out_act_ : hidden_act_;
+    // columns [c0, c0 + n) of the layer's output: product, bias, activation
+    const auto columns = [&](Eigen::Index c0, Eigen::Index n) {
+      auto yc = y.middleCols(c0, n);
+      product([&] { yc.noalias() = L.W * in.middleCols(c0, n); });
+      yc.colwise() += L.b;
+      activate(yc, act);
+    };
+    if (worth_splitting(parallel_, L, batch)) {
+      const Eigen::Index h = half_batch(batch);
+      run_halves([&] { columns(0, h); }, [&] { columns(h, batch - h); });
+    } else {
+      columns(0, batch);
+    }
   }
-  return outputs_.back();
+  return tape.outputs.back();
 }
 
 Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
@@ -78,17 +105,36 @@ Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
   return h;
 }
 
-const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads) {
+const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads, bool input_grad) {
   grad_out_ = dL_dy;
   for (size_t k = layers_.size(); k-- > 0;) {
     Mat& g = k + 1 == layers_.size() ? grad_out_ : grad_in_[k + 1];  // dL/d(output of layer k)
-    activate_backward(g, outputs_[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
-    const Mat& in = k == 0 ? input_ : outputs_[k - 1];
-    if (param_grads) {
-      product([&] { layers_[k].dL_dW.noalias() += g * in.transpose(); });
-      layers_[k].dL_db += g.rowwise().sum();
+    activate_backward(g, tape_.outputs[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
+    const Mat& in = k == 0 ? tape_.input : tape_.outputs[k - 1];
+    Linear& L = layers_[k];
+    Mat& dx = grad_in_[k];
+    dx.resize(L.W.cols(), g.cols());
+    const auto weights = [&] {
+      product([&] { L.dL_dW.noalias() += g * in.transpose(); });
+      L.dL_db += g.rowwise().sum();
+    };
+    const auto inputs = [&](Eigen::Index c0, Eigen::Index n) {
+      product([&] { dx.middleCols(c0, n).noalias() = L.W.transpose() * g.middleCols(c0, n); });
+    };
+    // on two cores: the weight gradient beside the input gradient (the same work each), or
+    // without the former, the input gradient cut in two by columns
+    const bool split = worth_splitting(parallel_, L, g.cols());
+    if (k == 0 && !input_grad) {
+      weights();
+    } else if (param_grads && split) {
+      run_halves(weights, [&] { inputs(0, g.cols()); });
+    } else if (split) {
+      const Eigen::Index h = half_batch(g.cols());
+      run_halves([&] { inputs(0, h); }, [&] { inputs(h, g.cols() - h); });
+    } else {
+      if (param_grads) weights();
+      inputs(0, g.cols());
     }
-    product([&] { grad_in_[k].noalias() = layers_[k].W.transpose() * g; });
   }
   return grad_in_[0];
 }
@@ -127,20 +173,76 @@ Adam::Adam(std::vector<ParamRef> params, float lr_, float beta1, float beta2, fl
   }
 }
 
+// where a parallel optimiser cuts a tensor of n elements: a multiple of 16 (64 bytes from the
+// tensor's aligned start), so that both parts keep the vector lanes of the whole; small tensors
+// stay whole in the first part
+Eigen::Index Adam::cut(Eigen::Index n) const {
+  return parallel_ && n >= kSplitTensorSize ? (n / 2) & ~Eigen::Index{15} : n;
+}
+
 void Adam::step() {
   t += 1.0f;
   const float c1 = 1.0f - std::pow(b1_, t), c2 = 1.0f - std::pow(b2_, t);
-  for (size_t i = 0; i < params_.size(); ++i) {
-    Eigen::Map<Vec> w(params_[i].value, params_[i].size), g(params_[i].grad, params_[i].size);
-    m_[i] = b1_ * m_[i] + (1.0f - b1_) * g;
-    v_[i] = b2_ * v_[i] + (1.0f - b2_) * g.cwiseAbs2();
-    // PyTorch: p -= lr * m_hat / (sqrt(v_hat) + eps)
-    w.array() -= lr * (m_[i].array() / c1) / ((v_[i].array() / c2).sqrt() + eps_);
-  }
+  // elements [begin, end) of tensor i, in blocks of 1024 (multiples of 16 from the tensor's
+  // aligned start) that stay in the L1 cache through the three statements
+  const auto range = [&](size_t i, Eigen::Index begin, Eigen::Index end) {
+    for (Eigen::Index b = begin; b < end; b += 1024) {
+      const Eigen::Index n = std::min<Eigen::Index>(1024, end - b);
+      auto w = Eigen::Map<Vec>(params_[i].value + b, n), g = Eigen::Map<Vec>(params_[i].grad + b, n);
+      auto m = m_[i].segment(b, n), v = v_[i].segment(b, n);
+      m = b1_ * m + (1.0f - b1_) * g;
+      v = b2_ * v + (1.0f - b2_) * g.cwiseAbs2();
+      // PyTorch: p -= lr * m_hat / (sqrt(v_hat) + eps)
+      w.array() -= lr * (m.array() / c1) / ((v.array() / c2).sqrt() + eps_);
+    }
+  };
+  const auto first = [&] {
+    for (size_t i = 0; i < params_.size(); ++i) range(i, 0, cut(params_[i].size));
+  };
+  const auto second = [&] {
+    for (size_t i = 0; i < params_.size(); ++i) {
+      const Eigen::Index h = cut(params_[i].size);
+      if (h < params_[i].size) range(i, h, params_[i].size);
+    }
+  };
+  if (parallel_)
+    run_halves(first, second);
+  else
+    first();
+}
+
+double Adam::grad_squared_norm() {
+  double s[2] = {0, 0};
+  const auto first = [&] {
+    for (const auto& p : params_) s[0] += Eigen::Map<const Vec>(p.grad, cut(p.size)).squaredNorm();
+  };
+  const auto second = [&] {
+    for (const auto& p : params_) {
+      const Eigen::Index h = cut(p.size);
+      if (h < p.size) s[1] += Eigen::Map<const Vec>(p.grad + h, p.size - h).squaredNorm();
+    }
+  };
+  if (parallel_)
+    run_halves(first, second);
+  else
+    first();
+  return s[0] + s[1];
 }
 
 void Adam::zero_grad() {
-  for (auto& p : params_) Eigen::Map<Vec>(p.grad, p.size).setZero();
+  const auto first = [&] {
+    for (auto& p : params_) Eigen::Map<Vec>(p.grad, cut(p.size)).setZero();
+  };
+  const auto second = [&] {
+    for (auto& p : params_) {
+      const Eigen::Index h = cut(p.size);
+      if (h < p.size) Eigen::Map<Vec>(p.grad + h, p.size - h).setZero();
+    }
+  };
+  if (parallel_)
+    run_halves(first, second);
+  else
+    first();
 }
 
 }  // namespace ductile::nn

@@ -43,6 +43,12 @@ struct Linear {
   Linear(int in, int out, Rng& rng);
 };
 
+/// What a forward pass keeps for a backward pass: its input and each layer's output.
+struct Tape {
+  Mat input;                 ///< layer l > 0 reads outputs[l - 1]
+  std::vector<Mat> outputs;  ///< post-activation output of each layer
+};
+
 /// Multi-layer perceptron: Linear, activation, ..., Linear, output activation.
 class MLP {
 public:
@@ -51,14 +57,23 @@ public:
   int out_size() const { return out_; }
 
   /// Forward pass; keeps what backward needs. x: (in x batch). Returns (out x batch).
-  const Mat& forward(const Eigen::Ref<const Mat>& x);
+  const Mat& forward(const Eigen::Ref<const Mat>& x) { return forward(x, tape_); }
+  /// Forward pass into another tape, which backward() does not read (two passes of one network
+  /// at once, on two threads).
+  const Mat& forward(const Eigen::Ref<const Mat>& x, Tape& tape) const;
   /// Forward pass without keeping anything (evaluation).
   Mat predict(const Eigen::Ref<const Mat>& x) const;
   /// Backward pass of the last forward: adds dL/dparams into the gradients (unless
   /// `param_grads` is false, when only the input gradient is wanted) and returns dL/dx (valid
-  /// until the next backward). After the first pass of a batch size, nothing is allocated.
-  const Mat& backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads = true);
+  /// until the next backward; not computed, and stale, when `input_grad` is false). After the
+  /// first pass of a batch size, nothing is allocated.
+  const Mat& backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads = true, bool input_grad = true);
   void zero_grad();
+  /// Large products of this network run on two cores (`run_halves`: the batch's columns cut in
+  /// two, or a layer's weight gradient beside its input gradient). Each core writes its own part
+  /// of the result with the same sums, so the result does not depend on the number of cores.
+  void set_parallel(bool on) { parallel_ = on; }
+  bool parallel() const { return parallel_; }
 
   /// theta_target <- tau theta + (1 - tau) theta_target (Polyak averaging).
   void soft_update_from(const MLP& src, float tau);
@@ -69,9 +84,9 @@ public:
 private:
   int in_, out_;
   Activation hidden_act_, out_act_;
+  bool parallel_ = false;
   std::vector<Linear> layers_;
-  Mat input_;                 ///< the last forward's input (layer l > 0 reads outputs_[l - 1])
-  std::vector<Mat> outputs_;  ///< post-activation output of each layer
+  Tape tape_;                 ///< the last forward()'s, for backward()
   Mat grad_out_;              ///< backward: dL/dy of the last layer, then of its pre-activation
   std::vector<Mat> grad_in_;  ///< backward: dL/d(input) of each layer
 };
@@ -82,6 +97,10 @@ public:
   Adam(std::vector<ParamRef> params, float lr, float beta1 = 0.9f, float beta2 = 0.999f, float eps = 1e-8f);
   void step();
   void zero_grad();
+  /// Large tensors are updated on two cores (`run_halves`), each element as on one.
+  void set_parallel(bool on) { parallel_ = on; }
+  /// The squared L2 norm of the gradients (summed in two halves when parallel).
+  double grad_squared_norm();
   float lr;
   float t = 0;       ///< steps taken (a float so that checkpoints store it as a tensor; exact to 2^24)
   float t_grad = 0;  ///< unused gradient slot of `t` for ParamRef
@@ -93,6 +112,8 @@ private:
   std::vector<ParamRef> params_;
   std::vector<Vec> m_, v_;
   float b1_, b2_, eps_;
+  bool parallel_ = false;
+  Eigen::Index cut(Eigen::Index n) const;
 };
 
 }  // namespace ductile::nn

@@ -65,6 +65,7 @@ bool PairRunner::run(void (*first)(void*), void* first_ctx, void (*second)(void*
   for (int spins = 0; state_.load(std::memory_order_acquire) != 2; ++spins)
     if (spins > 1000) std::this_thread::yield();
   state_.store(0, std::memory_order_relaxed);
+  jobs_.fetch_add(1, std::memory_order_relaxed);
   const std::exception_ptr theirs = error_;
   in_use_.store(false);
   if (mine) std::rethrow_exception(mine);

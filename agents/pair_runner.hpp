@@ -16,6 +16,13 @@ namespace ductile {
 /// Networks at least this large (hidden1 x hidden2 x batch) update their twin critics on two
 /// cores; smaller ones on one, where handing work to another core costs more than it saves.
 inline constexpr long long kParallelCriticWork = 1LL << 20;
+/// A product of a parallel network (nn::MLP::set_parallel) at least this large (out x in x
+/// batch multiply-adds, about 15 us on one core) is shared by the two cores: handing half of it
+/// over costs about a microsecond.
+inline constexpr long long kSplitProductWork = 1LL << 19;
+/// A parameter tensor of a parallel optimiser (nn::Adam::set_parallel) at least this large is
+/// updated half on each core.
+inline constexpr long long kSplitTensorSize = 1LL << 14;
 
 class PairRunner {
 public:
@@ -24,6 +31,8 @@ public:
   /// Runs `second` on the helper and `first` on the caller; returns when both are done and
   /// rethrows an exception of either. False (nothing run) when another thread holds the helper.
   bool run(void (*first)(void*), void* first_ctx, void (*second)(void*), void* second_ctx);
+  /// Jobs run on the helper so far (tests: that work was shared at all).
+  long long jobs() const { return jobs_.load(std::memory_order_relaxed); }
 
 private:
   PairRunner();
@@ -32,6 +41,7 @@ private:
   std::condition_variable cv_;
   std::atomic<int> state_{0};  ///< 0 idle, 1 a job posted, 2 the job done
   std::atomic<bool> in_use_{false}, sleeping_{false};
+  std::atomic<long long> jobs_{0};
   void (*fn_)(void*) = nullptr;
   void* ctx_ = nullptr;
   std::exception_ptr error_;
@@ -57,6 +67,20 @@ void run_pair(bool parallel, F1&& first, F2&& second) {
   std::thread t(std::forward<F2>(second));
   first();
   t.join();
+}
+
+/// Runs the two halves of one computation, at once on the helper thread when it is free, else (inside
+/// a pair, or with pairs switched off) one after the other on the caller. Each half writes its
+/// own part of the result, so the result is the same either way.
+template <class F1, class F2>
+void run_halves(F1&& first, F2&& second) {
+  auto call1 = [](void* p) { (*static_cast<std::remove_reference_t<F1>*>(p))(); };
+  auto call2 = [](void* p) { (*static_cast<std::remove_reference_t<F2>*>(p))(); };
+  void* p1 = const_cast<void*>(static_cast<const void*>(&first));
+  void* p2 = const_cast<void*>(static_cast<const void*>(&second));
+  if (g_pairs_parallel.load(std::memory_order_relaxed) && PairRunner::instance().run(call1, p1, call2, p2)) return;
+  first();
+  second();
 }
 
 }  // namespace ductile

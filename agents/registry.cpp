@@ -54,12 +54,18 @@ std::unique_ptr<Agent> make_agent(const std::string& algo, const AgentConfigs& c
 }
 
 CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::RowVectorXf& y, CriticScratch& s) {
+  critic_forward(q, x, s);
+  return fit_critic(q, opt, y, s);
+}
+
+void critic_forward(nn::MLP& q, const nn::Mat& x, CriticScratch& s) { s.qv = q.forward(x).row(0); }
+
+CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const Eigen::RowVectorXf& y, CriticScratch& s) {
   const float B = static_cast<float>(y.size());
   opt.zero_grad();
-  s.qv = q.forward(x).row(0);
   s.err = s.qv - y;
   s.dy = 2.0f / B * s.err;
-  q.backward(s.dy);
+  q.backward(s.dy, true, false);  // no input gradient
   CriticFit f;
   f.grad_norm = grad_norm(opt);
   opt.step();
@@ -68,11 +74,7 @@ CriticFit fit_critic(nn::MLP& q, nn::Adam& opt, const nn::Mat& x, const Eigen::R
   return f;
 }
 
-float grad_norm(nn::Adam& opt) {
-  double s = 0;
-  for (const auto& p : opt.params()) s += Eigen::Map<const Eigen::VectorXf>(p.grad, p.size).squaredNorm();
-  return static_cast<float>(std::sqrt(s));
-}
+float grad_norm(nn::Adam& opt) { return static_cast<float>(std::sqrt(opt.grad_squared_norm())); }
 
 void append_adam(std::vector<nn::ParamRef>& out, nn::Adam& opt, const std::string& name) {
   for (size_t i = 0; i < opt.params().size(); ++i) {

@@ -67,7 +67,10 @@ Sac::Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed)
       log_alpha_(static_cast<float>(std::log(c.initial_alpha))),
       alpha_opt_({{"log_alpha", &log_alpha_, &log_alpha_grad_, 1, {1}}}, static_cast<float>(c.critic_lr)),
       target_entropy_(std::isnan(c.target_entropy) ? -static_cast<float>(act_dim)
-                                                   : static_cast<float>(c.target_entropy)) {}
+                                                   : static_cast<float>(c.target_entropy)) {
+  for (nn::MLP* net : {&actor_, &q1_, &q1_t_, &q2_, &q2_t_}) net->set_parallel(large_networks(c));
+  for (nn::Adam* opt : {&actor_opt_, &q1_opt_, &q2_opt_}) opt->set_parallel(large_networks(c));
+}
 
 Eigen::VectorXf Sac::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) {
   return actor_.predict(obs).topRows(act_dim_).array().tanh().matrix();
@@ -84,9 +87,8 @@ Eigen::VectorXf Sac::act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, b
   return a;
 }
 
-void Sac::sample(const Mat& obs, Rng& rng, SquashedSample& s, Mat* raw_out) {
-  const Mat& out = actor_.forward(obs);
-  s_.eps.resize(act_dim_, obs.cols());
+void Sac::sample(const Mat& out, Rng& rng, SquashedSample& s, Mat* raw_out) {
+  s_.eps.resize(act_dim_, out.cols());
   for (Eigen::Index i = 0; i < s_.eps.size(); ++i) s_.eps.data()[i] = static_cast<float>(rng.normal());
   if (raw_out) *raw_out = out.bottomRows(act_dim_);
   squashed_gaussian_into(out.topRows(act_dim_), out.bottomRows(act_dim_), s_.eps, c_.log_std_min, c_.log_std_max, s);
@@ -98,10 +100,16 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   const float alpha = std::exp(log_alpha_);
   // soft target: y = r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s'));
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
-  // the twin networks' passes run on two cores for large networks: each job touches only its own
-  // network, so the results are those of running them one after the other
-  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
-  sample(b.next_obs, rng, s_.next, nullptr);
+  // for large networks, pairs of passes (through different networks, or the actor's at two
+  // batches) run on two cores, and the large products of the rest are shared by the cores: each
+  // job writes only its own results, so they are those of running the jobs one after the other
+  const bool parallel = large_networks(c_);
+  // the actor's passes at the next observations (for the targets) and at these (for its update,
+  // kept for its backward pass; the critics' fits do not touch the actor)
+  const Mat* out[2] = {nullptr, nullptr};
+  run_pair(
+      parallel, [&] { out[0] = &actor_.forward(b.next_obs, s_.next_tape); }, [&] { out[1] = &actor_.forward(b.obs); });
+  sample(*out[0], rng, s_.next, nullptr);
   concat_rows_into(s_.x2, b.next_obs, s_.next.action);
   run_pair(
       parallel, [&] { s_.qt1 = q1_t_.forward(s_.x2).row(0); }, [&] { s_.qt2 = q2_t_.forward(s_.x2).row(0); });
@@ -110,9 +118,9 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
          static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) *
              (s_.qmin.array() - alpha * s_.next.log_prob.array());
   concat_rows_into(s_.x, b.obs, b.act);
-  // the policy's sample, next in the random stream; the critics' fits do not touch the actor
+  // the policy's sample, next in the random stream
   actor_opt_.zero_grad();
-  sample(b.obs, rng, s_.cur, &s_.raw);
+  sample(*out[1], rng, s_.cur, &s_.raw);
   const SquashedSample& cur = s_.cur;
   concat_rows_into(s_.xa, b.obs, cur.action);
   s_.ones.setConstant(1, b.obs.cols(), 1.0f);
@@ -143,7 +151,7 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   s_.dL_dlogp.setConstant(b.obs.cols(), alpha / B);
   squashed_gaussian_backward(cur, s_.raw, s_.dL_da, s_.dL_dlogp, c_.log_std_min, c_.log_std_max, s_.dmean, s_.dls);
   concat_rows_into(s_.dout, s_.dmean, s_.dls);
-  actor_.backward(s_.dout);
+  actor_.backward(s_.dout, true, false);
   st.actor_grad_norm = grad_norm(actor_opt_);
   actor_opt_.step();
   st.actor_loss = (alpha * cur.log_prob.array() - s_.v1.cwiseMin(s_.v2).array()).mean();
@@ -153,8 +161,8 @@ UpdateStats Sac::update(const Batch& b, Rng& rng) {
   alpha_opt_.step();
   st.alpha = std::exp(log_alpha_);
   const float tau = static_cast<float>(c_.tau);
-  q1_t_.soft_update_from(q1_, tau);
-  q2_t_.soft_update_from(q2_, tau);
+  run_pair(
+      parallel, [&] { q1_t_.soft_update_from(q1_, tau); }, [&] { q2_t_.soft_update_from(q2_, tau); });
   return st;
 }
 

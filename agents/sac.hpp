@@ -58,8 +58,9 @@ public:
   nn::MLP& actor() { return actor_; }
 
 private:
-  /// A reparameterised sample for a batch into `s` (and the raw log std into `raw_out`).
-  void sample(const nn::Mat& obs, Rng& rng, SquashedSample& s, nn::Mat* raw_out);
+  /// A reparameterised sample into `s` from the actor's output for a batch (and the raw log std
+  /// into `raw_out`).
+  void sample(const nn::Mat& out, Rng& rng, SquashedSample& s, nn::Mat* raw_out);
   SacConfig c_;
   Rng init_rng_;
   nn::MLP actor_, q1_, q1_t_, q2_, q2_t_;
@@ -69,6 +70,7 @@ private:
   float target_entropy_;
   struct Scratch {  // every intermediate of an update, sized by the first batch
     SquashedSample next, cur;
+    nn::Tape next_tape;  ///< the actor's pass at the next observations
     nn::Mat eps, raw, x, x2, xa, ones, dL_da, dmean, dls, dout;
     Eigen::RowVectorXf qt1, qt2, qmin, y, v1, v2, dL_dlogp;
     CriticScratch critic[2];

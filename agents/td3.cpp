@@ -21,7 +21,10 @@ Td3::Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed)
       q2_t_(q2_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
-      q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)) {}
+      q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)) {
+  for (nn::MLP* net : {&actor_, &actor_t_, &q1_, &q1_t_, &q2_, &q2_t_}) net->set_parallel(large_networks(c));
+  for (nn::Adam* opt : {&actor_opt_, &q1_opt_, &q2_opt_}) opt->set_parallel(large_networks(c));
+}
 
 Eigen::VectorXf Td3::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
 
@@ -51,10 +54,18 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
   const float B = static_cast<float>(b.reward.size());
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a~')
   // every intermediate lives in s_, sized by the first batch: an update allocates nothing
-  // the twin networks' passes run on two cores for large networks: each job touches only its own
-  // networks, so the results are those of running them one after the other
-  const bool parallel = static_cast<long long>(c_.hidden1) * c_.hidden2 * c_.batch_size >= kParallelCriticWork;
-  target_action_into(b.next_obs, rng, s_.a2);
+  // for large networks, pairs of passes through different networks run on two cores, and the
+  // large products of the rest are shared by the cores: each job writes only its own results, so
+  // they are those of running the jobs one after the other
+  const bool parallel = large_networks(c_);
+  updates_.value += 1;
+  const bool policy_step = static_cast<int64_t>(updates_.value) % c_.policy_delay == 0;
+  // the target policy's action, and the actor's for its update (the fits do not touch the actor)
+  run_pair(
+      parallel, [&] { target_action_into(b.next_obs, rng, s_.a2); },
+      [&] {
+        if (policy_step) concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
+      });
   concat_rows_into(s_.x2, b.next_obs, s_.a2);
   run_pair(
       parallel, [&] { s_.qt1 = q1_t_.forward(s_.x2).row(0); }, [&] { s_.qt2 = q2_t_.forward(s_.x2).row(0); });
@@ -62,26 +73,20 @@ UpdateStats Td3::update(const Batch& b, Rng& rng) {
   s_.y = b.reward.transpose().array() +
          static_cast<float>(c_.discount) * (1.0f - b.terminated.transpose().array()) * s_.qmin.array();
   concat_rows_into(s_.x, b.obs, b.act);
-  updates_.value += 1;
-  const bool policy_step = static_cast<int64_t>(updates_.value) % c_.policy_delay == 0;
   CriticFit fit[2];
   run_pair(
       parallel, [&] { fit[0] = fit_critic(q1_, q1_opt_, s_.x, s_.y, s_.critic[0]); },
-      [&] {
-        fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]);
-        // the actor's action for its update (the actor loss needs Q1 after its fit, not Q2)
-        if (policy_step) concat_rows_into(s_.xa, b.obs, actor_.forward(b.obs));
-      });
+      [&] { fit[1] = fit_critic(q2_, q2_opt_, s_.x, s_.y, s_.critic[1]); });
   st.critic_loss = fit[0].loss + fit[1].loss;
   st.q_mean = fit[0].q_mean;
   st.critic_grad_norm = fit[0].grad_norm;
   if (policy_step) {
-    // actor: maximise Q1(s, mu(s))
+    // actor: maximise Q1(s, mu(s)), Q1 after its fit
     actor_opt_.zero_grad();
     st.actor_loss = -q1_.forward(s_.xa).mean();
     s_.dq.setConstant(1, b.obs.cols(), -1.0f / B);
     const Mat& dx = q1_.backward(s_.dq, false);  // dL/d(s, a) only
-    actor_.backward(dx.bottomRows(act_dim_));
+    actor_.backward(dx.bottomRows(act_dim_), true, false);
     st.actor_grad_norm = grad_norm(actor_opt_);
     actor_opt_.step();
     const float tau = static_cast<float>(c_.tau);

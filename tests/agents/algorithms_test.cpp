@@ -212,7 +212,9 @@ double learned_value(const std::string& algo, bool terminated) {
     rb.sample(64, rng, b);
     const UpdateStats st = agent->update(b, rng);
     EXPECT_TRUE(std::isfinite(st.critic_loss) && std::isfinite(st.q_mean) && std::isfinite(st.critic_grad_norm));
-    if (!std::isnan(st.actor_loss)) EXPECT_TRUE(std::isfinite(st.actor_grad_norm));
+    if (!std::isnan(st.actor_loss)) {
+      EXPECT_TRUE(std::isfinite(st.actor_grad_norm));
+    }
     if (u >= 2900) q += st.q_mean, ++n;
   }
   return q / n;

@@ -32,6 +32,7 @@ TEST_P(NoAllocation, AnUpdateAfterWarmUpAllocatesNothing) {
   c.ddpg.hidden1 = c.ddpg.hidden2 = c.td3.hidden1 = c.td3.hidden2 = c.sac.hidden1 = c.sac.hidden2 = hidden;
   c.ddpg.batch_size = c.td3.batch_size = c.sac.batch_size = 64;
   auto agent = make_agent(algo, c, 5, 2, 1);
+  ASSERT_EQ(large_networks(c.sac), hidden == 128);
   ReplayBuffer rb(5, 2, 500);
   Rng rng(3);
   for (int i = 0; i < 500; ++i)
@@ -61,8 +62,9 @@ TEST_P(NoAllocation, AnUpdateAfterWarmUpAllocatesNothing) {
   EXPECT_GT(ductile_test::eigen_forbidden_allocations.load() - eigen_before, 0) << algo;
 }
 
+// 128 x 128 x batch 64 is large enough (kParallelCriticWork) for the two-core path
 INSTANTIATE_TEST_SUITE_P(Algorithms, NoAllocation,
-                         ::testing::Combine(::testing::Values("ddpg", "td3", "sac"), ::testing::Values(16, 64)));
+                         ::testing::Combine(::testing::Values("ddpg", "td3", "sac"), ::testing::Values(16, 64, 128)));
 
 TEST(NoAllocationCheck, CountsAnAllocation) {
   // the counter works: a dynamic matrix made while allocation is forbidden is counted

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+
+#include "agents/pair_runner.hpp"
 
 using namespace ductile;
 using namespace ductile::nn;
@@ -149,6 +152,55 @@ TEST(NN, BufferedPassesMatchAPlainLoopReference) {
       EXPECT_TRUE(close(y, h.back())) << "forward, batch " << batch;
       EXPECT_TRUE(close(dx, g)) << "input gradient, batch " << batch;
       for (size_t k = 0; k < dW.size(); ++k) EXPECT_TRUE(close(net.layers()[k].dL_dW, dW[k])) << "layer " << k;
+    }
+  }
+}
+
+// A network large enough to share its products between two cores (set_parallel) against the same
+// network on one: forward, both backward modes, and an Adam step, for batch sizes that cut evenly
+// and not. Within 1e-6 relative to the largest value (the cut at a multiple of 4 columns keeps
+// each column's sums, so on this build they are equal bit for bit), and work was handed over.
+TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
+  Rng rng(21);
+  MLP one(24, {256, 160}, 2, Activation::ReLU, Activation::Tanh, rng);
+  MLP two = one;
+  two.set_parallel(true);
+  Adam opt_one(one.params("n"), 1e-3f), opt_two(two.params("n"), 1e-3f);
+  opt_two.set_parallel(true);
+  auto close = [](const Mat& got, const Mat& want) {
+    return (got - want).cwiseAbs().maxCoeff() <= 1e-6f * std::max(1.0f, want.cwiseAbs().maxCoeff());
+  };
+  for (int batch : {100, 70, 37}) {
+    const Mat x = Mat::Random(24, batch), w = Mat::Random(2, batch);
+    const long long jobs_before = ductile::PairRunner::instance().jobs();
+    const Mat y1 = one.forward(x), y2 = two.forward(x);
+    EXPECT_TRUE(close(y2, y1)) << "forward, batch " << batch;
+    // parameter and input gradients
+    opt_one.zero_grad();
+    opt_two.zero_grad();
+    const Mat dx1 = one.backward(w), dx2 = two.backward(w);
+    EXPECT_TRUE(close(dx2, dx1)) << "input gradient, batch " << batch;
+    for (size_t k = 0; k < one.layers().size(); ++k) {
+      EXPECT_TRUE(close(two.layers()[k].dL_dW, one.layers()[k].dL_dW)) << "layer " << k << ", batch " << batch;
+      EXPECT_TRUE(close(two.layers()[k].dL_db, one.layers()[k].dL_db)) << "layer " << k << ", batch " << batch;
+    }
+    EXPECT_NEAR(opt_two.grad_squared_norm(), opt_one.grad_squared_norm(), 1e-6 * opt_one.grad_squared_norm());
+    // the input gradient alone
+    const Mat ix1 = one.backward(w, false), ix2 = two.backward(w, false);
+    EXPECT_TRUE(close(ix2, ix1)) << "input gradient only, batch " << batch;
+    // the parameter gradients alone: the same as with the input gradient
+    std::vector<Mat> keep;
+    for (const auto& L : two.layers()) keep.push_back(L.dL_dW);
+    opt_two.zero_grad();
+    two.backward(w, true, false);
+    for (size_t k = 0; k < keep.size(); ++k)
+      EXPECT_TRUE(close(two.layers()[k].dL_dW, keep[k])) << "without the input gradient, layer " << k;
+    opt_one.step();
+    opt_two.step();
+    for (size_t k = 0; k < one.layers().size(); ++k)
+      EXPECT_TRUE(close(two.layers()[k].W, one.layers()[k].W)) << "Adam, layer " << k << ", batch " << batch;
+    if (ductile::g_pairs_parallel) {
+      EXPECT_GT(ductile::PairRunner::instance().jobs(), jobs_before) << "nothing ran on the second core";
     }
   }
 }
