@@ -125,7 +125,7 @@ const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads, b
     // without the former, the input gradient cut in two by columns
     const bool split = worth_splitting(parallel_, L, g.cols());
     if (k == 0 && !input_grad) {
-      weights();
+      if (param_grads) weights();
     } else if (param_grads && split) {
       run_halves(weights, [&] { inputs(0, g.cols()); });
     } else if (split) {

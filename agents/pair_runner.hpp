@@ -1,6 +1,7 @@
-// ductile — two independent jobs at once on a persistent helper thread (the twin critics'
-// updates). Starting a std::thread per update cost tens of microseconds, a large share of an
-// update of small networks; the helper spins briefly between jobs, then sleeps.
+// ductile — two independent jobs at once on a persistent helper thread: passes through two
+// networks (run_pair), or the two halves of one product or optimiser step (run_halves). Starting
+// a std::thread per update cost tens of microseconds, a large share of an update of small
+// networks; the helper spins briefly between jobs, then sleeps.
 #pragma once
 
 #include <atomic>
@@ -13,8 +14,8 @@
 
 namespace ductile {
 
-/// Networks at least this large (hidden1 x hidden2 x batch) update their twin critics on two
-/// cores; smaller ones on one, where handing work to another core costs more than it saves.
+/// Networks at least this large (hidden1 x hidden2 x batch) share an update between two cores;
+/// smaller ones run on one, where handing work to another core costs more than it saves.
 inline constexpr long long kParallelCriticWork = 1LL << 20;
 /// A product of a parallel network (nn::MLP::set_parallel) at least this large (out x in x
 /// batch multiply-adds, about 15 us on one core) is shared by the two cores: handing half of it
