@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "agents/pair_runner.hpp"
 
@@ -106,6 +107,8 @@ Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
 }
 
 const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads, bool input_grad) {
+  if (tape_.outputs.size() != layers_.size() || dL_dy.rows() != out_ || dL_dy.cols() != tape_.input.cols())
+    throw std::logic_error("MLP::backward: no forward(x) of this batch to go back through");
   grad_out_ = dL_dy;
   for (size_t k = layers_.size(); k-- > 0;) {
     Mat& g = k + 1 == layers_.size() ? grad_out_ : grad_in_[k + 1];  // dL/d(output of layer k)

@@ -28,14 +28,16 @@ class NoAllocation : public ::testing::TestWithParam<std::tuple<const char*, int
 
 TEST_P(NoAllocation, AnUpdateAfterWarmUpAllocatesNothing) {
   const auto [algo, hidden] = GetParam();
-  AgentConfigs c;
-  c.ddpg.hidden1 = c.ddpg.hidden2 = c.td3.hidden1 = c.td3.hidden2 = c.sac.hidden1 = c.sac.hidden2 = hidden;
-  c.ddpg.batch_size = c.td3.batch_size = c.sac.batch_size = 64;
+  AgentConfigs c;  // hidden 0: the default sizes, where Eigen's packing buffers exceed its 128 KiB
+  if (hidden > 0) {
+    c.ddpg.hidden1 = c.ddpg.hidden2 = c.td3.hidden1 = c.td3.hidden2 = c.sac.hidden1 = c.sac.hidden2 = hidden;
+    c.ddpg.batch_size = c.td3.batch_size = c.sac.batch_size = 64;
+  }
   auto agent = make_agent(algo, c, 5, 2, 1);
-  ASSERT_EQ(large_networks(c.sac), hidden == 128);
-  ReplayBuffer rb(5, 2, 500);
+  ASSERT_EQ(large_networks(c.sac), hidden == 128 || hidden == 0);
+  ReplayBuffer rb(5, 2, 600);
   Rng rng(3);
-  for (int i = 0; i < 500; ++i)
+  for (int i = 0; i < 600; ++i)
     rb.add(Eigen::VectorXf::Random(5), Eigen::VectorXf::Random(2), static_cast<float>(rng.normal()),
            Eigen::VectorXf::Random(5), i % 37 == 0, false);
   Batch batch;
@@ -62,9 +64,11 @@ TEST_P(NoAllocation, AnUpdateAfterWarmUpAllocatesNothing) {
   EXPECT_GT(ductile_test::eigen_forbidden_allocations.load() - eigen_before, 0) << algo;
 }
 
-// 128 x 128 x batch 64 is large enough (kParallelCriticWork) for the two-core path
+// 128 x 128 x batch 64 is large enough (kParallelCriticWork) for the two-core path; 0 is the
+// default sizes (EIGEN_STACK_ALLOCATION_LIMIT in CMakeLists.txt keeps their products off the heap)
 INSTANTIATE_TEST_SUITE_P(Algorithms, NoAllocation,
-                         ::testing::Combine(::testing::Values("ddpg", "td3", "sac"), ::testing::Values(16, 64, 128)));
+                         ::testing::Combine(::testing::Values("ddpg", "td3", "sac"),
+                                            ::testing::Values(16, 64, 128, 0)));
 
 TEST(NoAllocationCheck, CountsAnAllocation) {
   // the counter works: a dynamic matrix made while allocation is forbidden is counted

@@ -157,9 +157,11 @@ TEST(NN, BufferedPassesMatchAPlainLoopReference) {
 }
 
 // A network large enough to share its products between two cores (set_parallel) against the same
-// network on one: forward, both backward modes, and an Adam step, for batch sizes that cut evenly
-// and not. Within 1e-6 relative to the largest value (the cut at a multiple of 4 columns keeps
-// each column's sums, so on this build they are equal bit for bit), and work was handed over.
+// network unshared: forward, both backward modes, without the input gradient, and an Adam step, for
+// batch sizes that cut evenly and not (the first layer is shared at batch 100 only). Bit for bit:
+// the batch is cut at a multiple of 4 columns, the width of Eigen's GEMM kernel on x86, so each
+// column gets the sums of the whole product, and Adam's tensors at multiples of 16 elements. The
+// gradient norm, summed in two halves, within 1e-6. And work was handed over.
 TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
   Rng rng(21);
   MLP one(24, {256, 160}, 2, Activation::ReLU, Activation::Tanh, rng);
@@ -168,7 +170,7 @@ TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
   Adam opt_one(one.params("n"), 1e-3f), opt_two(two.params("n"), 1e-3f);
   opt_two.set_parallel(true);
   auto close = [](const Mat& got, const Mat& want) {
-    return (got - want).cwiseAbs().maxCoeff() <= 1e-6f * std::max(1.0f, want.cwiseAbs().maxCoeff());
+    return got.rows() == want.rows() && got.cols() == want.cols() && (got.array() == want.array()).all();
   };
   for (int batch : {100, 70, 37}) {
     const Mat x = Mat::Random(24, batch), w = Mat::Random(2, batch);
