@@ -183,12 +183,29 @@ Eigen::Index Adam::cut(Eigen::Index n) const {
   return parallel_ && n >= kSplitTensorSize ? (n / 2) & ~Eigen::Index{15} : n;
 }
 
+template <class F>
+void Adam::for_each_part(F&& f) {
+  const auto first = [&] {
+    for (size_t i = 0; i < params_.size(); ++i) f(0, i, 0, cut(params_[i].size));
+  };
+  const auto second = [&] {
+    for (size_t i = 0; i < params_.size(); ++i) {
+      const Eigen::Index h = cut(params_[i].size);
+      if (h < params_[i].size) f(1, i, h, params_[i].size);
+    }
+  };
+  if (parallel_)
+    run_halves(first, second);
+  else
+    first();
+}
+
 void Adam::step() {
   t += 1.0f;
   const float c1 = 1.0f - std::pow(b1_, t), c2 = 1.0f - std::pow(b2_, t);
   // elements [begin, end) of tensor i, in blocks of 1024 (multiples of 16 from the tensor's
   // aligned start) that stay in the L1 cache through the three statements
-  const auto range = [&](size_t i, Eigen::Index begin, Eigen::Index end) {
+  for_each_part([&](int, size_t i, Eigen::Index begin, Eigen::Index end) {
     for (Eigen::Index b = begin; b < end; b += 1024) {
       const Eigen::Index n = std::min<Eigen::Index>(1024, end - b);
       auto w = Eigen::Map<Vec>(params_[i].value + b, n), g = Eigen::Map<Vec>(params_[i].grad + b, n);
@@ -198,54 +215,21 @@ void Adam::step() {
       // PyTorch: p -= lr * m_hat / (sqrt(v_hat) + eps)
       w.array() -= lr * (m.array() / c1) / ((v.array() / c2).sqrt() + eps_);
     }
-  };
-  const auto first = [&] {
-    for (size_t i = 0; i < params_.size(); ++i) range(i, 0, cut(params_[i].size));
-  };
-  const auto second = [&] {
-    for (size_t i = 0; i < params_.size(); ++i) {
-      const Eigen::Index h = cut(params_[i].size);
-      if (h < params_[i].size) range(i, h, params_[i].size);
-    }
-  };
-  if (parallel_)
-    run_halves(first, second);
-  else
-    first();
+  });
 }
 
 double Adam::grad_squared_norm() {
   double s[2] = {0, 0};
-  const auto first = [&] {
-    for (const auto& p : params_) s[0] += Eigen::Map<const Vec>(p.grad, cut(p.size)).squaredNorm();
-  };
-  const auto second = [&] {
-    for (const auto& p : params_) {
-      const Eigen::Index h = cut(p.size);
-      if (h < p.size) s[1] += Eigen::Map<const Vec>(p.grad + h, p.size - h).squaredNorm();
-    }
-  };
-  if (parallel_)
-    run_halves(first, second);
-  else
-    first();
+  for_each_part([&](int part, size_t i, Eigen::Index begin, Eigen::Index end) {
+    s[part] += Eigen::Map<const Vec>(params_[i].grad + begin, end - begin).squaredNorm();
+  });
   return s[0] + s[1];
 }
 
 void Adam::zero_grad() {
-  const auto first = [&] {
-    for (auto& p : params_) Eigen::Map<Vec>(p.grad, cut(p.size)).setZero();
-  };
-  const auto second = [&] {
-    for (auto& p : params_) {
-      const Eigen::Index h = cut(p.size);
-      if (h < p.size) Eigen::Map<Vec>(p.grad + h, p.size - h).setZero();
-    }
-  };
-  if (parallel_)
-    run_halves(first, second);
-  else
-    first();
+  for_each_part([&](int, size_t i, Eigen::Index begin, Eigen::Index end) {
+    Eigen::Map<Vec>(params_[i].grad + begin, end - begin).setZero();
+  });
 }
 
 }  // namespace ductile::nn

@@ -114,6 +114,10 @@ private:
   float b1_, b2_, eps_;
   bool parallel_ = false;
   Eigen::Index cut(Eigen::Index n) const;
+  /// f(part, tensor, begin, end) over every tensor's elements: part 0 then part 1 (the second
+  /// halves of the large tensors), at once on two cores when parallel
+  template <class F>
+  void for_each_part(F&& f);
 };
 
 }  // namespace ductile::nn
