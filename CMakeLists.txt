@@ -228,4 +228,10 @@ if(DUCTILE_BUILD_TESTS)
   endforeach()
   add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
     ${CMAKE_CURRENT_SOURCE_DIR})
+  # the longest tests start first (ctest runs in order of COST on a fresh build): last in line, the
+  # command-line test ran alone on one core for 35 s (Release) and 146 s (sanitizers)
+  set_tests_properties(cli_test PROPERTIES COST 1000)
+  if(TARGET _ductile)
+    set_tests_properties(python_tests PROPERTIES COST 100)
+  endif()
 endif()
