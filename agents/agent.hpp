@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <memory>
 #include <thread>
 #include <string>
@@ -109,6 +110,12 @@ inline void add_exploration_noise(Eigen::VectorXf& a, double std, Rng& rng) {
 template <class C>
 bool large_networks(const C& c) {
   return static_cast<long long>(c.hidden1) * c.hidden2 * c.batch_size >= kParallelCriticWork;
+}
+
+/// Marks networks and their optimisers to share their large products and steps between two cores.
+inline void share_two_cores(bool on, std::initializer_list<nn::MLP*> nets, std::initializer_list<nn::Adam*> opts) {
+  for (nn::MLP* net : nets) net->set_parallel(on);
+  for (nn::Adam* opt : opts) opt->set_parallel(on);
 }
 
 /// What one critic step measured.

@@ -18,8 +18,7 @@ Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
       critic_t_(critic_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {
-  for (nn::MLP* net : {&actor_, &actor_t_, &critic_, &critic_t_}) net->set_parallel(large_networks(c));
-  for (nn::Adam* opt : {&actor_opt_, &critic_opt_}) opt->set_parallel(large_networks(c));
+  share_two_cores(large_networks(c), {&actor_, &actor_t_, &critic_, &critic_t_}, {&actor_opt_, &critic_opt_});
 }
 
 Eigen::VectorXf Ddpg::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }

@@ -68,8 +68,7 @@ Sac::Sac(const SacConfig& c, int obs_dim, int act_dim, uint64_t seed)
       alpha_opt_({{"log_alpha", &log_alpha_, &log_alpha_grad_, 1, {1}}}, static_cast<float>(c.critic_lr)),
       target_entropy_(std::isnan(c.target_entropy) ? -static_cast<float>(act_dim)
                                                    : static_cast<float>(c.target_entropy)) {
-  for (nn::MLP* net : {&actor_, &q1_, &q1_t_, &q2_, &q2_t_}) net->set_parallel(large_networks(c));
-  for (nn::Adam* opt : {&actor_opt_, &q1_opt_, &q2_opt_}) opt->set_parallel(large_networks(c));
+  share_two_cores(large_networks(c), {&actor_, &q1_, &q1_t_, &q2_, &q2_t_}, {&actor_opt_, &q1_opt_, &q2_opt_});
 }
 
 Eigen::VectorXf Sac::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) {

@@ -22,8 +22,8 @@ Td3::Td3(const Td3Config& c, int obs_dim, int act_dim, uint64_t seed)
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       q1_opt_(q1_.params("q1"), static_cast<float>(c.critic_lr)),
       q2_opt_(q2_.params("q2"), static_cast<float>(c.critic_lr)) {
-  for (nn::MLP* net : {&actor_, &actor_t_, &q1_, &q1_t_, &q2_, &q2_t_}) net->set_parallel(large_networks(c));
-  for (nn::Adam* opt : {&actor_opt_, &q1_opt_, &q2_opt_}) opt->set_parallel(large_networks(c));
+  share_two_cores(large_networks(c), {&actor_, &actor_t_, &q1_, &q1_t_, &q2_, &q2_t_},
+                  {&actor_opt_, &q1_opt_, &q2_opt_});
 }
 
 Eigen::VectorXf Td3::act_deterministic(const Eigen::Ref<const Eigen::VectorXf>& obs) { return actor_.predict(obs); }
