@@ -179,6 +179,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/goal_family_test.cpp
     tests/core/verify_test.cpp
     tests/core/baseline_test.cpp
+    tests/core/instance_test.cpp
     tests/core/io_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
   target_compile_definitions(core_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -115,14 +115,20 @@ std::unique_ptr<Env> make_env(const RunSpec& r) {
 // [SECTION] evaluation
 
 EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& observer,
-                    const std::vector<std::vector<double>>* goals) {
+                    const std::vector<Goal>* goals) {
   EvalResult res;
   const bool wire = env.name() == "wire";
   const double threshold = wire ? static_cast<WireEnv&>(env).config().task.threshold : 0.0;
   const bool given = wire && goals && !goals->empty();
   for (int e = 0; e < episodes; ++e) {
-    Eigen::VectorXd obs =
-        given ? static_cast<WireEnv&>(env).reset(seed_base + e, (*goals)[e % goals->size()]) : env.reset(seed_base + e);
+    Eigen::VectorXd obs;
+    if (given) {
+      const Goal& g = (*goals)[e % goals->size()];
+      auto& w = static_cast<WireEnv&>(env);
+      obs = g.on_instance ? w.reset_instance(g.instance, g.curvature) : w.reset(seed_base + e, g.curvature);
+    } else {
+      obs = env.reset(seed_base + e);
+    }
     double ret = 0, last_L = NAN;
     int since = -1, k = 0;
     for (bool done = false; !done; ++k) {

@@ -64,9 +64,11 @@ struct EvalResult {
 using EvalObserver = std::function<void(const Env& env, int episode, int step, double action)>;
 
 /// Runs `episodes` deterministic-policy episodes; episode e is reset with seed seed_base + e and,
-/// if `goals` is given and not empty (the wire only), goal (*goals)[e % goals->size()].
+/// if `goals` is given and not empty (the wire only), goal (*goals)[e % goals->size()]: an episode
+/// instance (Goal::on_instance) exactly as its file records it, else its curvature with the start
+/// and randomisation the seed draws.
 EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, const EvalObserver& obs = {},
-                    const std::vector<std::vector<double>>* goals = nullptr);
+                    const std::vector<Goal>* goals = nullptr);
 
 /// The seeds evaluation episodes start from during training (validation goals of the
 /// goal-conditioned task: below 2^40, so never a goal set's, see goal_set_seed()).

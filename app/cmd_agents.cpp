@@ -143,11 +143,11 @@ void register_eval(CLI::App& app) {
       if (o->out.empty() && !o->json) throw InputError("eval needs --out DIR or --json");
       RunSpec spec;
       std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
-      std::vector<std::vector<double>> goals;
+      std::vector<Goal> goals;
       std::vector<std::string> goal_names;
       if (!o->goal.empty()) {
-        spec.goal = load_goal(o->goal, spec.wire).curvature;
-        goals.push_back(spec.goal);
+        goals.push_back(load_goal(o->goal, spec.wire));
+        spec.goal = goals.back().curvature;
         goal_names.push_back(o->goal);
       }
       if (!o->goals.empty()) {
@@ -157,7 +157,7 @@ void register_eval(CLI::App& app) {
         } catch (const InputError& e) {
           throw InputError(std::string("--goals: ") + (std::strchr(e.what(), ' ') + 1));
         }
-        for (const auto& f : goal_names) goals.push_back(load_goal(f, spec.wire).curvature);
+        for (const auto& f : goal_names) goals.push_back(load_goal(f, spec.wire));
       }
       std::unique_ptr<Env> env = make_env(spec);
       if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
@@ -224,8 +224,10 @@ void register_eval(CLI::App& app) {
           auto& w = static_cast<WireEnv&>(*env);
           if (goals.empty())
             w.reset(kEvalSeedBase);
+          else if (goals[0].on_instance)
+            w.reset_instance(goals[0].instance, goals[0].curvature);
           else
-            w.reset(kEvalSeedBase, goals[0]);
+            w.reset(kEvalSeedBase, goals[0].curvature);
           ActionScript script;
           script.policy = agent;
           record_episode(w, script, w.config().task.episode_steps, o->out);
@@ -330,8 +332,8 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   }
   RunSpec spec;
   std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
-  std::vector<std::vector<double>> goals;
-  for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire).curvature);
+  std::vector<Goal> goals;
+  for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire));
   std::unique_ptr<Env> env = make_env(spec);
   const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
   const nlohmann::json j = {{"goals_dir", goals_dir},

@@ -151,60 +151,126 @@ void register_goals(CLI::App& app) {
 void register_baseline(CLI::App& app) {
   struct Opts {
     ConfigOptions cfg;
-    std::string goal, goals, out;
+    std::string goal, goals, out, only = "monotone_push,two_phase,open_loop,oracle,nearest_neighbour,mpc";
+    int library = 1000, mpc_every = 5;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
-      "baseline", "scripted baselines per goal: the best monotone push and the best two-phase push-then-pull");
+      "baseline",
+      "scripted baselines per goal or episode instance: monotone push, two-phase push-then-pull, open loop, "
+      "oracle, nearest-neighbour replay, model-predictive control");
   auto* one = cmd->add_option("--goal", o->goal, "one goal file");
   auto* set = cmd->add_option("--goals", o->goals, "a folder of goal files (a goal set)");
   one->excludes(set);
   o->cfg.add_to(cmd);
+  cmd->add_option("--only", o->only, "comma-separated baselines to run (default: all six)");
+  cmd->add_option("--library", o->library, "training-family goals nearest_neighbour chooses from (default 1000)")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--mpc-every", o->mpc_every, "control steps between the plans of mpc (default 5)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_flag("--json", o->json, "print the summary as JSON on stdout");
   cmd->add_option("--out", o->out, "directory for baselines.csv and baselines.json");
   cmd->callback([o] {
     cli::exit_code() = guarded([&] {
       if (o->goal.empty() && o->goals.empty()) throw InputError("baseline needs --goal FILE or --goals DIR");
-      const Config cfg = scripted_task(o->cfg.resolve());  // scripts see no goal; every episode starts straight
+      static const std::vector<std::string> kNames = {"monotone_push", "two_phase", "open_loop",
+                                                      "oracle",        "nearest_neighbour", "mpc"};
+      std::vector<bool> on(kNames.size(), false);
+      {
+        std::stringstream ss(o->only);
+        for (std::string x; std::getline(ss, x, ',');) {
+          const auto it = std::find(kNames.begin(), kNames.end(), x);
+          if (it == kNames.end()) throw InputError("--only: unknown baseline '" + printable(x, 60) + "'");
+          on[it - kNames.begin()] = true;
+        }
+      }
       const std::vector<std::string> files = o->goal.empty() ? goal_files_in(o->goals) : std::vector{o->goal};
+      // the task: --config and --set, else the configuration the first goal was made with
+      Config task;
+      if (o->cfg.file.empty() && o->cfg.overrides.empty()) {
+        task = load_goal_as_made(files[0]).config;
+      } else {
+        task = o->cfg.resolve();
+      }
+      const Config cfg = scripted_task(task);  // scripts see no goal
       std::vector<Goal> goals;
       for (const auto& f : files) goals.push_back(load_goal(f, cfg));
       if (!o->out.empty()) ensure_output_dir(o->out);
-      const std::vector<Push> pushes = monotone_pushes(cfg, default_push_speeds());
-      const std::vector<TwoPhaseShape> grid = two_phase_grid(cfg);
+      const std::vector<Push> pushes = on[0] ? monotone_pushes(cfg, default_push_speeds()) : std::vector<Push>{};
+      const bool plan_nominal = on[1] || on[2];
+      const std::vector<TwoPhaseShape> grid = plan_nominal ? two_phase_grid(cfg) : std::vector<TwoPhaseShape>{};
+      const std::vector<Goal> library = on[4] ? training_library(task, o->library) : std::vector<Goal>{};
       std::ostringstream csv;
-      csv << "goal,push_speed,push_steps,push_final_L,push_return,push_success_step,two_phase_push,two_phase_pull,"
-             "two_phase_final_L,two_phase_return,two_phase_success_step\n";
-      int push_ok = 0, two_ok = 0;
-      double push_L = 0, two_L = 0;
+      csv << "goal";
+      for (size_t b = 0; b < kNames.size(); ++b)
+        if (on[b]) csv << "," << kNames[b] << "_final_L," << kNames[b] << "_success_step";
+      csv << ",push_speed,push_steps,two_phase_push,two_phase_pull,oracle_push,oracle_pull,neighbour,mpc_plans\n";
+      std::vector<int> ok(kNames.size(), 0);
+      std::vector<double> sumL(kNames.size(), 0.0);
       cli::ProgressLine progress("baseline");
       for (size_t i = 0; i < goals.size(); ++i) {
         progress.update(static_cast<long long>(i), static_cast<long long>(goals.size()), "goals");
-        const std::vector<double>& g = goals[i].curvature;
-        const NearestPush np = nearest_push(pushes, g);
-        std::vector<double> pa(np.push.steps, -np.push.speed);
-        const ScriptOutcome po = run_script(cfg, g, pa);
-        const NearestTwoPhase nt = nearest_two_phase(cfg, grid, g);
-        const ScriptOutcome to = run_script(cfg, g, two_phase_actions(nt.script, cfg.task.episode_steps));
-        push_ok += po.success_step >= 0;
-        two_ok += to.success_step >= 0;
-        push_L += po.final_distance;
-        two_L += to.final_distance;
-        csv << files[i] << "," << num(np.push.speed) << "," << np.push.steps << "," << num(po.final_distance) << ","
-            << num(po.episode_return) << "," << po.success_step << "," << num(nt.script.push) << ","
-            << num(nt.script.pull) << "," << num(to.final_distance) << "," << num(to.episode_return) << ","
-            << to.success_step << "\n";
-        if (!o->json)
-          std::fprintf(stderr, "%s: push L %.4f%s, two-phase (%.3f, %.3f) L %.4f%s\n", files[i].c_str(),
-                       po.final_distance, po.success_step >= 0 ? " (success)" : "", nt.script.push, nt.script.pull,
-                       to.final_distance, to.success_step >= 0 ? " (success)" : "");
+        const Goal& goal = goals[i];
+        const std::vector<double>& g = goal.curvature;
+        const Instance& inst = goal.instance;  // the nominal straight start for goals of versions 1 and 2
+        std::vector<ScriptOutcome> res(kNames.size());
+        NearestPush np;
+        NearestTwoPhase nt, orc;
+        int neighbour = -1, plans = 0;
+        if (on[0]) {
+          np = nearest_push(pushes, g);
+          res[0] = run_script(cfg, g, std::vector<double>(np.push.steps, -np.push.speed));
+        }
+        if (plan_nominal) nt = nearest_two_phase(cfg, grid, g);
+        const std::vector<double> plan = two_phase_actions(nt.script, cfg.task.episode_steps);
+        if (on[1]) res[1] = run_script(cfg, g, plan);
+        if (on[2]) res[2] = run_script(cfg, g, plan, inst, true);
+        if (on[3]) {
+          orc = nearest_two_phase(cfg, two_phase_grid(cfg, 3, inst), g, 3, inst);
+          res[3] = run_script(cfg, g, two_phase_actions(orc.script, cfg.task.episode_steps), inst, false);
+        }
+        if (on[4]) {
+          neighbour = nearest_goal(library, g);
+          res[4] = run_script(cfg, g, library[neighbour].actions, inst, true);
+        }
+        if (on[5]) {
+          MpcOptions mo;
+          mo.replan_every = o->mpc_every;
+          const MpcOutcome m = run_mpc(cfg, g, inst, mo);
+          res[5] = m.outcome;
+          plans = m.plans;
+        }
+        csv << files[i];
+        std::string line;
+        for (size_t b = 0; b < kNames.size(); ++b) {
+          if (!on[b]) continue;
+          ok[b] += res[b].success_step >= 0;
+          sumL[b] += res[b].final_distance;
+          csv << "," << num(res[b].final_distance) << "," << res[b].success_step;
+          char part[96];
+          std::snprintf(part, sizeof part, " %s L %.4f%s", kNames[b].c_str(), res[b].final_distance,
+                        res[b].success_step >= 0 ? " (success)" : "");
+          line += part;
+        }
+        csv << "," << num(np.push.speed) << "," << np.push.steps << "," << num(nt.script.push) << ","
+            << num(nt.script.pull) << "," << num(orc.script.push) << "," << num(orc.script.pull) << "," << neighbour
+            << "," << plans << "\n";
+        if (!o->json) std::fprintf(stderr, "%s:%s\n", files[i].c_str(), line.c_str());
       }
       const double n = static_cast<double>(goals.size());
-      const nlohmann::json j = {{"goals", goals.size()},
-                                {"threshold", cfg.task.threshold},
-                                {"monotone_push", {{"success_rate", push_ok / n}, {"final_L_mean", push_L / n}}},
-                                {"two_phase", {{"success_rate", two_ok / n}, {"final_L_mean", two_L / n}}}};
+      nlohmann::json j = {{"goals", goals.size()}, {"threshold", cfg.task.threshold}};
+      std::string summary;
+      for (size_t b = 0; b < kNames.size(); ++b) {
+        if (!on[b]) continue;
+        j[kNames[b]] = {{"success_rate", ok[b] / n}, {"final_L_mean", sumL[b] / n}};
+        char part[128];
+        std::snprintf(part, sizeof part, "%s%s %.3f (mean final L %.4f)", summary.empty() ? "" : ", ",
+                      kNames[b].c_str(), ok[b] / n, sumL[b] / n);
+        summary += part;
+      }
+      if (on[4]) j["nearest_neighbour"]["library"] = o->library;
+      if (on[5]) j["mpc"]["replan_every"] = o->mpc_every;
       if (!o->out.empty()) {
         write_file_atomic(o->out + "/baselines.csv", csv.str());
         write_file_atomic(o->out + "/baselines.json", j.dump(2) + "\n");
@@ -212,8 +278,7 @@ void register_baseline(CLI::App& app) {
       if (o->json)
         std::printf("%s\n", j.dump(2).c_str());
       else
-        std::printf("%zu goal(s): monotone push success rate %.3f (mean final L %.4f), two-phase %.3f (%.4f)\n",
-                    goals.size(), push_ok / n, push_L / n, two_ok / n, two_L / n);
+        std::printf("%zu goal(s), success rate: %s\n", goals.size(), summary.c_str());
       return 0;
     });
   });

@@ -103,8 +103,9 @@ EpisodeSummary record_episode(WireEnv& env, const ActionScript& script, int step
     for (int i = 0; i < d; ++i) traj << "," << num(a[i]);
     traj << "," << num(r.info.gripper_position);
     if (d >= 2) traj << "," << num(env.state().grip_angle);
-    for (int i = nk; i < nk + 6; ++i)
-      traj << "," << num(i == nk + 5 ? r.observation[i] * cfg.task.torque_scale : r.observation[i]);  // tau in N m
+    // tau in N m, through the observed value's scale as the files before the planar observation had it
+    traj << "," << num(r.info.grip_force.x()) << "," << num(r.info.grip_force.y()) << ",0,0,0,"
+         << num(r.info.grip_torque / cfg.task.torque_scale * cfg.task.torque_scale);
     traj << "," << num(r.info.distance) << "," << num(r.reward);
     for (int i = 0; i < nk; ++i) traj << "," << num(r.observation[i]);
     for (size_t o = 0; o < obstacles; ++o) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/config.hpp"
+#include "core/goal.hpp"
 
 namespace ductile {
 
@@ -50,8 +51,10 @@ struct ScriptOutcome {
   double final_distance = 0;  ///< L at the end of the episode
   int success_step = -1;      ///< first step of the final stretch below the threshold (-1: none)
 };
-/// Runs `actions` (then zeros) for a whole episode from the straight wire against `goal`.
-ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions);
+/// Runs `actions` (then zeros) for a whole episode from the straight wire against `goal`; with an
+/// instance, on its model from its start, with its noise if `noise`.
+ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions,
+                         const Instance& instance = {}, bool noise = false);
 
 /// The shapes of every two-phase script with whole-step lengths (push 1 .. the travel limit, pull
 /// 0 .. until the grips are back at their start), each after `settle_steps` at rest: the
@@ -60,7 +63,8 @@ struct TwoPhaseShape {
   TwoPhase script;
   std::vector<double> curvature;
 };
-std::vector<TwoPhaseShape> two_phase_grid(const Config& cfg, int settle_steps = 3);
+/// With an instance: on its model from its start, no noise (the oracle's search).
+std::vector<TwoPhaseShape> two_phase_grid(const Config& cfg, int settle_steps = 3, const Instance& instance = {});
 
 /// The two-phase script nearest to `goal`: the nearest grid point, refined by a pattern search on
 /// the real lengths down to 1/64 of a step. Returns the script and its L after settling.
@@ -70,6 +74,38 @@ struct NearestTwoPhase {
   int evaluations = 0;  ///< simulated scripts beyond the grid
 };
 NearestTwoPhase nearest_two_phase(const Config& cfg, const std::vector<TwoPhaseShape>& grid,
-                                  const std::vector<double>& goal, int settle_steps = 3);
+                                  const std::vector<double>& goal, int settle_steps = 3, const Instance& instance = {});
+
+// --- the baselines of episode instances (benchmark v2, docs/results.md) ---
+//
+//   open_loop          the two-phase plan searched on the nominal model from the straight wire,
+//                      played on the instance (its model, start and noise): what an engineer scripts
+//   oracle             the two-phase plan searched on the instance itself and played there without
+//                      noise: whether the goal is reachable by the plan at all (a ceiling)
+//   nearest_neighbour  the recipe (actions) of the nearest of a library of training-family goals,
+//                      replayed on the instance: no search, no feedback
+//   mpc                closed loop: every `replan_every` control steps the two-phase plan is
+//                      searched again on the nominal model from the instance's current simulator
+//                      state (it sees the state, not the tracker), and acted on the instance
+
+/// The training family's goals a nearest-neighbour replay chooses from: the goals the task's family
+/// draws for seeds 0 .. count - 1, made on the unscaled model from the straight wire.
+std::vector<Goal> training_library(const Config& task, int count);
+/// The library goal nearest to `goal` (index).
+int nearest_goal(const std::vector<Goal>& library, const std::vector<double>& goal);
+
+struct MpcOptions {
+  int replan_every = 5;      ///< control steps between plans
+  int settle_steps = 3;      ///< steps at rest a plan is scored after
+  int max_evaluations = 40;  ///< simulated plans per re-plan (the first plan searches a grid first)
+};
+struct MpcOutcome {
+  ScriptOutcome outcome;
+  int plans = 0;             ///< searches made
+  long long simulated = 0;   ///< control steps simulated for planning
+};
+/// Model-predictive control of `goal` on an instance (noise on), planning on `cfg`'s nominal model.
+MpcOutcome run_mpc(const Config& cfg, const std::vector<double>& goal, const Instance& instance,
+                   const MpcOptions& options = {});
 
 }  // namespace ductile

@@ -323,6 +323,12 @@ void bind(Settings& s, Config& c) {
         "what the policy commands: the grip's speed, also its angular speed, also its stiffness");
   s.add("task.blowup_penalty", c.task.blowup_penalty, 0.0, 1e9, "-",
         "a blow-up terminates the episode with reward -blowup_penalty");
+  s.add("task.observation", c.task.observation, {"paper", "planar"},
+        "besides the curvature: paper: F (3) and tau (3); planar: F_x, F_y, tau_z and the grip's depth (L)");
+  s.add("task.action_noise", c.task.action_noise, 0.0, 10.0, "-",
+        "std of the Gaussian noise added to each commanded action before its clip");
+  s.add("task.tracker_noise", c.task.tracker_noise, 0.0, 0.01, "m",
+        "std of the Gaussian noise on the tracked points' coordinates (observation only)");
   s.add("goals.amplitude", c.goals.amplitude, 0.0, 10.0, 2, 2, "m", "range [min, max] of the goal sine's amplitude");
   s.add("goals.period", c.goals.period, 1e-3, 1e4, 2, 2, "s", "range [min, max] of the goal sine's period");
   s.add("goals.duration", c.goals.duration, 0.0, 1e3, 2, 2, "s", "range [min, max] of the goal sine's duration");
@@ -332,6 +338,8 @@ void bind(Settings& s, Config& c) {
   s.add("goals.bent_start", c.goals.bent_start, 0.0, 1.0, "-",
         "probability that an episode starts from a wire bent by a random push");
   s.add("goals.bent_push", c.goals.bent_push, 0.0, 1.0, 2, 2, "L", "range [min, max] of that push's depth");
+  s.add("goals.on_instance", c.goals.on_instance, 0, 1, "-",
+        "make each goal on its episode's model from its start (every goal reachable)");
   s.add("domain.randomize", c.domain.randomize, 0, 1, "-", "scale material and grip values every episode");
   s.add("domain.yield_stress_scale", c.domain.yield_stress_scale, 0.1, 10.0, 2, 2, "-",
         "range [min, max] of the factor on material.yield_stress");
@@ -339,6 +347,8 @@ void bind(Settings& s, Config& c) {
         "range [min, max] of the factor on material.youngs_modulus");
   s.add("domain.grip_stiffness_scale", c.domain.grip_stiffness_scale, 0.0, 100.0, 2, 2, "-",
         "range [min, max] of the factor on grip.stiffness");
+  s.add("domain.actuator_gain_scale", c.domain.actuator_gain_scale, 0.1, 10.0, 2, 2, "-",
+        "range [min, max] of the factor on every commanded speed");
   s.add("scene.pins", c.scene.pins, -100.0, 100.0, 0, 4 * kMaxObstacles, "m, m, m, -",
         "pins: x, y, radius, friction of each (4 values per pin)");
   s.add("scene.boxes", c.scene.boxes, -100.0, 100.0, 0, 6 * kMaxObstacles, "m, m, m, m, rad, -",
@@ -413,7 +423,8 @@ void validate(const Config& c) {
       {"gripper.stiffness_range", &c.gripper.stiffness_range},
       {"domain.yield_stress_scale", &c.domain.yield_stress_scale},
       {"domain.youngs_modulus_scale", &c.domain.youngs_modulus_scale},
-      {"domain.grip_stiffness_scale", &c.domain.grip_stiffness_scale}};
+      {"domain.grip_stiffness_scale", &c.domain.grip_stiffness_scale},
+      {"domain.actuator_gain_scale", &c.domain.actuator_gain_scale}};
   for (const auto& [key, r] : ranges)
     if ((*r)[0] > (*r)[1])
       throw ConfigError(std::string(key) + ": the range [" + format_number((*r)[0]) + ", " + format_number((*r)[1]) +

@@ -85,6 +85,16 @@ struct TaskDef {
   /// -, a blow-up ends the episode as a termination with reward -blowup_penalty; the default is
   /// reward_clip / (1 - 0.99), the worst return of continuing for ever at the agents' discount
   double blowup_penalty = 150.0;
+  /// what is observed besides the curvature: "paper" ([F_x, F_y, F_z, tau_x, tau_y, tau_z], the
+  /// paper's six loads, three of them always 0 in the plane) or "planar" ([F_x, F_y, tau_z, grip
+  /// depth]: the three loads of the plane and how far the moving grip is in, in wire lengths)
+  std::string observation = "paper";
+  /// -, std of the Gaussian noise added to every commanded action before it is clipped to [-1, 1]
+  /// (a new draw each control step; the reward's action term uses the command)
+  double action_noise = 0.0;
+  /// m, std of the Gaussian noise on each coordinate of the tracked points the observed curvature
+  /// is computed from (the reward and success use the true curvature)
+  double tracker_noise = 0.0;
 };
 
 /// Where the goal-conditioned task draws its goals and start states from (one family).
@@ -97,6 +107,10 @@ struct GoalFamilyDef {
   std::string folder;       ///< a folder of goal files to draw from instead of the sine family (empty: sines)
   double bent_start = 0.0;  ///< -, probability that an episode starts from a wire bent by a random push
   std::vector<double> bent_push = {0.05, 0.25};  ///< L, range of that push's depth (in wire lengths)
+  /// make every goal on its episode's instance: the recipe runs on the randomised model from the
+  /// episode's start (the sine relative to where the grip starts), so that every goal is reachable;
+  /// false: on the unscaled model from the straight wire (the goal-conditioned task of version 1)
+  bool on_instance = false;
 };
 
 /// Domain randomisation: every episode scales material and grip values by factors drawn uniformly
@@ -106,6 +120,7 @@ struct DomainDef {
   std::vector<double> yield_stress_scale = {0.9, 1.1};      ///< -, multiplies material.yield_stress
   std::vector<double> youngs_modulus_scale = {0.95, 1.05};  ///< -, multiplies material.youngs_modulus
   std::vector<double> grip_stiffness_scale = {0.5, 2.0};    ///< -, multiplies grip.stiffness
+  std::vector<double> actuator_gain_scale = {1.0, 1.0};     ///< -, multiplies every commanded speed
 };
 
 /// Obstacles around the wire and how contact with them is resolved (docs/physics.md, "Contact").

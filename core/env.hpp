@@ -1,10 +1,13 @@
 // ductile — the shape-control task (section III-C of the seed paper) in the usual RL shape.
 //
 //   observation  s = [kappa * curvature_scale, F (N), tau / torque_scale]   (n_kappa + 3 + 3)
-//                the angular action modes append the grip's angle (rad), the compliance mode then
+//                with task.observation = planar: [kappa * curvature_scale, F_x, F_y (N),
+//                tau_z / torque_scale, grip depth (L)]   (n_kappa + 4); kappa from the tracked
+//                points plus task.tracker_noise; the angular action modes append the grip's angle (rad), the compliance mode then
 //                its stiffness as the action that commands it; task.mode = goal_conditioned then
 //                appends the goal [kappa_goal * curvature_scale] (offset goal_offset())
-//   action       a in [-1, 1]^d: the grip's target speed a0 * gripper.max_speed; with
+//   action       a in [-1, 1]^d: the grip's target speed a0 * gripper.max_speed (the command plus
+//                N(0, task.action_noise), clipped, times the instance's actuator gain); with
 //                task.action = linear_angular also its angular speed a1 * max_angular_speed;
 //                with linear_angular_compliance also its stiffness, log-uniform in stiffness_range
 //   reward       eq. (5): -L if L >= threshold, else r_max - |a|, clipped to +/- reward_clip,
@@ -36,6 +39,10 @@ struct StepInfo {
   bool blowup = false;                ///< the simulation failed for good (the episode terminates)
   BlowUp blowup_kind = BlowUp::None;  ///< why
   int solver_iterations = 0;          ///< Newton iterations of the last substep
+  Eigen::Vector2d grip_force = Eigen::Vector2d::Zero();  ///< N, the wire's load on the moving grip
+  double grip_torque = 0;                                ///< N m, its moment about the grip's hinge
+  std::vector<double> achieved;  ///< the true observed curvature (no tracker noise): what L is measured on
+  Eigen::VectorXd applied_action;  ///< the action the grip received (noise, clip and gain applied)
   /// per obstacle of scene.*: the force of the wire on it and the smallest gap, last substep
   std::vector<ContactForce> contacts;
 };
@@ -89,20 +96,32 @@ public:
   /// the goal until the first reset.
   WireEnv(const Config& cfg, std::vector<double> goal_curvature);
 
-  int observation_size() const override { return n_kappa_ * (goal_conditioned_ ? 2 : 1) + 6 + action_dims_ - 1; }
+  int observation_size() const override {
+    return n_kappa_ * (goal_conditioned_ ? 2 : 1) + loads_size() + action_dims_ - 1;
+  }
+  /// Entries after the curvature before the action-mode extras: 6 (paper) or 4 (planar).
+  int loads_size() const { return planar_ ? 4 : 6; }
   int action_size() const override { return action_dims_; }
   /// The paper's mode: the one start and goal (the seed is not used). Goal-conditioned: the
   /// episode GoalFamily::draw(seed) gives.
   Eigen::VectorXd reset(uint64_t seed) override;
   /// The same, with `goal` in place of the drawn goal (start and randomisation still drawn).
   Eigen::VectorXd reset(uint64_t seed, const std::vector<double>& goal);
+  /// An episode instance exactly (a goal file of version 3, or a draw): its model factors, start
+  /// and noise, with `goal` (empty: the instance's own goal if it is an EpisodeDraw, else straight).
+  /// `noise` false plays it without action and tracker noise (the oracle's and the goal maker's view).
+  Eigen::VectorXd reset_instance(const Instance& instance, const std::vector<double>& goal, bool noise = true);
   StepResult step(const Eigen::Ref<const Eigen::VectorXd>& action) override;
-  bool deterministic() const override { return !goal_conditioned_; }
+  bool deterministic() const override {
+    return !goal_conditioned_ && base_.task.action_noise == 0 && base_.task.tracker_noise == 0;
+  }
   bool goal_conditioned() const { return goal_conditioned_; }
   /// What the last reset drew (goal-conditioned mode; default values otherwise).
   const EpisodeDraw& episode() const { return episode_; }
   /// Offset of the goal in the observation (-1 in the paper's mode).
-  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + 6 + action_dims_ - 1 : -1; }
+  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + loads_size() + action_dims_ - 1 : -1; }
+  /// The instance the episode runs on (model factors, start, noise) since the last reset.
+  const Instance& instance() const { return instance_; }
   /// The grip stiffness action a2 commands (N m/rad), and back.
   double commanded_stiffness(double a2) const;
   double stiffness_action(double k) const;
@@ -117,9 +136,13 @@ public:
     double distance = 0;
     std::vector<double> goal;
   };
-  /// Within one episode (the randomisation factors are not part of it).
+  /// Within one episode (the randomisation factors and the noise are not part of it).
   Snapshot snapshot() const { return {state_, steps_, return_, obs_, distance_, goal_}; }
   void restore(const Snapshot& s);
+  /// The same for a snapshot of another model of the same wire (another instance's factors): the
+  /// plastic state is kept, what this model derives from it is computed again (model-predictive
+  /// control plans on the nominal model from the true state).
+  void adopt(const Snapshot& s);
   std::vector<double> save_state() const override;
   void load_state(const std::vector<double>& state) override;
 
@@ -156,10 +179,13 @@ private:
   Eigen::VectorXd observe(std::vector<double>* kappa_out) const;
   Eigen::VectorXd start_episode();
   void apply_scales(double yield, double modulus, double grip);
+  void apply_instance(const Instance& in, bool noise);
 
   Config base_;  ///< the configuration as given (domain randomisation scales a copy)
   bool goal_conditioned_ = false;
+  bool planar_ = false;
   int action_dims_ = 1;
+  Instance instance_;  ///< noise stds as they act (0 when played without noise)
   std::unique_ptr<GoalFamily> family_;
   EpisodeDraw episode_;
   WireSolver solver_;

@@ -41,11 +41,11 @@ int sine_steps(const Config& cfg, const SineSpec& s) {
   return static_cast<int>(std::clamp(std::round(s.duration / tc), 1.0, 1e9));
 }
 
-double sine_action(const Config& cfg, const SineSpec& s, int k, double x) {
+double sine_action(const Config& cfg, const SineSpec& s, int k, double x, double start) {
   if (k >= sine_steps(cfg, s)) return 0.0;
   const double tc = cfg.sim.dt * cfg.sim.action_repeat;
   const double t1 = (k + 1) * tc;
-  const double target = cfg.wire.length - s.amplitude * std::sin(2.0 * kPi * t1 / s.period);
+  const double target = (start < 0 ? cfg.wire.length : start) - s.amplitude * std::sin(2.0 * kPi * t1 / s.period);
   return std::clamp((target - x) / (cfg.gripper.max_speed * tc), -1.0, 1.0);
 }
 
@@ -69,6 +69,33 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state
                                blowup_name(env.state().blowup));
   }
   if (final_state) *final_state = env.state();
+  g.curvature = observed_curvature(env.model(), env.state());
+  g.points = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
+  g.wire = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(env.state().x.data(), n + 1, 2);
+  return g;
+}
+
+Goal make_instance_goal(const Config& cfg, const SineSpec& s, const Instance& instance) {
+  if (sine_steps(cfg, s) > kMaxSineSteps)
+    throw InputError("--sine: duration " + num(s.duration) + " s is " + std::to_string(sine_steps(cfg, s)) +
+                     " control steps, at most " + std::to_string(kMaxSineSteps));
+  WireEnv env(scripted_task(cfg), {});
+  env.reset_instance(instance, {}, false);
+  Goal g;
+  g.sine = s;
+  g.config = cfg;
+  g.on_instance = true;
+  g.instance = instance;
+  Eigen::VectorXd a(1);
+  const int n = env.model().n;
+  const double start = env.state().x[2 * n];
+  for (int k = 0; k < sine_steps(cfg, s); ++k) {
+    a[0] = sine_action(cfg, s, k, env.state().x[2 * n], start);
+    g.actions.push_back(a[0]);
+    if (env.step(a).info.blowup)
+      throw std::runtime_error(std::string("the simulation blew up while making the goal: ") +
+                               blowup_name(env.state().blowup));
+  }
   g.curvature = observed_curvature(env.model(), env.state());
   g.points = tracked_points(env.model(), env.state(), cfg.task.tracked_points);
   g.wire = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(env.state().x.data(), n + 1, 2);
@@ -116,7 +143,14 @@ const std::vector<std::string> kShapeKeys = {"wire.",
 void save_goal(const Goal& g, const std::string& path) {
   json j;
   j["format"] = "ductile-goal";
-  j["version"] = 2;
+  j["version"] = g.on_instance ? 3 : 2;
+  if (g.on_instance) {
+    const Instance& i = g.instance;
+    j["instance"] = {{"bent_depth", i.bent_depth},       {"yield_scale", i.yield_scale},
+                     {"modulus_scale", i.modulus_scale}, {"grip_scale", i.grip_scale},
+                     {"actuator_gain", i.actuator_gain}, {"action_noise", i.action_noise},
+                     {"tracker_noise", i.tracker_noise}, {"noise_seed", i.noise_seed}};
+  }
   j["curvature"] = g.curvature;
   j["tracked_points"] = points_json(g.points);
   j["wire"] = points_json(g.wire);
@@ -151,6 +185,10 @@ const json& member(const json& j, const std::string& name, const char* field, bo
   return *it;
 }
 
+// keys that goal files of versions 1 and 2 may lack (they keep their defaults)
+const std::vector<std::string> kKeysSinceVersion3 = {"task.observation", "task.action_noise", "task.tracker_noise",
+                                                     "goals.on_instance", "domain.actuator_gain_scale"};
+
 // the configuration a goal records, every key of `ductile config`, each of its type and range;
 // version 1 files predate the scene's keys, which then keep their defaults (no obstacles)
 Config goal_config(const json& j, const std::string& name, int version) {
@@ -160,6 +198,9 @@ Config goal_config(const json& j, const std::string& name, int version) {
     const auto it = j.find(f.key);
     if (it == j.end()) {
       if (version == 1 && f.key.rfind("scene.", 0) == 0) continue;
+      if (version < 3 && std::find(kKeysSinceVersion3.begin(), kKeysSinceVersion3.end(), f.key) !=
+                             kKeysSinceVersion3.end())
+        continue;
       missing.push_back(f.key);
       continue;
     }
@@ -207,14 +248,65 @@ Config goal_config(const json& j, const std::string& name, int version) {
   return made;
 }
 
-const std::string kGoalFields[] = {"format", "version", "curvature", "tracked_points",
-                                   "wire",   "sine",    "actions",   "config"};
+const std::string kGoalFields[] = {"format", "version", "curvature", "tracked_points", "wire",
+                                   "sine",   "actions", "config",    "instance"};
+
+// the "instance" object of a version 3 file, every field checked
+Instance instance_from(const json& o, const std::string& name) {
+  if (!o.is_object()) throw InputError(name + ": \"instance\" is not an object");
+  struct Field {
+    const char* key;
+    double Instance::*ref;
+    double lo, hi;
+  };
+  const Field fields[] = {{"bent_depth", &Instance::bent_depth, 0.0, 1.0},
+                          {"yield_scale", &Instance::yield_scale, 0.1, 10.0},
+                          {"modulus_scale", &Instance::modulus_scale, 0.1, 10.0},
+                          {"grip_scale", &Instance::grip_scale, 0.0, 100.0},
+                          {"actuator_gain", &Instance::actuator_gain, 0.1, 10.0},
+                          {"action_noise", &Instance::action_noise, 0.0, 10.0},
+                          {"tracker_noise", &Instance::tracker_noise, 0.0, 0.01}};
+  Instance in;
+  for (const auto& item : o.items()) {
+    const bool known = item.key() == "noise_seed" || std::any_of(std::begin(fields), std::end(fields), [&](const Field& f) {
+                         return item.key() == f.key;
+                       });
+    if (!known) throw InputError(name + ": unknown field \"instance." + printable(item.key(), 60) + "\"");
+  }
+  for (const Field& f : fields) {
+    if (!o.contains(f.key)) throw InputError(name + ": \"instance\" lacks \"" + f.key + "\"");
+    const double v = finite_number(o[f.key], name, std::string("instance.") + f.key);
+    if (v < f.lo || v > f.hi)
+      throw InputError(name + ": instance." + f.key + " = " + num(v) + " is out of range [" + num(f.lo) + ", " +
+                       num(f.hi) + "]");
+    in.*f.ref = v;
+  }
+  if (!o.contains("noise_seed")) throw InputError(name + ": \"instance\" lacks \"noise_seed\"");
+  const json& seed = o["noise_seed"];
+  if (!seed.is_number_unsigned() || seed.get<uint64_t>() >= kMaxNoiseSeed)
+    throw InputError(name + ": instance.noise_seed is " + json_brief(seed) + ", expected an integer in [0, 2^53)");
+  in.noise_seed = seed.get<uint64_t>();
+  return in;
+}
 
 std::string count_text(size_t n, const char* what) { return std::to_string(n) + " " + what; }
 
 }  // namespace
 
+namespace {
+Goal parse_goal_impl(const std::string& text, const std::string& name, const Config* current, bool adopt_scene);
+}
+
 Goal parse_goal(const std::string& text, const std::string& name, const Config& current, bool adopt_scene) {
+  return parse_goal_impl(text, name, &current, adopt_scene);
+}
+
+Goal load_goal_as_made(const std::string& path) {
+  return parse_goal_impl(read_text_file(path), printable(path, 200), nullptr, false);
+}
+
+namespace {
+Goal parse_goal_impl(const std::string& text, const std::string& name, const Config* current, bool adopt_scene) {
   json j;
   try {
     j = json::parse(text);
@@ -227,11 +319,17 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     for (const auto& item : j.items())
       if (std::find(std::begin(kGoalFields), std::end(kGoalFields), item.key()) == std::end(kGoalFields))
         throw InputError(name + ": unknown field \"" + printable(item.key(), 60) + "\"");
-    const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1 or 2");
-    if (version.get<int64_t>() != 1 && version.get<int64_t>() != 2)
+    const json& version = member(j, name, "version", &json::is_number_integer, "the integer 1, 2 or 3");
+    if (version.get<int64_t>() < 1 || version.get<int64_t>() > 3)
       throw InputError(name + ": unsupported goal file version " + json_brief(version) +
-                       " (this ductile reads 1 and 2)");
+                       " (this ductile reads 1, 2 and 3)");
     Goal g;
+    if (version.get<int64_t>() == 3) {
+      g.instance = instance_from(member(j, name, "instance", &json::is_object, "the episode instance"), name);
+      g.on_instance = true;
+    } else if (j.contains("instance")) {
+      throw InputError(name + ": \"instance\" needs version 3");
+    }
     g.config = goal_config(member(j, name, "config", &json::is_object, "the configuration it was made with"), name,
                            static_cast<int>(version.get<int64_t>()));
     const Config& made = g.config;
@@ -269,7 +367,8 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     if (static_cast<int>(g.actions.size()) != sine_steps(made, g.sine))
       throw InputError(name + ": \"actions\" holds " + count_text(g.actions.size(), "actions") + ", its sine runs " +
                        std::to_string(sine_steps(made, g.sine)) + " control steps");
-    Config compare = current;
+    if (!current) return g;
+    Config compare = *current;
     if (adopt_scene) compare.scene = made.scene;
     const auto diff = differing_keys(made, compare, kShapeKeys);
     if (!diff.empty()) {
@@ -285,5 +384,7 @@ Goal parse_goal(const std::string& text, const std::string& name, const Config& 
     throw InputError(name + ": " + e.what());
   }
 }
+
+}  // namespace
 
 }  // namespace ductile

@@ -42,6 +42,28 @@ EpisodeDraw GoalFamily::draw(uint64_t seed, bool with_goal) const {
   Rng rng(seed ^ 0x9e3779b97f4a7c15ULL);
   EpisodeDraw d;
   const GoalFamilyDef& g = cfg_.goals;
+  // the start, the randomisation and the noise: their own stream, so that the goal does not
+  // change them (and, made on the unscaled model, is not changed by them)
+  {
+    Rng r2(seed ^ 0x3c6ef372fe94f82bULL);
+    const double u = r2.uniform();
+    const double depth = r2.uniform(g.bent_push[0], g.bent_push[1]);
+    if (u < g.bent_start) d.bent_depth = depth;
+    const DomainDef& r = cfg_.domain;
+    const double f[3] = {r2.uniform(r.yield_stress_scale[0], r.yield_stress_scale[1]),
+                         r2.uniform(r.youngs_modulus_scale[0], r.youngs_modulus_scale[1]),
+                         r2.uniform(r.grip_stiffness_scale[0], r.grip_stiffness_scale[1])};
+    if (r.randomize) {
+      d.yield_scale = f[0];
+      d.modulus_scale = f[1];
+      d.grip_scale = f[2];
+      // drawn after the three above, so that they stay what version 1 drew
+      d.actuator_gain = r2.uniform(r.actuator_gain_scale[0], r.actuator_gain_scale[1]);
+    }
+    d.action_noise = cfg_.task.action_noise;
+    d.tracker_noise = cfg_.task.tracker_noise;
+    d.noise_seed = (seed ^ 0x5851f42d4c957f2dULL) % kMaxNoiseSeed;
+  }
   if (!with_goal) {
     // no goal
   } else if (!folder_goals_.empty()) {
@@ -58,26 +80,12 @@ EpisodeDraw GoalFamily::draw(uint64_t seed, bool with_goal) const {
       s.period = rng.uniform(g.period[0], g.period[1]);
       s.duration = rng.uniform(g.duration[0], g.duration[1]);
       try {
-        d.goal = make_sine_goal(goal_cfg_, s);
+        d.goal = g.on_instance ? make_instance_goal(goal_cfg_, s, d) : make_sine_goal(goal_cfg_, s);
       } catch (const std::runtime_error&) {
         continue;  // a blow-up: not a goal
       }
       if (curvature_distance(d.goal.curvature, straight_) >= g.min_distance) break;
     }
-  }
-  // the start and the randomisation: their own stream, so that the goal does not change them
-  rng.reseed(seed ^ 0x3c6ef372fe94f82bULL);
-  const double u = rng.uniform();
-  const double depth = rng.uniform(g.bent_push[0], g.bent_push[1]);
-  if (u < g.bent_start) d.bent_depth = depth;
-  const DomainDef& r = cfg_.domain;
-  const double f[3] = {rng.uniform(r.yield_stress_scale[0], r.yield_stress_scale[1]),
-                       rng.uniform(r.youngs_modulus_scale[0], r.youngs_modulus_scale[1]),
-                       rng.uniform(r.grip_stiffness_scale[0], r.grip_stiffness_scale[1])};
-  if (r.randomize) {
-    d.yield_scale = f[0];
-    d.modulus_scale = f[1];
-    d.grip_scale = f[2];
   }
   return d;
 }

@@ -15,13 +15,14 @@
 
 namespace ductile {
 
-/// What one episode of the goal-conditioned task is made of.
-struct EpisodeDraw {
-  Goal goal;              ///< the goal (made with the family's unscaled configuration)
-  int goal_file = -1;     ///< index into GoalFamily::files() (folder families), else -1
-  int redraws = 0;        ///< sine goals drawn again for being too near the straight wire or blowing up
-  double bent_depth = 0;  ///< L, depth of the push the episode starts from (0: the straight wire)
-  double yield_scale = 1, modulus_scale = 1, grip_scale = 1;  ///< domain randomisation factors
+/// What one episode of the goal-conditioned task is made of: its instance (model factors, start,
+/// noise) and its goal.
+struct EpisodeDraw : Instance {
+  /// the goal: made with the family's unscaled configuration from the straight wire, or with
+  /// goals.on_instance on this instance (then goal.on_instance and goal.instance say so)
+  Goal goal;
+  int goal_file = -1;  ///< index into GoalFamily::files() (folder families), else -1
+  int redraws = 0;     ///< sine goals drawn again for being too near the straight wire or blowing up
 };
 
 class GoalFamily {

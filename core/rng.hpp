@@ -16,6 +16,14 @@ inline uint64_t splitmix64(uint64_t& z) {
   return r ^ (r >> 31);
 }
 
+/// A standard normal value that depends only on (seed, step, index): noise that a restored state
+/// continues exactly, with no generator state to save (two SplitMix64 outputs, Box-Muller).
+inline double counter_normal(uint64_t seed, uint64_t step, uint64_t index) {
+  uint64_t z = seed ^ (step * 0xd1b54a32d192ed03ULL) ^ (index * 0x8cb92ba72f3d8dd7ULL);
+  const double u1 = (splitmix64(z) >> 11) * 0x1.0p-53, u2 = (splitmix64(z) >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log1p(-u1)) * std::cos(6.283185307179586 * u2);
+}
+
 class Rng {
 public:
   explicit Rng(uint64_t seed = 0) { reseed(seed); }

@@ -247,7 +247,10 @@ TEST(Trainer, EvaluationOverAGoalSetCountsSuccesses) {
   a << -1.0;
   for (int k = 0; k < 20; ++k) env.step(a);
   const std::vector<double> bent = observed_curvature(env.model(), env.state());
-  const std::vector<std::vector<double>> goals = {straight, bent, straight};
+  std::vector<Goal> goals(3);
+  goals[0].curvature = straight;
+  goals[1].curvature = bent;
+  goals[2].curvature = straight;
   StillPolicy still;
   const EvalResult r = evaluate(still, env, 5, kEvalSeedBase, {}, &goals);  // goals 0 1 2 0 1
   ASSERT_EQ(r.success_steps.size(), 5u);

@@ -96,6 +96,88 @@ TEST(Goal, ReadyGoalsStayWellBelowTheBreakingStrain) {
   EXPECT_EQ(count, 4);
 }
 
+TEST(Goal, AnInstanceFileRoundTripsAndEveryInstanceFieldIsChecked) {
+  const Config c;
+  Instance in;
+  in.bent_depth = 0.1;
+  in.yield_scale = 0.8;
+  in.modulus_scale = 1.1;
+  in.grip_scale = 1.7;
+  in.actuator_gain = 0.95;
+  in.action_noise = 0.3;
+  in.tracker_noise = 2e-4;
+  in.noise_seed = (1ULL << 52) + 12345;
+  const Goal g = make_instance_goal(c, {0.01, 4.0, 0.5}, in);
+  const std::string p = temp_path("instance.json");
+  save_goal(g, p);
+  const Goal back = load_goal(p, c);
+  ASSERT_TRUE(back.on_instance);
+  EXPECT_EQ(back.instance.bent_depth, in.bent_depth);
+  EXPECT_EQ(back.instance.yield_scale, in.yield_scale);
+  EXPECT_EQ(back.instance.modulus_scale, in.modulus_scale);
+  EXPECT_EQ(back.instance.grip_scale, in.grip_scale);
+  EXPECT_EQ(back.instance.actuator_gain, in.actuator_gain);
+  EXPECT_EQ(back.instance.action_noise, in.action_noise);
+  EXPECT_EQ(back.instance.tracker_noise, in.tracker_noise);
+  EXPECT_EQ(back.instance.noise_seed, in.noise_seed);
+  EXPECT_EQ(back.curvature, g.curvature);
+  const nlohmann::json good = nlohmann::json::parse(read_text_file(p));
+  EXPECT_EQ(good["version"], 3);
+  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json j = good;
+    edit(j);
+    try {
+      parse_goal(j.dump(), "g.json", c);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refusal([](auto&) {}), "accepted");
+  for (const char* k : {"bent_depth", "yield_scale", "modulus_scale", "grip_scale", "actuator_gain", "action_noise",
+                        "tracker_noise", "noise_seed"}) {
+    EXPECT_NE(refusal([&](auto& j) { j["instance"].erase(k); }).find(k), std::string::npos) << k;
+    EXPECT_NE(refusal([&](auto& j) { j["instance"][k] = -1; }).find(k), std::string::npos) << k;
+    EXPECT_NE(refusal([&](auto& j) { j["instance"][k] = "1"; }).find(k), std::string::npos) << k;
+  }
+  EXPECT_NE(refusal([](auto& j) { j["instance"]["noise_seed"] = 1ULL << 53; }).find("2^53"), std::string::npos);
+  EXPECT_NE(refusal([](auto& j) { j["instance"]["noise_seed"] = 1.5; }).find("noise_seed"), std::string::npos);
+  EXPECT_NE(refusal([](auto& j) { j["instance"]["yield_scale"] = 11; }).find("out of range"), std::string::npos);
+  EXPECT_NE(refusal([](auto& j) { j["instance"]["extra"] = 1; }).find("instance.extra"), std::string::npos);
+  EXPECT_NE(refusal([](auto& j) { j["instance"] = 1; }).find("instance"), std::string::npos);
+  EXPECT_NE(refusal([](auto& j) { j.erase("instance"); }).find("instance"), std::string::npos);
+}
+
+// the goal is made on the instance: its recorded actions replayed there without noise give it again
+TEST(Goal, AnInstanceGoalIsReachableByItsRecipe) {
+  Config c;
+  c.material.yield_stress *= 1.0;
+  Instance in;
+  in.bent_depth = 0.15;
+  in.yield_scale = 1.25;
+  in.grip_scale = 0.6;
+  in.actuator_gain = 1.08;
+  in.action_noise = 0.3;
+  const Goal g = make_instance_goal(c, {0.02, 8.0, 2.0}, in);
+  WireEnv env(scripted_task(c), g.curvature);
+  env.reset_instance(in, g.curvature, false);
+  Eigen::VectorXd a(1);
+  for (double v : g.actions) {
+    a[0] = v;
+    env.step(a);
+  }
+  EXPECT_LT(env.distance(), 0.01);
+  EXPECT_EQ(env.distance(), 0.0);  // bit for bit
+  // the same from the straight start on the nominal model lands elsewhere: the instance matters
+  WireEnv nominal(scripted_task(c), g.curvature);
+  nominal.reset(0, g.curvature);
+  for (double v : g.actions) {
+    a[0] = v;
+    nominal.step(a);
+  }
+  EXPECT_GT(nominal.distance(), c.task.threshold);
+}
+
 TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   const Config c;
   const std::string p = temp_path("schema.json");
@@ -115,7 +197,17 @@ TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   EXPECT_EQ(refusal([](auto&) {}), "accepted");
   EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version"))
       << refusal([](auto& j) { j["version"] = true; });
-  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 3; }), "version 3"));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 4; }), "version 4"));
+  // version 3 is an episode instance: it needs its "instance", and only it may have one
+  EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = 3; }), "\"instance\""));
+  EXPECT_TRUE(has(refusal([](auto& j) { j["instance"] = nlohmann::json::object(); }), "needs version 3"));
+  // the keys new in version 3 may be missing from the files before it (they keep their defaults)
+  EXPECT_EQ(refusal([](auto& j) {
+              for (const char* k : {"task.observation", "task.action_noise", "task.tracker_noise", "goals.on_instance",
+                                    "domain.actuator_gain_scale"})
+                j["config"].erase(k);
+            }),
+            "accepted");
   // version 1 predates the scene: its keys may be missing there (defaults), not in version 2
   EXPECT_EQ(
       refusal([](auto& j) {
