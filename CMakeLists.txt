@@ -62,6 +62,7 @@ add_library(ductile_core STATIC
   core/verify.cpp
   core/verify_contact.cpp
   core/baseline.cpp
+  core/stats.cpp
   core/pendulum.cpp
   core/io.cpp)
 target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -111,6 +112,7 @@ add_executable(ductile
   app/cmd_bench.cpp
   app/cmd_render.cpp
   app/cmd_agents.cpp
+  app/cmd_benchmark.cpp
   app/cmd_gui.cpp)
 target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render ductile_gui Threads::Threads)
 if(TARGET CLI11::CLI11)
@@ -180,6 +182,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/core/verify_test.cpp
     tests/core/baseline_test.cpp
     tests/core/instance_test.cpp
+    tests/core/stats_test.cpp
     tests/core/io_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
   target_compile_definitions(core_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

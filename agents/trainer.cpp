@@ -131,6 +131,7 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
     }
     double ret = 0, last_L = NAN;
     int since = -1, k = 0;
+    bool blew_up = false;
     for (bool done = false; !done; ++k) {
       const Eigen::VectorXf a = agent.act_deterministic(obs.cast<float>());
       const StepResult r = env.step(a.cast<double>());
@@ -140,6 +141,7 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
       if (observer) observer(env, e, k, a[0]);
       if (wire) {
         last_L = r.info.distance;
+        blew_up = blew_up || r.info.blowup;
         // a blow-up is never a success
         if (last_L < threshold && !r.info.blowup) {
           if (since < 0) since = k;
@@ -152,6 +154,7 @@ EvalResult evaluate(Agent& agent, Env& env, int episodes, uint64_t seed_base, co
     if (wire) {
       res.final_distances.push_back(last_L);
       res.success_steps.push_back(since);
+      res.blowups.push_back(blew_up);
     }
   }
   double sum = 0, sq = 0;

@@ -56,6 +56,7 @@ struct EvalResult {
   // wire, every episode
   std::vector<double> final_distances;  ///< L at the end
   std::vector<int> success_steps;       ///< first step of the final stretch below the threshold, -1: none
+  std::vector<char> blowups;            ///< the episode ended in a blow-up
   double success_rate = NAN;            ///< share of episodes with a success
   double final_distance_mean = NAN;
 };

@@ -57,5 +57,6 @@ void register_sim_commands(CLI::App& app);
 void register_bench_commands(CLI::App& app);
 void register_render_commands(CLI::App& app);  ///< after register_bench_commands
 void register_agent_commands(CLI::App& app);   ///< after register_bench_commands
+void register_benchmark_commands(CLI::App& app);  ///< leaderboard
 void register_gui_commands(CLI::App& app);
 }  // namespace ductile

@@ -22,6 +22,7 @@
 #include "app/script.hpp"
 #include "core/goal_family.hpp"
 #include "core/io.hpp"
+#include "core/stats.hpp"
 #include "render/plot.hpp"
 
 namespace ductile {
@@ -122,12 +123,17 @@ void register_train(CLI::App& app) {
 // [SECTION] eval
 void register_eval(CLI::App& app) {
   struct Opts {
-    std::string policy, goal, goals, out, frames;
+    std::string policy, goal, goals, out, frames, config;
+    std::vector<std::string> overrides;
     int episodes = 0;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand("eval", "evaluate a checkpoint's deterministic policy");
+  cmd->add_option("--config", o->config,
+                  "TOML file applied over the configuration the policy was trained with (another condition)");
+  cli::add_set_option(cmd, o->overrides,
+                      "override one key of the policy's configuration, e.g. task.threshold=0.03 (repeatable)");
   cmd->add_option("--policy", o->policy, "checkpoint (best.safetensors, final.safetensors, ...)")->required();
   auto* one = cmd->add_option("--goal", o->goal, "goal file (default: the goal the policy was trained on)");
   auto* set = cmd->add_option("--goals", o->goals, "a folder of goal files (a goal set): episode i has goal i mod N");
@@ -143,6 +149,14 @@ void register_eval(CLI::App& app) {
       if (o->out.empty() && !o->json) throw InputError("eval needs --out DIR or --json");
       RunSpec spec;
       std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
+      if (!o->config.empty() || !o->overrides.empty()) {
+        // judged under another condition or threshold; the sizes are checked below
+        Settings s;
+        bind(s, spec);
+        if (!o->config.empty()) s.load_file(o->config);
+        for (const auto& kv : o->overrides) s.apply_override(kv);
+        validate(spec.wire);
+      }
       std::vector<Goal> goals;
       std::vector<std::string> goal_names;
       if (!o->goal.empty()) {
@@ -216,6 +230,15 @@ void register_eval(CLI::App& app) {
         j["final_L"] = ev.final_distance;
         j["success"] = ev.success;
         j["success_step"] = ev.success_step;
+        // success at other thresholds: the final stretch below t ends at the last step, so it is
+        // final L below t (and no blow-up)
+        nlohmann::json at = nlohmann::json::object();
+        for (double t : {0.03, 0.06}) {
+          int k = 0;
+          for (int e = 0; e < episodes; ++e) k += !ev.blowups[e] && ev.final_distances[e] < t;
+          at[num(t)] = static_cast<double>(k) / episodes;
+        }
+        j["success_rate_at"] = at;
       }
       if (!o->out.empty()) {
         write_file_atomic(o->out + "/episodes.csv", csv.str());
@@ -250,6 +273,7 @@ void register_eval(CLI::App& app) {
 // [SECTION] experiment
 struct Progress {
   std::vector<double> steps, eval, success, success_rate;  ///< success_rate: NaN in older files
+  std::vector<double> wall;                                 ///< s, wall time at each evaluation
 };
 
 // progress.csv, read by column name (files from before success_rate was logged still read)
@@ -259,13 +283,14 @@ Progress read_progress(const std::string& path) {
   const CsvTable t = read_csv_table(path);
   const std::string name = printable(path, 200);
   const size_t steps = t.column("env_steps", name), eval = t.column("eval_return_mean", name),
-               success = t.column("success", name);
+               success = t.column("success", name), wall = t.column("wall_time_s", name);
   const auto rate = std::find(t.columns.begin(), t.columns.end(), "success_rate");
   Progress p;
   for (const auto& row : t.rows) {
     p.steps.push_back(row[steps]);
     p.eval.push_back(row[eval]);
     p.success.push_back(row[success]);
+    p.wall.push_back(row[wall]);
     p.success_rate.push_back(rate != t.columns.end() ? row[static_cast<size_t>(rate - t.columns.begin())]
                                                      : p.success.back());
   }
@@ -341,7 +366,10 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
                             {"episodes", goals.size()},
                             {"success_rate", ev.success_rate},
                             {"final_L_mean", ev.final_distance_mean},
-                            {"return_mean", ev.mean}};
+                            {"return_mean", ev.mean},
+                            {"final_L", ev.final_distances},
+                            {"blowup", std::vector<int>(ev.blowups.begin(), ev.blowups.end())},
+                            {"key", key}};
   write_file_atomic(cache.string(), j.dump(2) + "\n");
   return j;
 }
@@ -351,10 +379,30 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
   summary << "algo,trials,max_return,final_return_mean,final_return_ci_lo,final_return_ci_hi,"
              "final_success_rate_mean,final_success_rate_ci_lo,final_success_rate_ci_hi,"
              "first_success_steps_mean,successful_trials";
-  if (!test_goals.empty())
+  summary << ",trials_reaching_0.8,steps_to_0.8_mean,minutes_to_0.8_mean";
+  if (!test_goals.empty()) {
     summary << ",test_success_rate_mean,test_success_rate_ci_lo,test_success_rate_ci_hi,"
                "test_final_L_mean,test_success_rates";
+    // over seeds x goals, 95 % stratified bootstrap intervals (seeds within goals, and the goals)
+    for (const char* t : {"0.06", "0.03"})
+      for (const char* m : {"mean", "iqm"})
+        summary << ",test_success_" << t << "_" << m << ",test_success_" << t << "_" << m << "_lo,test_success_" << t
+                << "_" << m << "_hi";
+    summary << ",test_final_L_iqm,test_final_L_iqm_lo,test_final_L_iqm_hi";
+  }
   summary << "\n";
+  // success against the threshold, over seeds x goals (with --test-goals)
+  std::vector<double> thresholds;
+  for (int k = 1; k <= 40; ++k) thresholds.push_back(0.005 * k);
+  std::ostringstream curve_csv;
+  curve_csv << "threshold";
+  for (const auto& a : algos) curve_csv << "," << a;
+  curve_csv << "\n";
+  std::vector<std::vector<double>> curves;
+  PlotSpec curve_plot;
+  curve_plot.title = "held-out success against the threshold (seeds x goals)";
+  curve_plot.x_label = "threshold on the final L";
+  curve_plot.y_label = "success rate";
   PlotSpec plot;
   plot.title = "mean evaluation return (band: 95 % bootstrap interval over trials)";
   plot.x_label = "environment steps";
@@ -394,6 +442,20 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
     summary << algo << "," << runs.size() << "," << num(best) << "," << num(fr.mean) << "," << num(fr.lo) << ","
             << num(fr.hi) << "," << num(sr.mean) << "," << num(sr.lo) << "," << num(sr.hi) << ","
             << (succ_n ? num(succ_sum / succ_n) : "") << "," << succ_n;
+    // env steps and wall-clock minutes to a validation success rate of 0.8 (trials that reach it)
+    {
+      int reach = 0;
+      double st = 0, mi = 0;
+      for (const auto& r : runs)
+        for (size_t i = 0; i < len; ++i)
+          if (r.success_rate[i] >= 0.8) {
+            ++reach;
+            st += r.steps[i];
+            mi += r.wall[i] / 60.0;
+            break;
+          }
+      summary << "," << reach << "," << (reach ? num(st / reach) : "") << "," << (reach ? num(mi / reach) : "");
+    }
     if (!test_goals.empty()) {
       std::vector<double> rates, Ls;
       std::string each;
@@ -406,6 +468,53 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
       const MeanCI tr = bootstrap_mean(rates);
       summary << "," << num(tr.mean) << "," << num(tr.lo) << "," << num(tr.hi) << "," << num(bootstrap_mean(Ls).mean)
               << "," << each;
+      // the seeds x goals matrix of final L (cached evaluations of older builds lack it: empty)
+      ScoreMatrix L;
+      std::vector<std::vector<int>> blew;
+      for (const auto& t : trials) {
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        if (!j.contains("final_L") || !j["final_L"].is_array() || !j.contains("blowup")) {
+          L.clear();
+          break;
+        }
+        L.push_back(j["final_L"].get<std::vector<double>>());
+        blew.push_back(j["blowup"].get<std::vector<int>>());
+      }
+      const bool full = !L.empty() && std::all_of(L.begin(), L.end(), [&](const auto& r) {
+        return !r.empty() && r.size() == L[0].size();
+      });
+      const auto successes = [&](double threshold) {
+        ScoreMatrix m = L;
+        for (size_t i = 0; i < m.size(); ++i)
+          for (size_t g = 0; g < m[i].size(); ++g) m[i][g] = !blew[i][g] && L[i][g] < threshold ? 1.0 : 0.0;
+        return m;
+      };
+      for (double t : {0.06, 0.03})
+        for (const auto& f : {aggregate_mean, aggregate_iqm}) {
+          if (!full) {
+            summary << ",,,";
+            continue;
+          }
+          const Interval iv = stratified_bootstrap(successes(t), f, 10000, 20261218, true);
+          summary << "," << num(iv.point) << "," << num(iv.lo) << "," << num(iv.hi);
+        }
+      if (full) {
+        const Interval iv = stratified_bootstrap(L, aggregate_iqm, 10000, 20261218, true);
+        summary << "," << num(iv.point) << "," << num(iv.lo) << "," << num(iv.hi);
+        std::vector<double> c;
+        PlotSeries cs{algo};
+        cs.color = palette[ci % 4];
+        for (double t : thresholds) {
+          c.push_back(aggregate_mean(successes(t)));
+          cs.x.push_back(t);
+          cs.y.push_back(c.back());
+        }
+        curves.push_back(c);
+        curve_plot.series.push_back(cs);
+      } else {
+        summary << ",,,";
+        curves.emplace_back();
+      }
     }
     summary << "\n";
     PlotSeries s{algo};
@@ -424,12 +533,24 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
   write_file_atomic(dir + "/summary.csv", summary.str());
   const Font font = load_font("");
   const int W = 900, H = 560;
-  DrawList dl(W, H, &font);
-  dl.background = {255, 255, 255, 255};
-  draw_plot(dl, plot, {10, 10}, {W - 10.0f, H - 10.0f});
-  OffscreenRenderer r(W, H, font);
-  const std::vector<uint8_t> png = encode_png(r.render(dl));
-  write_file_atomic(dir + "/figure3.png", std::string(png.begin(), png.end()));
+  const auto write_plot = [&](const PlotSpec& spec, const std::string& path) {
+    DrawList dl(W, H, &font);
+    dl.background = {255, 255, 255, 255};
+    draw_plot(dl, spec, {10, 10}, {W - 10.0f, H - 10.0f});
+    OffscreenRenderer r(W, H, font);
+    const std::vector<uint8_t> png = encode_png(r.render(dl));
+    write_file_atomic(path, std::string(png.begin(), png.end()));
+  };
+  write_plot(plot, dir + "/figure3.png");
+  if (!curve_plot.series.empty()) {
+    for (size_t k = 0; k < thresholds.size(); ++k) {
+      curve_csv << num(thresholds[k]);
+      for (const auto& c : curves) curve_csv << "," << (c.empty() ? std::string() : num(c[k]));
+      curve_csv << "\n";
+    }
+    write_file_atomic(dir + "/test_success_curve.csv", curve_csv.str());
+    write_plot(curve_plot, dir + "/test_success_curve.png");
+  }
 }
 
 std::vector<std::string> split_list(const std::string& s) {

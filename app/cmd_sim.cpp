@@ -151,7 +151,8 @@ void register_goals(CLI::App& app) {
 void register_baseline(CLI::App& app) {
   struct Opts {
     ConfigOptions cfg;
-    std::string goal, goals, out, only = "monotone_push,two_phase,open_loop,oracle,nearest_neighbour,mpc";
+    std::string goal, goals, out, library_family,
+        only = "monotone_push,two_phase,open_loop,oracle,nearest_neighbour,mpc";
     int library = 1000, mpc_every = 5;
     bool json = false;
   };
@@ -167,6 +168,9 @@ void register_baseline(CLI::App& app) {
   cmd->add_option("--only", o->only, "comma-separated baselines to run (default: all six)");
   cmd->add_option("--library", o->library, "training-family goals nearest_neighbour chooses from (default 1000)")
       ->check(CLI::Range(1, 100000));
+  cmd->add_option("--library-family", o->library_family,
+                  "TOML file with the [goals] keys of the family the library is drawn from (default: the training "
+                  "family, assets/goals/family.toml, whatever family the goals came from)");
   cmd->add_option("--mpc-every", o->mpc_every, "control steps between the plans of mpc (default 5)")
       ->check(CLI::Range(1, 100000));
   cmd->add_flag("--json", o->json, "print the summary as JSON on stdout");
@@ -200,11 +204,21 @@ void register_baseline(CLI::App& app) {
       const std::vector<Push> pushes = on[0] ? monotone_pushes(cfg, default_push_speeds()) : std::vector<Push>{};
       const bool plan_nominal = on[1] || on[2];
       const std::vector<TwoPhaseShape> grid = plan_nominal ? two_phase_grid(cfg) : std::vector<TwoPhaseShape>{};
-      const std::vector<Goal> library = on[4] ? training_library(task, o->library) : std::vector<Goal>{};
+      // the library: the training family (the [goals] defaults), not the family the goals came from
+      Config library_task = task;
+      library_task.goals = GoalFamilyDef();
+      if (!o->library_family.empty()) {
+        load_config_file(library_task, o->library_family);
+        validate(library_task);
+      }
+      const std::vector<Goal> library = on[4] ? training_library(library_task, o->library) : std::vector<Goal>{};
       std::ostringstream csv;
+      // columns of each baseline run: PREFIX_final_L, PREFIX_return, PREFIX_success_step (the
+      // monotone push's prefix is "push", as in the files of version 1)
+      const auto prefix = [&](size_t b) { return b == 0 ? std::string("push") : kNames[b]; };
       csv << "goal";
       for (size_t b = 0; b < kNames.size(); ++b)
-        if (on[b]) csv << "," << kNames[b] << "_final_L," << kNames[b] << "_success_step";
+        if (on[b]) csv << "," << prefix(b) << "_final_L," << prefix(b) << "_return," << prefix(b) << "_success_step";
       csv << ",push_speed,push_steps,two_phase_push,two_phase_pull,oracle_push,oracle_pull,neighbour,mpc_plans\n";
       std::vector<int> ok(kNames.size(), 0);
       std::vector<double> sumL(kNames.size(), 0.0);
@@ -247,7 +261,7 @@ void register_baseline(CLI::App& app) {
           if (!on[b]) continue;
           ok[b] += res[b].success_step >= 0;
           sumL[b] += res[b].final_distance;
-          csv << "," << num(res[b].final_distance) << "," << res[b].success_step;
+          csv << "," << num(res[b].final_distance) << "," << num(res[b].episode_return) << "," << res[b].success_step;
           char part[96];
           std::snprintf(part, sizeof part, " %s L %.4f%s", kNames[b].c_str(), res[b].final_distance,
                         res[b].success_step >= 0 ? " (success)" : "");

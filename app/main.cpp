@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   ductile::register_bench_commands(app);
   ductile::register_render_commands(app);
   ductile::register_agent_commands(app);
+  ductile::register_benchmark_commands(app);
   ductile::register_gui_commands(app);
   try {
     app.parse(argc, argv);

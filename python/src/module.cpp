@@ -12,6 +12,7 @@
 #include "agents/trainer.hpp"
 #include "core/goal.hpp"
 #include "core/io.hpp"
+#include "core/stats.hpp"
 #include "core/wire.hpp"
 #include "python/src/gym_env.hpp"
 
@@ -439,4 +440,19 @@ PYBIND11_MODULE(_ductile, m) {
         return to_toml(resolve_config(config_files, overrides));
       },
       py::arg("config_files"), py::arg("overrides"));
+
+  // [SECTION] statistics (the aggregate scores of `ductile experiment`, checked against rliable)
+  m.def(
+      "aggregate_scores",
+      [](const ScoreMatrix& scores, const std::string& stat, int reps, uint64_t seed, bool resample_tasks) {
+        if (stat != "mean" && stat != "iqm") throw InputError("stat: '" + stat + "' is not mean or iqm");
+        const auto f = stat == "mean" ? aggregate_mean : aggregate_iqm;
+        try {
+          const Interval i = stratified_bootstrap(scores, f, reps, seed, resample_tasks);
+          return py::make_tuple(i.point, i.lo, i.hi);
+        } catch (const std::invalid_argument& e) {
+          throw InputError(e.what());
+        }
+      },
+      py::arg("scores"), py::arg("stat"), py::arg("reps"), py::arg("seed"), py::arg("resample_tasks"));
 }
