@@ -283,14 +283,15 @@ Progress read_progress(const std::string& path) {
   const CsvTable t = read_csv_table(path);
   const std::string name = printable(path, 200);
   const size_t steps = t.column("env_steps", name), eval = t.column("eval_return_mean", name),
-               success = t.column("success", name), wall = t.column("wall_time_s", name);
+               success = t.column("success", name);
+  const auto wall = std::find(t.columns.begin(), t.columns.end(), "wall_time_s");  // optional
   const auto rate = std::find(t.columns.begin(), t.columns.end(), "success_rate");
   Progress p;
   for (const auto& row : t.rows) {
     p.steps.push_back(row[steps]);
     p.eval.push_back(row[eval]);
     p.success.push_back(row[success]);
-    p.wall.push_back(row[wall]);
+    p.wall.push_back(wall != t.columns.end() ? row[static_cast<size_t>(wall - t.columns.begin())] : NAN);
     p.success_rate.push_back(rate != t.columns.end() ? row[static_cast<size_t>(rate - t.columns.begin())]
                                                      : p.success.back());
   }
@@ -454,7 +455,8 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
             mi += r.wall[i] / 60.0;
             break;
           }
-      summary << "," << reach << "," << (reach ? num(st / reach) : "") << "," << (reach ? num(mi / reach) : "");
+      summary << "," << reach << "," << (reach ? num(st / reach) : "") << ","
+              << (reach && std::isfinite(mi) ? num(mi / reach) : "");  // no wall times in older files: empty
     }
     if (!test_goals.empty()) {
       std::vector<double> rates, Ls;

@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "agents/trainer.hpp"
+#include "core/baseline.hpp"
+#include "core/contact.hpp"
 #include "core/io.hpp"
 #include "render/offscreen.hpp"
 
@@ -91,6 +93,8 @@ void GuiApp::rebuild(const Config& c) {
     dragged_pin = -1;
     env = std::move(next);
     env->reset(0);
+    if (has_instance) env->reset_instance(goal.instance, goal.curvature);
+    baseline_running = false;
     selected_joint = env->model().n / 2;  // the middle of the wire, where the bend forms
     distance_history.clear();
     trace.clear();
@@ -103,6 +107,20 @@ void GuiApp::rebuild(const Config& c) {
 // [SECTION] scene: pins placed, dragged with the mouse, saved and loaded
 
 void GuiApp::load_goal_and_scene(const std::string& path) {
+  {
+    Goal made = load_goal_as_made(path);
+    if (made.on_instance) {
+      // an episode instance brings its whole configuration (model, observation, scene) and its
+      // start; the live wire is rebuilt on it
+      Config c = made.config;
+      c.task.mode = "paper";
+      goal = std::move(made);
+      has_goal = has_instance = true;
+      rebuild(c);
+      if (!error.empty()) throw InputError(error);
+      return;
+    }
+  }
   Goal g = load_goal(path, cfg, true);
   if (!differing_keys(g.config, cfg, {"scene."}).empty()) {
     set_scene(g.config.scene);
@@ -110,14 +128,63 @@ void GuiApp::load_goal_and_scene(const std::string& path) {
   }
   goal = std::move(g);
   has_goal = true;
+  if (has_instance) {  // back from an instance to the straight start
+    has_instance = false;
+    rebuild(cfg);
+  }
   env->set_goal(goal.curvature);
   error.clear();
+}
+
+void GuiApp::start_baseline(const std::string& name) {
+  if (!has_goal) throw InputError("a baseline needs a goal: load or set one first");
+  if (name != "open_loop" && name != "oracle" && name != "mpc")
+    throw InputError("baseline '" + printable(name, 40) + "': the GUI plays open_loop, oracle and mpc");
+  collect_baseline(true);  // one at a time
+  const Instance inst = has_instance ? goal.instance : Instance{};
+  baseline_name = name;
+  baseline_job_ = std::async(std::launch::async, [c = scripted_task(cfg), g = goal.curvature, inst, name] {
+    if (name == "mpc") return run_mpc(c, g, inst).actions;
+    const std::vector<TwoPhaseShape> grid = name == "oracle" ? two_phase_grid(c, 3, inst) : two_phase_grid(c);
+    const NearestTwoPhase p =
+        name == "oracle" ? nearest_two_phase(c, grid, g, 3, inst) : nearest_two_phase(c, grid, g);
+    return two_phase_actions(p.script, c.task.episode_steps);
+  });
+}
+
+void GuiApp::collect_baseline(bool wait) {
+  if (!baseline_job_.valid()) return;
+  if (!wait && baseline_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  try {
+    baseline_actions = baseline_job_.get();
+    // from the episode's start: the same instance, the same noise, so the commands replay it
+    rebuild(cfg);
+    baseline_next = 0;
+    baseline_running = true;
+    policy_running = false;
+  } catch (const std::exception& e) {
+    set_error(e.what());
+  }
 }
 
 void GuiApp::add_pin(double x, double y, double radius, double friction) {
   Config c = cfg;
   c.scene.pins.insert(c.scene.pins.end(), {x, y, radius, friction});
+  // the live wire stays where it is if no obstacle of the new scene (pins back where the
+  // configuration puts them) touches it; else the episode starts again
+  const WireEnv::Snapshot keep = env->snapshot();
+  const std::vector<double> history = distance_history;
   rebuild(c);
+  if (!error.empty()) return;
+  bool clear = true;
+  for (const Obstacle& o : env->model().obstacles)
+    clear = clear && wire_gap(o, Eigen::Vector2d::Zero(), keep.wire.x, cfg.wire.radius) > cfg.scene.contact_distance;
+  if (clear) {
+    env->adopt(keep);
+    distance_history = history;
+  } else {
+    set_error("the new pin touches the wire where it is: the episode starts again");
+  }
 }
 
 void GuiApp::set_scene(const SceneDef& scene) {
@@ -217,12 +284,15 @@ void GuiApp::control_step(const Eigen::VectorXd& action) {
                      static_cast<float>(env->solver().joint_moment(env->state(), j)));
   if (trace.size() > 4000) trace.erase(trace.begin(), trace.begin() + 1000);
   if (last.truncated && !last.info.blowup) {
+    baseline_running = false;  // its episode is over
     // a moved pin may lie across the straight wire: start again from the configuration's scene
     bool moved = false;
     for (size_t k = 0; k < env->model().obstacles.size(); ++k)
       moved = moved || env->solver().obstacle_offset(static_cast<int>(k)) != Eigen::Vector2d::Zero();
     if (moved)
       rebuild(cfg);
+    else if (has_instance)
+      env->reset_instance(goal.instance, goal.curvature), distance_history.clear();
     else
       env->reset(0), distance_history.clear();
   }
@@ -240,7 +310,9 @@ void GuiApp::advance(double dt) {
   while (accumulator_ >= tc && steps < 400) {  // at most 16 s of simulation per frame
     // every degree of freedom the task's action mode controls: speed, angular speed, stiffness
     Eigen::VectorXd a = Eigen::VectorXd::Zero(env->action_size());
-    if (policy && policy_running) {
+    if (baseline_running) {
+      a[0] = baseline_next < baseline_actions.size() ? baseline_actions[baseline_next++] : 0.0;
+    } else if (policy && policy_running) {
       a = policy->act_deterministic(env->observation().cast<float>()).cast<double>();
     } else {
       a[0] = std::clamp(jog_buttons + jog_keys, -1, 1) * jog_fraction;
@@ -335,6 +407,9 @@ void GuiApp::apply(const GuiEvent& e) {
           error.clear();
         } else if (e.command == "run_policy") {
           policy_running = policy != nullptr;
+          baseline_running = false;
+        } else if (e.command == "run_baseline") {
+          start_baseline(e.argument);
         } else if (e.command == "screenshot") {
           screenshot_ = true;
         } else if (e.command == "reset") {
@@ -445,9 +520,26 @@ void GuiApp::build_ui(int width, int height) {
       }
     }
     ImGui::SameLine();
-    if (policy && ImGui::Button(policy_running ? "Pause policy" : "Run policy")) policy_running = !policy_running;
+    if (policy && ImGui::Button(policy_running ? "Pause policy" : "Run policy")) {
+      policy_running = !policy_running;
+      baseline_running = false;
+    }
     ImGui::Text("%s  action %+.3f  reward %+.3f  L %.4f", policy ? policy->algo().c_str() : "no policy", last_action,
                 last.reward, env->distance());
+  }
+  // scripted baselines on the current goal and instance
+  if (ImGui::CollapsingHeader("Baselines")) {
+    static const char* kNames[] = {"open_loop", "oracle", "mpc"};
+    ImGui::TextWrapped("%s", has_instance ? "goal: an episode instance (its model, start and noise)"
+                                          : "goal on the nominal wire from the straight start");
+    ImGui::Combo("baseline", &baseline_choice, kNames, 3);
+    ImGui::SameLine();
+    if (ImGui::Button("Play") && !baseline_pending()) attempt([&] { start_baseline(kNames[baseline_choice]); });
+    if (baseline_pending())
+      ImGui::Text("planning %s ...", baseline_name.c_str());
+    else if (baseline_running)
+      ImGui::Text("%s: step %zu of its %zu commands, L %.4f", baseline_name.c_str(), baseline_next,
+                  baseline_actions.size(), env->distance());
   }
   // material and simulation
   if (ImGui::CollapsingHeader("Material and simulation")) {
@@ -558,6 +650,7 @@ const DrawList& GuiApp::frame(double dt, int width, int height, const std::vecto
   io.DeltaTime = static_cast<float>(std::max(dt, 1e-4));
   for (const auto& e : events) apply(e);
   collect_preview(wait_for_work);
+  collect_baseline(wait_for_work);
   advance(dt);
   ImGui::NewFrame();
   build_ui(width, height);

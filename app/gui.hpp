@@ -41,6 +41,9 @@ public:
   Config edit;  ///< the material panel's pending edit
   std::unique_ptr<WireEnv> env;
   Goal goal;     ///< the current goal (curvature and wire for the ghost)
+  /// the goal is an episode instance (a goal file of version 3): every reset replays its model,
+  /// start and noise
+  bool has_instance = false;
   Goal preview;  ///< the goal designer's preview
   bool has_goal = false, has_preview = false;
   bool preview_pending() const { return preview_job_.valid(); }
@@ -54,6 +57,16 @@ public:
   char policy_path[512] = "";
   std::shared_ptr<Agent> policy;
   bool policy_running = false;
+  /// a scripted baseline (open_loop, oracle, mpc) playing its commands from a reset; they are
+  /// computed on a worker (baseline_pending)
+  int baseline_choice = 1;
+  std::vector<double> baseline_actions;
+  size_t baseline_next = 0;
+  bool baseline_running = false;
+  std::string baseline_name;
+  bool baseline_pending() const { return baseline_job_.valid(); }
+  /// Computes `name`'s commands for the current goal on the current instance, then plays them.
+  void start_baseline(const std::string& name);
   bool playing = true;
   float speed = 1.0f;            ///< simulation speed, x0.25 .. x8
   float jog_fraction = 0.5f;     ///< jog speed as a fraction of gripper.max_speed
@@ -90,6 +103,8 @@ private:
   void start_preview(const SineSpec& s);
   /// Takes a finished preview (or waits for it when `wait`, as a script's set_goal does).
   void collect_preview(bool wait);
+  void collect_baseline(bool wait);
+  std::future<std::vector<double>> baseline_job_;
 
   const Font& font_;
   DrawList list_;

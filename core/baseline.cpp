@@ -256,6 +256,7 @@ MpcOutcome run_mpc(const Config& cfg, const std::vector<double>& goal, const Ins
       ++res.plans;
     }
     a[0] = next < plan.size() ? plan[next++] : 0.0;
+    res.actions.push_back(a[0]);
     const StepResult r = world.step(a);
     out.episode_return += r.reward;
     if (r.info.distance < c.task.threshold && !r.info.blowup) {

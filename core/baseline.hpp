@@ -103,6 +103,7 @@ struct MpcOutcome {
   ScriptOutcome outcome;
   int plans = 0;             ///< searches made
   long long simulated = 0;   ///< control steps simulated for planning
+  std::vector<double> actions;  ///< the commands it gave, step by step (replayed on the same instance, the same episode)
 };
 /// Model-predictive control of `goal` on an instance (noise on), planning on `cfg`'s nominal model.
 MpcOutcome run_mpc(const Config& cfg, const std::vector<double>& goal, const Instance& instance,

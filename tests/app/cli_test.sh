@@ -209,6 +209,23 @@ expect 0 "summary.csv" "$bin" experiment --algos sac --aggregate "$tmp/gagg" --t
 head -1 "$tmp/gagg/summary.csv" | grep -q "test_success_rate_mean" && [ -s "$tmp/gagg/sac/seed_0/test_best.json" ] ||
   { echo "FAIL: experiment --test-goals"; fails=$((fails + 1)); }
 expect 2 "no algorithm" "$bin" experiment --algos '' --aggregate "$tmp/gagg"
+[ -s "$tmp/gagg/test_success_curve.csv" ] && [ -s "$tmp/gagg/test_success_curve.png" ] &&
+  head -1 "$tmp/gagg/summary.csv" | grep -q "test_success_0.03_iqm_lo" ||
+  { echo "FAIL: experiment --test-goals: curve and IQM columns"; fails=$((fails + 1)); }
+
+# benchmark v2: instances from a preset, their baselines, the leaderboard, eval under another threshold
+expect 0 "wrote 2 goals" "$bin" goals --config "$src/assets/tasks/robust.toml" --count 2 --seed 3 $coarse --out "$tmp/rset"
+grep -q '"version": 3' "$tmp/rset/goal_0000.json" && grep -q '"noise_seed"' "$tmp/rset/goal_0000.json" ||
+  { echo "FAIL: goals from robust.toml should write instances (version 3)"; fails=$((fails + 1)); }
+expect 0 "oracle" "$bin" baseline --goals "$tmp/rset" --only open_loop,oracle,mpc --out "$tmp/rbase"
+expect 2 "unknown baseline 'magic'" "$bin" baseline --goals "$tmp/rset" --only oracle,magic
+expect 0 "\| rbase \| .* \|" "$bin" leaderboard "$tmp/rbase"
+expect 2 "no baselines.json" "$bin" leaderboard "$tmp/rset"
+sed 's/"yield_scale": [0-9.e-]*/"yield_scale": 40/' "$tmp/rset/goal_0000.json" >"$tmp/bad_instance.json"
+expect 2 "instance.yield_scale = 40 is out of range" "$bin" baseline --goal "$tmp/bad_instance.json"
+expect 0 "\"0.03\"" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --set task.threshold=0.03 --json
+grep -q '"threshold": 0.03' "$tmp/out" || { echo "FAIL: eval --set task.threshold"; fails=$((fails + 1)); }
+expect 2 "do not match" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --set 'task.observation="planar"' --json
 
 # action modes: one CSV column per action value
 printf '0.5,1\n-1,0\n' >"$tmp/a2.csv"

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "core/goal.hpp"
+#include "core/goal_family.hpp"
 #include "render/offscreen.hpp"
 
 using namespace ductile;
@@ -228,4 +229,37 @@ TEST(Gui, APinIsPlacedDraggedWithTheMouseIntoTheWireAndSavedWithTheGoal) {
   other.run(1, {command("load_scene", (dir / "bad.toml").string())});
   EXPECT_NE(other.app.error.find("wire"), std::string::npos) << other.app.error;
   (void)L;
+}
+
+// Load goal with an episode instance brings its model, start and scene; the oracle baseline plays
+// there and reaches the goal; adding a pin away from the wire keeps the wire where it is
+TEST(Gui, AnInstanceLoadsWithItsStartAndABaselinePlaysOnIt) {
+  Config c = resolve_config(std::string(DUCTILE_SOURCE_DIR) + "/assets/tasks/bent_start.toml",
+                            {"wire.segments_per_metre=300", "task.episode_steps=120"});
+  const GoalFamily family(c);
+  const EpisodeDraw d = family.draw(goal_set_seed(4, 0));
+  const std::string path = (std::filesystem::temp_directory_path() / "ductile_gui_instance.json").string();
+  save_goal(d.goal, path);
+  Harness h;
+  h.app.wait_for_work = true;
+  h.run(2, {command("load_goal", path)});
+  ASSERT_TRUE(h.app.error.empty()) << h.app.error;
+  EXPECT_TRUE(h.app.has_instance);
+  EXPECT_TRUE(h.app.cfg.task.signed_curvature);  // the instance's configuration
+  EXPECT_EQ(h.app.env->instance().bent_depth, d.bent_depth);
+  const double L = c.wire.length;
+  EXPECT_NEAR(h.app.env->state().x[2 * h.app.env->model().n], L * (1 - d.bent_depth), 2e-3 * L);  // the bent start
+  h.run(2, {command("run_baseline", "oracle")});
+  ASSERT_TRUE(h.app.error.empty()) << h.app.error;
+  EXPECT_TRUE(h.app.baseline_running);
+  h.app.speed = 8;
+  h.run(30);  // 4 s of simulation (100 control steps, within the episode's 120): the plan and its rest
+  EXPECT_LT(h.app.env->distance(), c.task.threshold);
+  // a pin far below the wire: the wire stays as it is
+  const Eigen::VectorXd before = h.app.env->state().x;
+  h.app.playing = false;
+  h.run(1, {command("add_pin", "0.05,-0.04,0.002,0.3")});
+  EXPECT_TRUE(h.app.error.empty()) << h.app.error;
+  EXPECT_EQ(h.app.cfg.scene.pins.size(), 4u);
+  EXPECT_EQ(h.app.env->state().x, before);
 }
