@@ -49,22 +49,22 @@ find_package(Threads REQUIRED)
 
 # [SECTION] core: the wire, the task, files. No GL.
 add_library(ductile_core STATIC
-  core/config.cpp
-  core/material.cpp
-  core/wire.cpp
-  core/wire_contact.cpp
-  core/contact.cpp
-  core/box2d_chain.cpp
-  core/curvature.cpp
-  core/env.cpp
-  core/goal.cpp
-  core/goal_family.cpp
-  core/verify.cpp
-  core/verify_contact.cpp
-  core/baseline.cpp
-  core/stats.cpp
-  core/pendulum.cpp
-  core/io.cpp)
+  core/model/material.cpp
+  core/model/wire.cpp
+  core/model/wire_contact.cpp
+  core/model/contact.cpp
+  core/model/box2d_chain.cpp
+  core/task/curvature.cpp
+  core/task/env.cpp
+  core/task/goal.cpp
+  core/task/goal_family.cpp
+  core/task/baseline.cpp
+  core/task/pendulum.cpp
+  core/verify/verify.cpp
+  core/verify/verify_contact.cpp
+  core/util/config.cpp
+  core/util/io.cpp
+  core/util/stats.cpp)
 target_include_directories(ductile_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ductile_core PUBLIC Eigen3::Eigen box2d::box2d nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
@@ -99,21 +99,21 @@ target_compile_definitions(ductile_render PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CU
 # [SECTION] the GUI: Dear ImGui and GLFW, drawn through the render backend
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-add_library(ductile_gui STATIC app/gui.cpp)
+add_library(ductile_gui STATIC app/gui/gui.cpp)
 target_include_directories(ductile_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ductile_gui PUBLIC ductile_agents ductile_render ductile_gui_script PkgConfig::IMGUI PkgConfig::GLFW ${CMAKE_DL_LIBS})
 
 # [SECTION] the command line
 add_executable(ductile
-  app/main.cpp
-  app/cli_common.cpp
+  app/cli/main.cpp
+  app/cli/cli_common.cpp
   app/script.cpp
-  app/cmd_sim.cpp
-  app/cmd_bench.cpp
-  app/cmd_render.cpp
-  app/cmd_agents.cpp
-  app/cmd_benchmark.cpp
-  app/cmd_gui.cpp)
+  app/cli/cmd_wire.cpp
+  app/cli/cmd_task.cpp
+  app/cli/cmd_bench.cpp
+  app/cli/cmd_render.cpp
+  app/cli/cmd_agents.cpp
+  app/gui/cmd_gui.cpp)
 target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render ductile_gui Threads::Threads)
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
@@ -152,7 +152,7 @@ endif()
 # [SECTION] fuzz targets: one per reader (tests/fuzz). With DUCTILE_FUZZ they are libFuzzer
 # binaries (fuzz_NAME); in every test build, fuzz_replay_NAME runs the committed corpus once.
 set(DUCTILE_FUZZ_TARGETS checkpoint goal config csv progress gui_script curvature)
-add_library(ductile_gui_script STATIC app/gui_script.cpp)
+add_library(ductile_gui_script STATIC app/gui/gui_script.cpp)
 target_link_libraries(ductile_gui_script PUBLIC ductile_core)
 target_include_directories(ductile_gui_script PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(DUCTILE_FUZZ)
@@ -170,20 +170,20 @@ if(DUCTILE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(core_tests
-    tests/core/config_test.cpp
-    tests/core/curvature_test.cpp
-    tests/core/material_test.cpp
-    tests/core/wire_test.cpp
-    tests/core/box2d_chain_test.cpp
-    tests/core/contact_test.cpp
-    tests/core/env_test.cpp
-    tests/core/goal_test.cpp
-    tests/core/goal_family_test.cpp
-    tests/core/verify_test.cpp
-    tests/core/baseline_test.cpp
-    tests/core/instance_test.cpp
-    tests/core/stats_test.cpp
-    tests/core/io_test.cpp)
+    tests/core/model/material_test.cpp
+    tests/core/model/wire_test.cpp
+    tests/core/model/box2d_chain_test.cpp
+    tests/core/model/contact_test.cpp
+    tests/core/task/curvature_test.cpp
+    tests/core/task/env_test.cpp
+    tests/core/task/goal_test.cpp
+    tests/core/task/goal_family_test.cpp
+    tests/core/task/baseline_test.cpp
+    tests/core/task/instance_test.cpp
+    tests/core/verify/verify_test.cpp
+    tests/core/util/config_test.cpp
+    tests/core/util/io_test.cpp
+    tests/core/util/stats_test.cpp)
   target_link_libraries(core_tests PRIVATE ductile_core GTest::gtest_main)
   target_compile_definitions(core_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_executable(render_tests
@@ -202,7 +202,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/agents/pair_runner_test.cpp)
   target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
   target_compile_definitions(agents_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  add_executable(app_tests tests/app/gui_test.cpp)
+  add_executable(app_tests tests/app/gui/gui_test.cpp)
   target_link_libraries(app_tests PRIVATE ductile_gui GTest::gtest_main)
   target_compile_definitions(app_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
@@ -231,7 +231,7 @@ if(DUCTILE_BUILD_TESTS)
     target_link_libraries(fuzz_replay_${t} PRIVATE ductile_agents ductile_gui_script)
     add_test(NAME fuzz_corpus_${t} COMMAND fuzz_replay_${t} ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/corpus/${t})
   endforeach()
-  add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli_test.sh $<TARGET_FILE:ductile>
+  add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/cli/cli_test.sh $<TARGET_FILE:ductile>
     ${CMAKE_CURRENT_SOURCE_DIR})
   # the longest tests start first (ctest runs in order of COST on a fresh build): last in line, the
   # command-line test ran alone on one core for 35 s (Release) and 146 s (sanitizers)

@@ -14,8 +14,8 @@
 #include "agents/nn.hpp"
 #include "agents/pair_runner.hpp"
 #include "agents/replay.hpp"
-#include "core/rng.hpp"
-#include "core/config.hpp"
+#include "core/util/rng.hpp"
+#include "core/util/config.hpp"
 
 namespace ductile {
 

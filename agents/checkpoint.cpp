@@ -6,8 +6,8 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "core/io.hpp"
-#include "core/json_brief.hpp"
+#include "core/util/io.hpp"
+#include "core/util/json_brief.hpp"
 
 namespace ductile {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/rng.hpp"
+#include "core/util/rng.hpp"
 
 namespace ductile::nn {
 

@@ -12,8 +12,8 @@
 #include <sstream>
 
 #include "agents/checkpoint.hpp"
-#include "core/io.hpp"
-#include "core/pendulum.hpp"
+#include "core/util/io.hpp"
+#include "core/task/pendulum.hpp"
 
 namespace ductile {
 

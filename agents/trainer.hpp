@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "agents/registry.hpp"
-#include "core/config.hpp"
-#include "core/env.hpp"
+#include "core/util/config.hpp"
+#include "core/task/env.hpp"
 
 namespace ductile {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "core/env.hpp"
+#include "core/task/env.hpp"
 #include "render/offscreen.hpp"
 #include "render/scene.hpp"
 

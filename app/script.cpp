@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "agents/trainer.hpp"
-#include "app/cli_common.hpp"
-#include "core/io.hpp"
+#include "app/cli/cli_common.hpp"
+#include "core/util/io.hpp"
 
 namespace ductile {
 

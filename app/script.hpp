@@ -9,8 +9,8 @@
 #include <string>
 
 #include "agents/agent.hpp"
-#include "core/env.hpp"
-#include "core/goal.hpp"
+#include "core/task/env.hpp"
+#include "core/task/goal.hpp"
 
 namespace ductile {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "core/io.hpp"
+#include "core/util/io.hpp"
 
 #include <stb/stb_image_write.h>
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "core/env.hpp"
-#include "core/wire.hpp"
+#include "core/task/env.hpp"
+#include "core/model/wire.hpp"
 #include "render/draw_list.hpp"
 #include "render/plot.hpp"
 

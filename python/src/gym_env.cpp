@@ -8,9 +8,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/goal.hpp"
-#include "core/io.hpp"
-#include "core/rng.hpp"
+#include "core/task/goal.hpp"
+#include "core/util/io.hpp"
+#include "core/util/rng.hpp"
 #include "render/font.hpp"
 #include "render/offscreen.hpp"
 #include "render/scene.hpp"

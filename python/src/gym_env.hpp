@@ -16,8 +16,8 @@
 #include <thread>
 #include <vector>
 
-#include "core/config.hpp"
-#include "core/env.hpp"
+#include "core/util/config.hpp"
+#include "core/task/env.hpp"
 
 namespace ductile {
 

@@ -10,10 +10,10 @@
 
 #include "agents/checkpoint.hpp"
 #include "agents/trainer.hpp"
-#include "core/goal.hpp"
-#include "core/io.hpp"
-#include "core/stats.hpp"
-#include "core/wire.hpp"
+#include "core/task/goal.hpp"
+#include "core/util/io.hpp"
+#include "core/util/stats.hpp"
+#include "core/model/wire.hpp"
 #include "python/src/gym_env.hpp"
 
 namespace py = pybind11;

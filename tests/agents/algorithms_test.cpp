@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "agents/registry.hpp"
-#include "core/env.hpp"
-#include "core/material.hpp"
+#include "core/task/env.hpp"
+#include "core/model/material.hpp"
 
 using namespace ductile;
 using nn::Mat;

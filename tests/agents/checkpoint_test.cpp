@@ -9,7 +9,7 @@
 
 #include "agents/registry.hpp"
 #include "tests/agents/seal.hpp"
-#include "core/io.hpp"
+#include "core/util/io.hpp"
 
 using namespace ductile;
 

@@ -8,9 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/io.hpp"
+#include "core/util/io.hpp"
 #include "tests/agents/seal.hpp"
-#include "core/pendulum.hpp"
+#include "core/task/pendulum.hpp"
 #include <sstream>
 
 using namespace ductile;

@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/config.hpp"
-#include "core/io.hpp"
+#include "core/util/config.hpp"
+#include "core/util/io.hpp"
 
 namespace ductile::fuzz {
 

@@ -2,7 +2,7 @@
 // doubles (every bit pattern: huge, tiny, subnormal, NaN). Accepted points give finite values.
 #include <cstring>
 
-#include "core/curvature.hpp"
+#include "core/task/curvature.hpp"
 #include "tests/fuzz/fuzz.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,5 +1,5 @@
 // Goal file reader (docs/formats.md): the JSON schema, the full configuration, lengths and ranges.
-#include "core/goal.hpp"
+#include "core/task/goal.hpp"
 #include "tests/fuzz/fuzz.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,5 +1,5 @@
 // GUI scripts (`gui --script`): one event per line, checked whole.
-#include "app/gui_script.hpp"
+#include "app/gui/gui_script.hpp"
 #include "tests/fuzz/fuzz.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

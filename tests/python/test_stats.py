@@ -1,4 +1,4 @@
-"""The aggregate scores of `ductile experiment` (core/stats.cpp) against the rliable package on the
+"""The aggregate scores of `ductile experiment` (core/util/stats.cpp) against the rliable package on the
 same score matrices: the mean and IQM exactly, the stratified bootstrap's 95 % intervals within
 their Monte Carlo error. rliable comes from PyPI (scripts/bootstrap.sh test installs it into the
 test venv); where it is not importable the comparison is skipped, except in that venv."""

@@ -1,6 +1,6 @@
 #include "render/scene.hpp"
 
-#include "core/goal.hpp"
+#include "core/task/goal.hpp"
 #include "render_fixture.hpp"
 
 using namespace ductile;

@@ -1,0 +1,63 @@
+// ductile — shared pieces of the command line.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/util/config.hpp"
+
+namespace ductile::cli {
+
+/// --config FILE and --set key=value options shared by the subcommands that build a wire.
+struct ConfigOptions {
+  std::string file;
+  std::vector<std::string> overrides;
+  void add_to(CLI::App* app);
+  Config resolve() const { return resolve_config(file, overrides); }
+};
+
+/// Adds the repeatable --set section.key=value option.
+void add_set_option(CLI::App* app, std::vector<std::string>& overrides,
+                    const std::string& help = "override one key: section.key=value (repeatable)");
+
+/// A number option that must be finite and in [lo, hi] (CLI::PositiveNumber lets NaN through).
+CLI::Validator finite_in(double lo, double hi);
+
+/// A progress line on stderr for work that may run for minutes: at most one line every
+/// `interval_s` seconds, none for work that ends sooner.
+class ProgressLine {
+public:
+  explicit ProgressLine(std::string what, double interval_s = 5.0);
+  /// `done` of `total` units (episodes, steps) finished.
+  void update(long long done, long long total, const char* unit);
+
+private:
+  std::string what_;
+  double interval_s_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+/// Runs a subcommand body, mapping errors to exit codes: ConfigError, InputError and
+/// std::invalid_argument to 2 (one line on stderr), anything else to 1.
+int guarded(const std::function<int()>& body);
+
+/// Registers a subcommand whose callback's exit code is stored in `exit_code`.
+CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& help);
+
+/// Exit code of the subcommand that ran.
+int& exit_code();
+
+}  // namespace ductile::cli
+
+namespace ductile {
+void register_sim_commands(CLI::App& app);
+void register_goal_commands(CLI::App& app);  ///< goal, goals, baseline (called by register_sim_commands)
+void register_bench_commands(CLI::App& app);
+void register_render_commands(CLI::App& app);  ///< after register_bench_commands
+void register_agent_commands(CLI::App& app);   ///< after register_bench_commands
+void register_benchmark_commands(CLI::App& app);  ///< leaderboard
+void register_gui_commands(CLI::App& app);
+}  // namespace ductile

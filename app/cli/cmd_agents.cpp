@@ -1,0 +1,836 @@
+// ductile — learning: `train`, `eval`, `experiment` and `bench agents`.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "agents/checkpoint.hpp"
+#include "agents/nn.hpp"
+#include "agents/pair_runner.hpp"
+#include "agents/trainer.hpp"
+#include "app/cli/cli_common.hpp"
+#include "app/frames.hpp"
+#include "app/script.hpp"
+#include "core/task/goal_family.hpp"
+#include "core/util/io.hpp"
+#include "core/util/stats.hpp"
+#include "render/plot.hpp"
+
+namespace ductile {
+namespace {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+
+// goal of a wire run: a file, or the default sine goal made with the run's configuration
+void resolve_goal(RunSpec& spec, const std::string& goal_file) {
+  if (spec.env != "wire") return;
+  if (!goal_file.empty()) {
+    spec.goal = load_goal(goal_file, spec.wire).curvature;
+    spec.goal_path = goal_file;
+  } else {
+    spec.goal = make_sine_goal(spec.wire, parse_sine(kDefaultSine)).curvature;
+    spec.goal_path = std::string("sine:") + kDefaultSine;
+  }
+}
+
+// [SECTION] train
+void register_train(CLI::App& app) {
+  struct Opts {
+    std::string algo = "sac", env = "wire", goal, out, resume, config;
+    bool force = false;
+    std::vector<std::string> overrides;
+    uint64_t seed = 0;
+    int steps = 0, frames_every = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("train", "train DDPG, TD3 or SAC on the wire or on Pendulum");
+  cmd->add_option("--algo", o->algo, "ddpg, td3 or sac")->check(CLI::IsMember(algorithm_names()));
+  cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
+  cmd->add_option("--goal", o->goal,
+                  std::string("goal file of the wire (default: the sine goal ") + kDefaultSine + ")");
+  cmd->add_option("--seed", o->seed, "random seed");
+  cmd->add_option("--steps", o->steps, "environment steps (train.steps)")->check(CLI::PositiveNumber);
+  cmd->add_option(
+      "--config", o->config,
+      "TOML file: any keys of `ductile config` and of a run's config.toml ([run], [train], [ddpg], [td3], [sac])");
+  cli::add_set_option(cmd, o->overrides);
+  cmd->add_option("--frames-every", o->frames_every, "dump frames of evaluation episodes, one every N control steps")
+      ->check(CLI::PositiveNumber);
+  auto* out = cmd->add_option("--out", o->out, "run directory");
+  auto* res = cmd->add_option("--resume", o->resume, "continue the run in this directory from latest.safetensors");
+  out->excludes(res);
+  cmd->add_flag("--force", o->force, "start over in an --out directory that holds a run (its run files are removed)")
+      ->excludes(res);
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      RunSpec spec;
+      std::string dir = o->out;
+      if (!o->resume.empty()) {
+        dir = o->resume;
+        spec = read_run_toml(dir + "/config.toml");
+      } else {
+        if (dir.empty()) throw InputError("train needs --out RUN_DIR (or --resume RUN_DIR)");
+        spec.algo = o->algo;
+        spec.env = o->env;
+        spec.seed = o->seed;
+      }
+      Settings s;
+      bind(s, spec);
+      if (!o->config.empty()) s.load_file(o->config);
+      for (const auto& kv : o->overrides) s.apply_override(kv);
+      if (o->steps > 0) spec.train.steps = o->steps;
+      validate(spec.wire);
+      if (o->resume.empty()) resolve_goal(spec, o->goal);
+      TrainOptions opt;
+      opt.out_dir = dir;
+      opt.resume = !o->resume.empty();
+      opt.force = o->force;
+      opt.progress_bar = ::isatty(2);
+      std::unique_ptr<FrameDumper> dump;
+      int eval_index = 0;
+      if (o->frames_every > 0 && spec.env == "wire") {
+        opt.on_eval_step = [&, every = o->frames_every](const Env& env, int episode, int step, double action) {
+          if (episode != 0) return;
+          const auto& w = static_cast<const WireEnv&>(env);
+          if (step == 0) {
+            if (dump) dump->finish();
+            char sub[64];
+            std::snprintf(sub, sizeof sub, "/frames/eval_%04d", eval_index++);
+            dump = std::make_unique<FrameDumper>(dir + sub, 640, 480, "", Eigen::MatrixXd());
+          }
+          dump->record(w.distance());
+          if (step % every == 0) dump->frame(w, nullptr, action);
+        };
+      }
+      const int status = train(spec, opt);
+      if (dump) dump->finish();
+      std::printf("run %s: %s\n", dir.c_str(), status == 0 ? "done" : "stopped");
+      return status;
+    });
+  });
+}
+
+// [SECTION] eval
+void register_eval(CLI::App& app) {
+  struct Opts {
+    std::string policy, goal, goals, out, frames, config;
+    std::vector<std::string> overrides;
+    int episodes = 0;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("eval", "evaluate a checkpoint's deterministic policy");
+  cmd->add_option("--config", o->config,
+                  "TOML file applied over the configuration the policy was trained with (another condition)");
+  cli::add_set_option(cmd, o->overrides,
+                      "override one key of the policy's configuration, e.g. task.threshold=0.03 (repeatable)");
+  cmd->add_option("--policy", o->policy, "checkpoint (best.safetensors, final.safetensors, ...)")->required();
+  auto* one = cmd->add_option("--goal", o->goal, "goal file (default: the goal the policy was trained on)");
+  auto* set = cmd->add_option("--goals", o->goals, "a folder of goal files (a goal set): episode i has goal i mod N");
+  one->excludes(set);
+  cmd->add_option("--episodes", o->episodes,
+                  "episodes (default: one per goal with --goals, else 1 for the deterministic wire and 10 otherwise)")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--frames", o->frames, "also write the first episode's frames to this directory");
+  cmd->add_flag("--json", o->json, "print the summary as JSON on stdout");
+  cmd->add_option("--out", o->out, "output directory (eval.json, episodes.csv; required unless --json)");
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      if (o->out.empty() && !o->json) throw InputError("eval needs --out DIR or --json");
+      RunSpec spec;
+      std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
+      if (!o->config.empty() || !o->overrides.empty()) {
+        // judged under another condition or threshold; the sizes are checked below
+        Settings s;
+        bind(s, spec);
+        if (!o->config.empty()) s.load_file(o->config);
+        for (const auto& kv : o->overrides) s.apply_override(kv);
+        validate(spec.wire);
+      }
+      std::vector<Goal> goals;
+      std::vector<std::string> goal_names;
+      if (!o->goal.empty()) {
+        goals.push_back(load_goal(o->goal, spec.wire));
+        spec.goal = goals.back().curvature;
+        goal_names.push_back(o->goal);
+      }
+      if (!o->goals.empty()) {
+        if (spec.env != "wire") throw InputError("--goals: the policy was trained on " + spec.env + ", not the wire");
+        try {
+          goal_names = goal_files_in(o->goals);
+        } catch (const InputError& e) {
+          throw InputError(std::string("--goals: ") + (std::strchr(e.what(), ' ') + 1));
+        }
+        for (const auto& f : goal_names) goals.push_back(load_goal(f, spec.wire));
+      }
+      std::unique_ptr<Env> env = make_env(spec);
+      if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
+        throw InputError(o->policy + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
+                         std::to_string(agent->act_dim()) + " do not match the environment's " +
+                         std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()));
+      if (!o->out.empty()) ensure_output_dir(o->out);
+      const int episodes = o->episodes > 0        ? o->episodes
+                           : !o->goals.empty()    ? static_cast<int>(goals.size())
+                           : env->deterministic() ? 1
+                                                  : 10;
+      std::unique_ptr<FrameDumper> dump;
+      EvalObserver observer;
+      if (!o->frames.empty() && spec.env == "wire") {
+        dump = std::make_unique<FrameDumper>(
+            o->frames, 640, 480, "", goal_names.empty() ? Eigen::MatrixXd() : load_goal(goal_names[0], spec.wire).wire);
+        observer = [&](const Env& e, int episode, int, double action) {
+          if (episode != 0) return;
+          const auto& w = static_cast<const WireEnv&>(e);
+          dump->record(w.distance());
+          dump->frame(w, nullptr, action);
+        };
+      }
+      cli::ProgressLine progress("eval");
+      const EvalObserver frames = observer;
+      observer = [&](const Env& e, int episode, int step, double action) {
+        if (step == 0) progress.update(episode, episodes, "episodes");
+        if (frames) frames(e, episode, step, action);
+      };
+      const EvalResult ev = evaluate(*agent, *env, episodes, kEvalSeedBase, observer, &goals);
+      if (dump) dump->finish();
+      const bool wire = spec.env == "wire";
+      nlohmann::json j = {{"policy", o->policy},
+                          {"algo", agent->algo()},
+                          {"episodes", episodes},
+                          {"return_mean", ev.mean},
+                          {"return_std", ev.stdev}};
+      std::ostringstream csv;
+      csv << "episode,return" << (wire ? ",goal,final_L,success_step" : "") << "\n";
+      for (int i = 0; i < episodes; ++i) {
+        csv << i << "," << num(ev.returns[i]);
+        if (wire)
+          csv << "," << (goal_names.empty() ? std::string("trained") : goal_names[i % goal_names.size()]) << ","
+              << num(ev.final_distances[i]) << "," << ev.success_steps[i];
+        csv << "\n";
+      }
+      if (wire) {
+        const double threshold = static_cast<WireEnv&>(*env).config().task.threshold;
+        int successes = 0;
+        for (int s : ev.success_steps) successes += s >= 0;
+        j["threshold"] = threshold;
+        j["goals"] = goal_names.empty() ? nlohmann::json("the training goal") : nlohmann::json(goal_names.size());
+        j["success_rate"] = ev.success_rate;
+        j["successes"] = successes;
+        j["final_L_mean"] = ev.final_distance_mean;
+        j["final_L"] = ev.final_distance;
+        j["success"] = ev.success;
+        j["success_step"] = ev.success_step;
+        // success at other thresholds: the final stretch below t ends at the last step, so it is
+        // final L below t (and no blow-up)
+        nlohmann::json at = nlohmann::json::object();
+        for (double t : {0.03, 0.06}) {
+          int k = 0;
+          for (int e = 0; e < episodes; ++e) k += !ev.blowups[e] && ev.final_distances[e] < t;
+          at[num(t)] = static_cast<double>(k) / episodes;
+        }
+        j["success_rate_at"] = at;
+      }
+      if (!o->out.empty()) {
+        write_file_atomic(o->out + "/episodes.csv", csv.str());
+        if (wire) {
+          // the first episode again, recorded step by step like `ductile rollout`
+          auto& w = static_cast<WireEnv&>(*env);
+          if (goals.empty())
+            w.reset(kEvalSeedBase);
+          else if (goals[0].on_instance)
+            w.reset_instance(goals[0].instance, goals[0].curvature);
+          else
+            w.reset(kEvalSeedBase, goals[0].curvature);
+          ActionScript script;
+          script.policy = agent;
+          record_episode(w, script, w.config().task.episode_steps, o->out);
+        }
+        write_file_atomic(o->out + "/eval.json", j.dump(2) + "\n");
+      }
+      if (o->json) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else if (wire) {
+        std::printf("%d episode(s): return %.3f +/- %.3f, success rate %.3f, mean final L %.4f -> %s/\n", episodes,
+                    ev.mean, ev.stdev, ev.success_rate, ev.final_distance_mean, o->out.c_str());
+      } else {
+        std::printf("%d episode(s): return %.3f +/- %.3f -> %s/\n", episodes, ev.mean, ev.stdev, o->out.c_str());
+      }
+      return 0;
+    });
+  });
+}
+
+// [SECTION] experiment
+struct Progress {
+  std::vector<double> steps, eval, success, success_rate;  ///< success_rate: NaN in older files
+  std::vector<double> wall;                                 ///< s, wall time at each evaluation
+};
+
+// progress.csv, read by column name (files from before success_rate was logged still read)
+Progress read_progress(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(printable(path, 200) + ": cannot open (is the run finished?)");
+  const CsvTable t = read_csv_table(path);
+  const std::string name = printable(path, 200);
+  const size_t steps = t.column("env_steps", name), eval = t.column("eval_return_mean", name),
+               success = t.column("success", name);
+  const auto wall = std::find(t.columns.begin(), t.columns.end(), "wall_time_s");  // optional
+  const auto rate = std::find(t.columns.begin(), t.columns.end(), "success_rate");
+  Progress p;
+  for (const auto& row : t.rows) {
+    p.steps.push_back(row[steps]);
+    p.eval.push_back(row[eval]);
+    p.success.push_back(row[success]);
+    p.wall.push_back(wall != t.columns.end() ? row[static_cast<size_t>(wall - t.columns.begin())] : NAN);
+    p.success_rate.push_back(rate != t.columns.end() ? row[static_cast<size_t>(rate - t.columns.begin())]
+                                                     : p.success.back());
+  }
+  if (p.steps.empty()) throw InputError(name + ": no evaluations yet");
+  return p;
+}
+
+// mean and 95 % percentile-bootstrap interval of the mean over seeds (10,000 resamples, fixed seed)
+struct MeanCI {
+  double mean = NAN, lo = NAN, hi = NAN;
+};
+MeanCI bootstrap_mean(const std::vector<double>& all) {
+  MeanCI r;
+  std::vector<double> v;  // the values that were computed (NaN: not, e.g. Pendulum's success rate)
+  for (double x : all)
+    if (!std::isnan(x)) v.push_back(x);
+  if (v.empty()) return r;
+  double s = 0;
+  for (double x : v) s += x;
+  r.mean = s / v.size();
+  Rng rng(20261213);
+  std::vector<double> means(10000);
+  for (double& m : means) {
+    double t = 0;
+    for (size_t i = 0; i < v.size(); ++i) t += v[rng.below(v.size())];
+    m = t / v.size();
+  }
+  std::sort(means.begin(), means.end());
+  r.lo = means[249];
+  r.hi = means[9749];
+  return r;
+}
+
+// the held-out evaluation of one trial's checkpoint: cached next to it as test_<name>.json
+nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, const std::string& goals_dir) {
+  const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
+  // the cache is valid for this checkpoint file and these goal files only
+  const std::vector<std::string> files = goal_files_in(goals_dir);
+  // a usable cache: an object with the two figures as finite numbers
+  auto read_cache = [&]() -> nlohmann::json {
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(cache.string()), nullptr, false);
+    for (const char* k : {"success_rate", "final_L_mean"})
+      if (!j.is_object() || !j.contains(k) || !j[k].is_number() || !std::isfinite(j[k].get<double>()))
+        return nlohmann::json();
+    return j;
+  };
+  if (!fs::exists(trial / checkpoint) && fs::exists(cache)) {
+    // a committed result without its checkpoint: the recorded evaluation is all there is
+    const nlohmann::json j = read_cache();
+    if (j.is_null())
+      throw InputError(printable(cache.string(), 200) +
+                       ": not a held-out evaluation (success_rate and final_L_mean as numbers), and " + checkpoint +
+                       " is not there to redo it");
+    return j;
+  }
+  std::string key = std::to_string(fs::file_size(trial / checkpoint)) + ":" +
+                    std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count());
+  for (const auto& f : files)
+    key += "|" + fs::path(f).filename().string() + ":" + std::to_string(fs::file_size(f)) + ":" +
+           std::to_string(fs::last_write_time(f).time_since_epoch().count());
+  if (fs::exists(cache)) {  // else, or when it does not match, evaluated again and rewritten
+    const nlohmann::json j = read_cache();
+    if (!j.is_null() && j.contains("key") && j["key"].is_string() && j["key"].get<std::string>() == key) return j;
+  }
+  RunSpec spec;
+  std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
+  std::vector<Goal> goals;
+  for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire));
+  std::unique_ptr<Env> env = make_env(spec);
+  const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
+  const nlohmann::json j = {{"goals_dir", goals_dir},
+                            {"checkpoint", checkpoint},
+                            {"episodes", goals.size()},
+                            {"success_rate", ev.success_rate},
+                            {"final_L_mean", ev.final_distance_mean},
+                            {"return_mean", ev.mean},
+                            {"final_L", ev.final_distances},
+                            {"blowup", std::vector<int>(ev.blowups.begin(), ev.blowups.end())},
+                            {"key", key}};
+  write_file_atomic(cache.string(), j.dump(2) + "\n");
+  return j;
+}
+
+void aggregate(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals) {
+  std::ostringstream summary;
+  summary << "algo,trials,max_return,final_return_mean,final_return_ci_lo,final_return_ci_hi,"
+             "final_success_rate_mean,final_success_rate_ci_lo,final_success_rate_ci_hi,"
+             "first_success_steps_mean,successful_trials";
+  summary << ",trials_reaching_0.8,steps_to_0.8_mean,minutes_to_0.8_mean";
+  if (!test_goals.empty()) {
+    summary << ",test_success_rate_mean,test_success_rate_ci_lo,test_success_rate_ci_hi,"
+               "test_final_L_mean,test_success_rates";
+    // over seeds x goals, 95 % stratified bootstrap intervals (seeds within goals, and the goals)
+    for (const char* t : {"0.06", "0.03"})
+      for (const char* m : {"mean", "iqm"})
+        summary << ",test_success_" << t << "_" << m << ",test_success_" << t << "_" << m << "_lo,test_success_" << t
+                << "_" << m << "_hi";
+    summary << ",test_final_L_iqm,test_final_L_iqm_lo,test_final_L_iqm_hi";
+  }
+  summary << "\n";
+  // success against the threshold, over seeds x goals (with --test-goals)
+  std::vector<double> thresholds;
+  for (int k = 1; k <= 40; ++k) thresholds.push_back(0.005 * k);
+  std::ostringstream curve_csv;
+  curve_csv << "threshold";
+  for (const auto& a : algos) curve_csv << "," << a;
+  curve_csv << "\n";
+  std::vector<std::vector<double>> curves;
+  PlotSpec curve_plot;
+  curve_plot.title = "held-out success against the threshold (seeds x goals)";
+  curve_plot.x_label = "threshold on the final L";
+  curve_plot.y_label = "success rate";
+  PlotSpec plot;
+  plot.title = "mean evaluation return (band: 95 % bootstrap interval over trials)";
+  plot.x_label = "environment steps";
+  plot.y_label = "return";
+  const Color palette[] = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255}, {214, 39, 40, 255}};
+  int ci = 0;
+  for (const auto& algo : algos) {
+    std::vector<Progress> runs;
+    std::vector<fs::path> trials;
+    if (!fs::is_directory(dir + "/" + algo)) throw InputError(dir + "/" + algo + ": no trials of " + algo);
+    for (const auto& e : fs::directory_iterator(dir + "/" + algo))
+      if (e.is_directory() && fs::exists(e.path() / "progress.csv")) trials.push_back(e.path());
+    std::sort(trials.begin(), trials.end());
+    for (const auto& t : trials) runs.push_back(read_progress((t / "progress.csv").string()));
+    if (runs.empty()) throw InputError(dir + "/" + algo + ": no finished trials");
+    double best = -INFINITY, succ_sum = 0;
+    int succ_n = 0;
+    size_t len = runs[0].steps.size();
+    std::vector<double> finals, final_rates;
+    for (const auto& r : runs) len = std::min(len, r.steps.size());
+    for (size_t t = 0; t < runs.size(); ++t)
+      if (runs[t].steps.size() != len)
+        std::fprintf(stderr, "ductile: %s has %zu evaluations, another trial %zu: the summary uses the first %zu\n",
+                     trials[t].string().c_str(), runs[t].steps.size(), len, len);
+    for (const auto& r : runs) {
+      for (size_t i = 0; i < len; ++i) best = std::max(best, r.eval[i]);
+      finals.push_back(r.eval[len - 1]);
+      final_rates.push_back(r.success_rate[len - 1]);
+      for (size_t i = 0; i < len; ++i)
+        if (r.success_rate[i] > 0) {
+          succ_sum += r.steps[i];
+          ++succ_n;
+          break;
+        }
+    }
+    const MeanCI fr = bootstrap_mean(finals), sr = bootstrap_mean(final_rates);
+    summary << algo << "," << runs.size() << "," << num(best) << "," << num(fr.mean) << "," << num(fr.lo) << ","
+            << num(fr.hi) << "," << num(sr.mean) << "," << num(sr.lo) << "," << num(sr.hi) << ","
+            << (succ_n ? num(succ_sum / succ_n) : "") << "," << succ_n;
+    // env steps and wall-clock minutes to a validation success rate of 0.8 (trials that reach it)
+    {
+      int reach = 0;
+      double st = 0, mi = 0;
+      for (const auto& r : runs)
+        for (size_t i = 0; i < len; ++i)
+          if (r.success_rate[i] >= 0.8) {
+            ++reach;
+            st += r.steps[i];
+            mi += r.wall[i] / 60.0;
+            break;
+          }
+      summary << "," << reach << "," << (reach ? num(st / reach) : "") << ","
+              << (reach && std::isfinite(mi) ? num(mi / reach) : "");  // no wall times in older files: empty
+    }
+    if (!test_goals.empty()) {
+      std::vector<double> rates, Ls;
+      std::string each;
+      for (const auto& t : trials) {
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        rates.push_back(j["success_rate"].get<double>());
+        Ls.push_back(j["final_L_mean"].get<double>());
+        each += (each.empty() ? "" : " ") + num(rates.back());
+      }
+      const MeanCI tr = bootstrap_mean(rates);
+      summary << "," << num(tr.mean) << "," << num(tr.lo) << "," << num(tr.hi) << "," << num(bootstrap_mean(Ls).mean)
+              << "," << each;
+      // the seeds x goals matrix of final L (cached evaluations of older builds lack it: empty)
+      ScoreMatrix L;
+      std::vector<std::vector<int>> blew;
+      for (const auto& t : trials) {
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        if (!j.contains("final_L") || !j["final_L"].is_array() || !j.contains("blowup")) {
+          L.clear();
+          break;
+        }
+        L.push_back(j["final_L"].get<std::vector<double>>());
+        blew.push_back(j["blowup"].get<std::vector<int>>());
+      }
+      const bool full = !L.empty() && std::all_of(L.begin(), L.end(), [&](const auto& r) {
+        return !r.empty() && r.size() == L[0].size();
+      });
+      const auto successes = [&](double threshold) {
+        ScoreMatrix m = L;
+        for (size_t i = 0; i < m.size(); ++i)
+          for (size_t g = 0; g < m[i].size(); ++g) m[i][g] = !blew[i][g] && L[i][g] < threshold ? 1.0 : 0.0;
+        return m;
+      };
+      for (double t : {0.06, 0.03})
+        for (const auto& f : {aggregate_mean, aggregate_iqm}) {
+          if (!full) {
+            summary << ",,,";
+            continue;
+          }
+          const Interval iv = stratified_bootstrap(successes(t), f, 10000, 20261218, true);
+          summary << "," << num(iv.point) << "," << num(iv.lo) << "," << num(iv.hi);
+        }
+      if (full) {
+        const Interval iv = stratified_bootstrap(L, aggregate_iqm, 10000, 20261218, true);
+        summary << "," << num(iv.point) << "," << num(iv.lo) << "," << num(iv.hi);
+        std::vector<double> c;
+        PlotSeries cs{algo};
+        cs.color = palette[ci % 4];
+        for (double t : thresholds) {
+          c.push_back(aggregate_mean(successes(t)));
+          cs.x.push_back(t);
+          cs.y.push_back(c.back());
+        }
+        curves.push_back(c);
+        curve_plot.series.push_back(cs);
+      } else {
+        summary << ",,,";
+        curves.emplace_back();
+      }
+    }
+    summary << "\n";
+    PlotSeries s{algo};
+    s.color = palette[ci++ % 4];
+    for (size_t i = 0; i < len; ++i) {
+      std::vector<double> at;
+      for (const auto& r : runs) at.push_back(r.eval[i]);
+      const MeanCI m = bootstrap_mean(at);
+      s.x.push_back(runs[0].steps[i]);
+      s.y.push_back(m.mean);
+      s.lo.push_back(m.lo);
+      s.hi.push_back(m.hi);
+    }
+    plot.series.push_back(s);
+  }
+  write_file_atomic(dir + "/summary.csv", summary.str());
+  const Font font = load_font("");
+  const int W = 900, H = 560;
+  const auto write_plot = [&](const PlotSpec& spec, const std::string& path) {
+    DrawList dl(W, H, &font);
+    dl.background = {255, 255, 255, 255};
+    draw_plot(dl, spec, {10, 10}, {W - 10.0f, H - 10.0f});
+    OffscreenRenderer r(W, H, font);
+    const std::vector<uint8_t> png = encode_png(r.render(dl));
+    write_file_atomic(path, std::string(png.begin(), png.end()));
+  };
+  write_plot(plot, dir + "/figure3.png");
+  if (!curve_plot.series.empty()) {
+    for (size_t k = 0; k < thresholds.size(); ++k) {
+      curve_csv << num(thresholds[k]);
+      for (const auto& c : curves) curve_csv << "," << (c.empty() ? std::string() : num(c[k]));
+      curve_csv << "\n";
+    }
+    write_file_atomic(dir + "/test_success_curve.csv", curve_csv.str());
+    write_plot(curve_plot, dir + "/test_success_curve.png");
+  }
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string x; std::getline(ss, x, ',');)
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+
+void register_experiment(CLI::App& app) {
+  struct Opts {
+    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config, test_goals;
+    std::vector<std::string> overrides;
+    int trials = 5, steps = 0, jobs = 0;
+    bool print = false, force = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd =
+      app.add_subcommand("experiment", "several trials of several algorithms, then summary.csv and figure3.png");
+  cmd->add_option("--algos", o->algos, "comma-separated algorithms (default ddpg,td3,sac)");
+  cmd->add_option("--trials", o->trials, "trials (seeds 0 .. N-1) per algorithm")->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->steps, "environment steps per trial")->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", o->jobs, "trials at once (default: the number of cores)")->check(CLI::PositiveNumber);
+  cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
+  cmd->add_option("--goal", o->goal, "goal file of the wire");
+  cmd->add_option("--config", o->config, "TOML file passed to every trial");
+  cli::add_set_option(cmd, o->overrides, "override passed to every trial (repeatable)");
+  cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
+  cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
+  cmd->add_option("--test-goals", o->test_goals,
+                  "held-out goal set: evaluate every trial's best.safetensors on it (summary.csv's test_ columns)");
+  cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
+  cmd->add_flag("--force", o->force, "pass --force to every trial: start over where a trial directory holds a run");
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      const auto algos = split_list(o->algos);
+      if (algos.empty()) throw InputError("--algos: no algorithm given");
+      if (!o->test_goals.empty()) goal_files_in(o->test_goals);  // refuse a bad set before training
+      for (const auto& a : algos)
+        if (std::find(algorithm_names().begin(), algorithm_names().end(), a) == algorithm_names().end())
+          throw InputError("--algos: unknown algorithm '" + a + "'");
+      if (!o->aggregate_dir.empty()) {
+        aggregate(o->aggregate_dir, algos, o->test_goals);
+        std::printf("wrote %s/summary.csv and %s/figure3.png\n", o->aggregate_dir.c_str(), o->aggregate_dir.c_str());
+        return 0;
+      }
+      if (o->out.empty()) throw InputError("experiment needs --out DIR (or --aggregate DIR)");
+      char exe[4096];
+      const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof exe - 1);
+      const std::string self = n > 0 ? std::string(exe, n) : "ductile";
+      std::vector<std::vector<std::string>> commands;
+      for (const auto& a : algos)
+        for (int t = 0; t < o->trials; ++t) {
+          std::vector<std::string> c = {
+              self,   "train",  "--algo",          a,       "--env",
+              o->env, "--seed", std::to_string(t), "--out", o->out + "/" + a + "/seed_" + std::to_string(t)};
+          if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
+          if (o->force) c.push_back("--force");
+          if (!o->goal.empty()) c.insert(c.end(), {"--goal", o->goal});
+          if (!o->config.empty()) c.insert(c.end(), {"--config", o->config});
+          for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
+          commands.push_back(c);
+        }
+      if (o->print) {
+        for (const auto& c : commands) {
+          std::string line;
+          for (size_t i = 0; i < c.size(); ++i) line += (i ? " " : "") + (i == 0 ? std::string("ductile") : c[i]);
+          std::printf("%s\n", line.c_str());
+        }
+        return 0;
+      }
+      ensure_output_dir(o->out);
+      const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
+      size_t next = 0;
+      int running = 0, failed = 0;
+      std::map<pid_t, std::string> names;
+      while (next < commands.size() || running > 0) {
+        while (running < jobs && next < commands.size()) {
+          const auto& c = commands[next++];
+          const std::string log = c[9] + ".log";
+          fs::create_directories(fs::path(c[9]).parent_path());
+          const pid_t pid = ::fork();
+          if (pid == 0) {
+            // the child: its stderr (progress) goes to the trial's log
+            if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
+            std::vector<char*> argv;
+            for (const auto& s : c) argv.push_back(const_cast<char*>(s.c_str()));
+            argv.push_back(nullptr);
+            ::execv(argv[0], argv.data());
+            _exit(127);
+          }
+          names[pid] = c[9];
+          ++running;
+          std::fprintf(stderr, "started %s\n", c[9].c_str());
+        }
+        int status = 0;
+        const pid_t done = ::wait(&status);
+        if (done < 0) break;
+        --running;
+        const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+        failed += !ok;
+        std::fprintf(stderr, "%s %s\n", ok ? "finished" : "FAILED", names[done].c_str());
+      }
+      aggregate(o->out, algos, o->test_goals);
+      std::printf("%zu trials (%d failed); wrote %s/summary.csv and %s/figure3.png\n", commands.size(), failed,
+                  o->out.c_str(), o->out.c_str());
+      return failed ? 1 : 0;
+    });
+  });
+}
+
+// [SECTION] bench agents
+double sgemm_gflops() {
+  const int n = 512;
+  nn::Mat a = nn::Mat::Random(n, n), b = nn::Mat::Random(n, n), c(n, n);
+  c.noalias() = a * b;
+  const auto t0 = clock_type::now();
+  int reps = 0;
+  while (std::chrono::duration<double>(clock_type::now() - t0).count() < 1.0) {
+    c.noalias() = a * b;
+    ++reps;
+  }
+  return 2.0 * n * n * n * reps / std::chrono::duration<double>(clock_type::now() - t0).count() / 1e9;
+}
+
+void register_bench_agents(CLI::App& app) {
+  struct Opts {
+    bool json = false;
+    double seconds = 3;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.get_subcommand("bench")->add_subcommand("agents", "gradient updates and training steps per second");
+  cmd->add_flag("--json", o->json, "print JSON");
+  cmd->add_option("--seconds", o->seconds, "measuring time per figure")->check(cli::finite_in(0.01, 3600));
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      const Config cfg;
+      const int obs_dim = cfg.task.tracked_points - 2 + 6, act_dim = 1;
+      nlohmann::json j;
+      j["sgemm_gflops"] = sgemm_gflops();
+      for (const auto& algo : algorithm_names()) {
+        AgentConfigs ac;
+        auto agent = make_agent(algo, ac, obs_dim, act_dim, 1);
+        ReplayBuffer rb(obs_dim, act_dim, 20000);
+        Rng rng(1);
+        Eigen::VectorXf ob = Eigen::VectorXf::Random(obs_dim), a(1);
+        for (int i = 0; i < 20000; ++i) {
+          a[0] = static_cast<float>(rng.uniform(-1, 1));
+          rb.add(ob, a, static_cast<float>(rng.normal()), Eigen::VectorXf::Random(obs_dim), false, false);
+        }
+        Batch batch;
+        auto t0 = clock_type::now();
+        int updates = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++updates;
+        }
+        const double ups = updates / std::chrono::duration<double>(clock_type::now() - t0).count();
+        // the same on one core, with the matrix products timed: their share of an update
+        g_pairs_parallel = false;
+        nn::ProductClock::nanoseconds = 0;
+        nn::ProductClock::on = true;
+        t0 = clock_type::now();
+        int updates1 = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++updates1;
+        }
+        const double wall1 = std::chrono::duration<double>(clock_type::now() - t0).count();
+        nn::ProductClock::on = false;
+        g_pairs_parallel = true;
+        const double share1 = 1e-9 * static_cast<double>(nn::ProductClock::nanoseconds.load()) / wall1;
+        // end to end on the wire: act, step, store, update
+        WireEnv env(cfg, make_sine_goal(cfg, parse_sine(kDefaultSine)).curvature);
+        Eigen::VectorXd obs = env.reset(0);
+        t0 = clock_type::now();
+        int steps = 0;
+        while (std::chrono::duration<double>(clock_type::now() - t0).count() < o->seconds) {
+          const Eigen::VectorXf act = agent->act_explore(obs.cast<float>(), false, rng);
+          const StepResult r = env.step(act.cast<double>());
+          rb.add(obs.cast<float>(), act, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated,
+                 r.truncated);
+          obs = r.truncated || r.terminated ? env.reset(steps) : r.observation;
+          rb.sample(agent->batch_size(), rng, batch);
+          agent->update(batch, rng);
+          ++steps;
+        }
+        const double sps = steps / std::chrono::duration<double>(clock_type::now() - t0).count();
+        j[algo] = {{"updates_per_s", ups},
+                   {"env_steps_per_s", sps},
+                   {"updates_per_s_one_core", updates1 / wall1},
+                   {"product_share_one_core", share1}};
+      }
+      // the small configuration end to end: `ductile train` on Pendulum, 64x64 networks, batch
+      // 100, learning from step 100, 10,000 steps, one evaluation at the end (10 episodes)
+      for (const auto& algo : algorithm_names()) {
+        RunSpec spec;
+        spec.algo = algo;
+        spec.env = "pendulum";
+        Settings s;
+        bind(s, spec);
+        for (const char* kv : {"hidden1=64", "hidden2=64", "batch_size=100", "min_steps_learn=100"})
+          s.apply_override(algo + "." + kv);
+        spec.train.steps = spec.train.eval_interval = spec.train.checkpoint_interval = 10000;
+        TrainOptions opt;
+        opt.out_dir = (fs::temp_directory_path() / ("ductile_bench_small_" + std::to_string(::getpid()))).string();
+        opt.force = true;
+        opt.quiet = true;
+        const auto t0 = clock_type::now();
+        if (train(spec, opt) != 0) throw std::runtime_error("the small configuration's training failed");
+        const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
+        const CsvTable t = read_csv_table(opt.out_dir + "/progress.csv");
+        const double ups = t.rows.back()[t.column("updates_per_s", "progress.csv")];
+        fs::remove_all(opt.out_dir);
+        // the share of the matrix products in its updates, timed apart (the clock's cost is a
+        // large part of a product of these sizes, so it stays out of the wall time above)
+        double small_share = 0;
+        {
+          auto agent = make_agent(algo, spec.agents, 3, 1, 1);
+          ReplayBuffer rb(3, 1, 5000);
+          Rng rng(1);
+          Eigen::VectorXf ob(3), a(1);
+          for (int i = 0; i < 5000; ++i) {
+            for (int k = 0; k < 3; ++k) ob[k] = static_cast<float>(rng.uniform(-1, 1));
+            a[0] = static_cast<float>(rng.uniform(-1, 1));
+            rb.add(ob, a, static_cast<float>(rng.normal()), ob, false, false);
+          }
+          Batch batch;
+          nn::ProductClock::nanoseconds = 0;
+          nn::ProductClock::on = true;
+          const auto u0 = clock_type::now();
+          while (std::chrono::duration<double>(clock_type::now() - u0).count() < std::min(1.0, o->seconds)) {
+            rb.sample(agent->batch_size(), rng, batch);
+            agent->update(batch, rng);
+          }
+          small_share = 1e-9 * static_cast<double>(nn::ProductClock::nanoseconds.load()) /
+                        std::chrono::duration<double>(clock_type::now() - u0).count();
+          nn::ProductClock::on = false;
+        }
+        j["small"][algo] = {{"wall_s", wall},
+                            {"updates_per_s", ups},
+                            {"env_steps_per_s", 10000 / wall},
+                            {"product_share_of_updates", small_share}};
+      }
+      if (o->json) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else {
+        std::printf("single-core SGEMM (512x512, Eigen): %.1f GFLOP/s\n", j["sgemm_gflops"].get<double>());
+        std::printf("default sizes (DDPG and TD3 400x300 with batch 100, SAC 256x256 with batch 256)\n");
+        std::printf("%6s %16s %22s %18s %22s\n", "algo", "updates/s", "wire training steps/s", "updates/s, 1 core",
+                    "matrix products, 1 core");
+        for (const auto& algo : algorithm_names())
+          std::printf("%6s %16.0f %22.0f %18.0f %21.1f%%\n", algo.c_str(), j[algo]["updates_per_s"].get<double>(),
+                      j[algo]["env_steps_per_s"].get<double>(), j[algo]["updates_per_s_one_core"].get<double>(),
+                      100 * j[algo]["product_share_one_core"].get<double>());
+        std::printf("small: Pendulum, 64x64, batch 100, 10,000 steps of `ductile train` (one evaluation)\n");
+        std::printf("%6s %10s %16s %22s %22s\n", "algo", "wall s", "updates/s", "env steps/s", "products in updates");
+        for (const auto& algo : algorithm_names())
+          std::printf("%6s %10.2f %16.0f %22.0f %21.1f%%\n", algo.c_str(), j["small"][algo]["wall_s"].get<double>(),
+                      j["small"][algo]["updates_per_s"].get<double>(),
+                      j["small"][algo]["env_steps_per_s"].get<double>(),
+                      100 * j["small"][algo]["product_share_of_updates"].get<double>());
+      }
+      return 0;
+    });
+  });
+}
+
+}  // namespace
+
+void register_agent_commands(CLI::App& app) {
+  register_train(app);
+  register_eval(app);
+  register_experiment(app);
+  register_bench_agents(app);
+}
+
+}  // namespace ductile

@@ -1,0 +1,29 @@
+// ductile — command line entry point: one executable, one subcommand per job.
+#include <cstdio>
+
+#include "app/cli/cli_common.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ductile: shape control of elastoplastic wires (simulation, verification, benchmarks)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "ductile 0.1.0");
+  ductile::register_sim_commands(app);
+  ductile::register_bench_commands(app);
+  ductile::register_render_commands(app);
+  ductile::register_agent_commands(app);
+  ductile::register_benchmark_commands(app);
+  ductile::register_gui_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "ductile: %s (see ductile --help)\n", e.what());
+    return 2;
+  }
+  return ductile::cli::exit_code();
+}

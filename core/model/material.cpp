@@ -1,0 +1,314 @@
+#include "core/model/material.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace ductile {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kEvenShare = 0.25;  // share of even spacing in the strip boundaries
+constexpr int kMaxFibres = 400;      // the upper bound of material.fibres (stack buffers)
+
+// area and second moment about the axis of the part of a circle of radius r below height y
+double circle_area_below(double r, double y) {
+  const double t = std::clamp(y / r, -1.0, 1.0);
+  return r * r * (t * std::sqrt(1 - t * t) + std::asin(t)) + 0.5 * kPi * r * r;
+}
+double circle_moment_below(double r, double y) {
+  const double t = std::clamp(y / r, -1.0, 1.0);
+  const double r4 = r * r * r * r;
+  return r4 * (t * (2 * t * t - 1) * std::sqrt(1 - t * t) / 4 + std::asin(t) / 4) + kPi * r4 / 8;
+}
+
+// one elastic-perfectly-plastic layer at elastic strain d = eps - ep
+inline double layer_energy(double E, double e, double d) {
+  const double a = std::abs(d);
+  return a <= e ? 0.5 * E * d * d : E * e * (a - 0.5 * e);
+}
+
+}  // namespace
+
+// [SECTION] fibre
+
+double FibreLaw::youngs_modulus() const {
+  double E = 0;
+  for (double k : stiffness) E += k;
+  return E;
+}
+
+FibreLaw FibreLaw::from_corners(double E, const std::vector<double>& strain, const std::vector<double>& stress) {
+  // slopes: E up to the first corner, the chords between corners, 0 after the last one
+  const size_t K = strain.size();
+  std::vector<double> slope(K + 1, 0.0);
+  slope[0] = E;
+  for (size_t i = 0; i + 1 < K; ++i) slope[i + 1] = (stress[i + 1] - stress[i]) / (strain[i + 1] - strain[i]);
+  FibreLaw law;
+  for (size_t k = 0; k < K; ++k) {
+    const double Ek = slope[k] - slope[k + 1];
+    if (!(Ek >= 0))
+      throw ConfigError("material.curve_stress_ratio: the tensile curve gets steeper after plastic strain point " +
+                        std::to_string(k) + "; the fibre law needs a concave curve (decreasing slopes)");
+    if (Ek == 0) continue;  // a corner without a change of slope
+    law.stiffness.push_back(Ek);
+    law.yield_strain.push_back(strain[k]);
+  }
+  return law;
+}
+
+FibreLaw FibreLaw::from_material(const MaterialDef& m) {
+  const double E = m.youngs_modulus, sy = m.yield_stress;
+  FibreLaw law;
+  if (m.hardening == "perfect" || (m.hardening == "linear" && m.hardening_modulus == 0)) {
+    law.stiffness = {E};
+    law.yield_strain = {sy / E};
+  } else if (m.hardening == "linear") {
+    // d sigma / d eps_p = H, so the tangent is E H / (E + H): one yielding layer and one elastic one
+    const double Et = E * m.hardening_modulus / (E + m.hardening_modulus);
+    law.stiffness = {E - Et, Et};
+    law.yield_strain = {sy / E, kInf};
+  } else {
+    const auto& ep = m.curve_plastic_strain;
+    const auto& ratio = m.curve_stress_ratio;
+    if (ep.size() != ratio.size())
+      throw ConfigError("material.curve_stress_ratio: " + std::to_string(ratio.size()) +
+                        " values, but material.curve_plastic_strain has " + std::to_string(ep.size()));
+    if (ep.empty() || ep[0] != 0.0 || ratio[0] != 1.0)
+      throw ConfigError(
+          "material.curve_plastic_strain: the tensile curve must start at plastic strain 0 with stress ratio 1 "
+          "(the yield stress)");
+    std::vector<double> strain(ep.size()), stress(ep.size());
+    for (size_t i = 0; i < ep.size(); ++i) {
+      if (!std::isfinite(ep[i]) || !std::isfinite(ratio[i]))
+        throw ConfigError("material.curve_plastic_strain: values must be finite");
+      if (i > 0 && !(ep[i] > ep[i - 1]))
+        throw ConfigError("material.curve_plastic_strain: values must increase (point " + std::to_string(i) + ")");
+      if (i > 0 && !(ratio[i] > ratio[i - 1]))
+        throw ConfigError("material.curve_stress_ratio: the tensile curve must increase (point " + std::to_string(i) +
+                          ")");
+      stress[i] = ratio[i] * sy;
+      strain[i] = stress[i] / E + ep[i];
+    }
+    law = from_corners(E, strain, stress);
+  }
+  return law;
+}
+
+double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent, int stride) {
+  double s = 0, t = 0;
+  for (int k = 0; k < law.layers(); ++k) {
+    const double d = eps - ep[k * stride], e = law.yield_strain[k], E = law.stiffness[k];
+    s += E * std::clamp(d, -e, e);
+    if (std::abs(d) <= e) t += E;
+  }
+  if (tangent) *tangent = t;
+  return s;
+}
+
+double fibre_energy(const FibreLaw& law, const double* ep, double eps, int stride) {
+  double psi = 0;
+  for (int k = 0; k < law.layers(); ++k)
+    psi += layer_energy(law.stiffness[k], law.yield_strain[k], eps - ep[k * stride]);
+  return psi;
+}
+
+void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride) {
+  for (int k = 0; k < law.layers(); ++k) {
+    const double e = law.yield_strain[k];
+    ep[k * stride] = eps - std::clamp(eps - ep[k * stride], -e, e);
+  }
+}
+
+bool fibre_at_yield(const FibreLaw& law, const double* ep, double eps, int stride) {
+  for (int k = 0; k < law.layers(); ++k) {
+    const double e = law.yield_strain[k];
+    if (!std::isinf(e) && std::abs(eps - ep[k * stride]) >= e * (1 - 1e-9)) return true;
+  }
+  return false;
+}
+
+double fibre_back_stress(const FibreLaw& law, const double* ep, int stride) {
+  double lo = -kInf, hi = kInf;
+  for (int k = 0; k < law.layers(); ++k) {
+    if (std::isinf(law.yield_strain[k])) continue;
+    lo = std::max(lo, ep[k * stride] - law.yield_strain[k]);
+    hi = std::min(hi, ep[k * stride] + law.yield_strain[k]);
+  }
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return 0.0;
+  return fibre_stress(law, ep, 0.5 * (lo + hi), nullptr, stride);
+}
+
+// [SECTION] section
+
+SectionLaw SectionLaw::build(const MaterialDef& m, double r, int fibres) {
+  if (fibres < 2 || fibres > kMaxFibres || fibres % 2 != 0)
+    throw ConfigError("material.fibres: " + std::to_string(fibres) + " must be even and in [2, " +
+                      std::to_string(kMaxFibres) + "]");
+  if (!(r > 0) || !std::isfinite(r)) throw ConfigError("wire.radius: must be positive and finite");
+  SectionLaw s;
+  s.fibre = FibreLaw::from_material(m);
+  s.radius = r;
+  s.y.resize(fibres);
+  s.area.resize(fibres);
+  const double E = s.fibre.youngs_modulus();
+  // strip boundaries: a blend of cosine spacing (fine at the surface, where yield starts) and even
+  // spacing (fine at the centre, where the elastic core ends at large curvature)
+  auto boundary = [&](int i) {
+    return -r * ((1 - kEvenShare) * std::cos(kPi * i / fibres) + kEvenShare * (1.0 - 2.0 * i / fibres));
+  };
+  for (int i = 0; i < fibres; ++i) {
+    const double y0 = boundary(i), y1 = boundary(i + 1);
+    const double A = circle_area_below(r, y1) - circle_area_below(r, y0);
+    const double I = circle_moment_below(r, y1) - circle_moment_below(r, y0);
+    s.area[i] = A;
+    s.y[i] = (y0 + y1 > 0 ? 1.0 : -1.0) * std::sqrt(I / A);
+    s.ay.push_back(-A * s.y[i]);
+    s.ayy.push_back(A * s.y[i] * s.y[i]);
+  }
+  for (int i = 0; i < fibres; ++i) s.EI += E * s.ayy[i];
+  return s;
+}
+
+// The loops below run over the fibres of one layer at a time (contiguous, branch-free), so that
+// the compiler vectorises them.
+
+SectionCache SectionLaw::cache(const double* ep) const {
+  SectionCache c;
+  c.lo = -kInf;
+  c.hi = kInf;
+  const int F = fibres();
+  for (int k = 0; k < layers(); ++k) {
+    const double E = fibre.stiffness[k], ey = fibre.yield_strain[k];
+    const double* e = ep + k * F;
+    double sb = 0, sc = 0, lo = -kInf, hi = kInf;
+    for (int f = 0; f < F; ++f) {
+      sb += ay[f] * e[f];
+      sc += area[f] * e[f] * e[f];
+      // elastic while |y kappa + ep| <= ey
+      const double a = (-ey - e[f]) / y[f], b = (ey - e[f]) / y[f];
+      lo = std::max(lo, std::min(a, b));
+      hi = std::min(hi, std::max(a, b));
+    }
+    c.b -= E * sb;
+    c.c += 0.5 * E * sc;
+    if (!std::isinf(ey)) {
+      c.lo = std::max(c.lo, lo);
+      c.hi = std::min(c.hi, hi);
+    }
+  }
+  return c;
+}
+
+SectionResponse SectionLaw::evaluate(const double* ep, const SectionCache& c, double kappa) const {
+  SectionResponse r;
+  if (kappa >= c.lo && kappa <= c.hi) {
+    r.energy = 0.5 * EI * kappa * kappa + c.b * kappa + c.c;
+    r.moment = EI * kappa + c.b;
+    r.tangent = EI;
+    return r;
+  }
+  // per-fibre sums over the layers (element-wise, so it vectorises without reassociation)
+  const int F = fibres();
+  alignas(64) double W[kMaxFibres], M[kMaxFibres], T[kMaxFibres];
+  for (int f = 0; f < F; ++f) W[f] = M[f] = T[f] = 0.0;
+  for (int k = 0; k < layers(); ++k) {
+    const double E = fibre.stiffness[k], e = fibre.yield_strain[k];
+    const double* p = ep + k * F;
+    for (int f = 0; f < F; ++f) {
+      const double d = -y[f] * kappa - p[f];
+      const double cl = std::min(std::max(d, -e), e);  // the layer's elastic strain
+      W[f] += E * (cl * d - 0.5 * cl * cl);            // d^2 / 2 elastic, e (|d| - e / 2) plastic
+      M[f] += E * cl;
+      T[f] += cl == d ? E : 0.0;
+    }
+  }
+  for (int f = 0; f < F; ++f) {
+    r.energy += area[f] * W[f];
+    r.moment += ay[f] * M[f];
+    r.tangent += ayy[f] * T[f];
+  }
+  return r;
+}
+
+SectionCache SectionLaw::commit(double* ep, double kappa) const {
+  const int F = fibres();
+  for (int k = 0; k < layers(); ++k) {
+    const double e = fibre.yield_strain[k];
+    double* p = ep + k * F;
+    for (int f = 0; f < F; ++f) {
+      const double eps = -y[f] * kappa;
+      p[f] = eps - std::min(std::max(eps - p[f], -e), e);
+    }
+  }
+  return cache(ep);
+}
+
+// [SECTION] joints
+
+SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const double* ep, const SectionCache& cache,
+                               double theta, double* wire_angle) {
+  const double l = law.length;
+  SectionResponse r;
+  if (law.grip < 0 || std::isinf(law.grip)) {
+    const SectionResponse s = sec.evaluate(ep, cache, theta / l);
+    r.energy = l * s.energy;
+    r.moment = s.moment;
+    r.tangent = s.tangent / l;
+    if (wire_angle) *wire_angle = theta;
+    return r;
+  }
+  if (!std::isfinite(theta)) {
+    r.energy = r.moment = r.tangent = theta;  // NaN or inf: the caller sees a non-finite energy
+    return r;
+  }
+  if (law.grip == 0) return r;  // a free hinge transmits nothing
+  // grip spring in series: the wire takes the angle phi with Ms(theta - phi) = M(phi / l), where
+  // the spring's moment Ms(d) = kg d saturates at +/- grip_limit (its energy a Huber function)
+  const double kg = law.grip, cap = law.grip_limit, dmax = cap / kg;
+  const auto spring = [&](double d, double& energy, double& moment, double& tangent) {
+    if (std::abs(d) <= dmax) {
+      energy = 0.5 * kg * d * d;
+      moment = kg * d;
+      tangent = kg;
+    } else {
+      energy = cap * std::abs(d) - 0.5 * cap * dmax;
+      moment = std::copysign(cap, d);
+      tangent = 0;
+    }
+  };
+  double phi = (kg * theta - cache.b) / (kg + sec.EI / l);  // inside both elastic ranges, exact
+  SectionResponse s = sec.evaluate(ep, cache, phi / l);
+  double se = 0, sm = 0, st = 0;
+  spring(theta - phi, se, sm, st);
+  if (!(phi / l >= cache.lo && phi / l <= cache.hi) || st == 0) {
+    // Newton on f(phi) = Ms(theta - phi) - M(phi / l), decreasing, kept in a bracket
+    double a = -kInf, b = kInf;
+    for (int it = 0; it < 200; ++it) {
+      const double f = sm - s.moment;
+      if (f > 0) a = std::max(a, phi);
+      if (f < 0) b = std::min(b, phi);
+      if (f == 0) break;
+      const double slope = st + s.tangent / l;
+      double next = phi + f / slope;
+      if (!(slope > 0)) {
+        // both flat (spring saturated, wire perfectly plastic): to the spring's kink if that is
+        // the way f points, else by the elastic estimate
+        const double d = theta - phi, kink = theta - std::copysign(dmax, d);
+        next = st == 0 && (kink - phi) * f > 0 ? kink : phi + f / (kg + sec.EI / l);
+      }
+      if (!(next > a && next < b)) next = std::isfinite(a) && std::isfinite(b) ? 0.5 * (a + b) : next;
+      if (next == phi || next == a || next == b) break;
+      phi = next;
+      s = sec.evaluate(ep, cache, phi / l);
+      spring(theta - phi, se, sm, st);
+    }
+  }
+  const double t = s.tangent / l;
+  r.energy = se + l * s.energy;
+  r.moment = sm;
+  r.tangent = st + t > 0 ? st * t / (st + t) : 0.0;
+  if (wire_angle) *wire_angle = phi;
+  return r;
+}
+
+}  // namespace ductile

@@ -1,0 +1,139 @@
+// ductile — the wire's material law, in one place: fibre, section, joint.
+//
+// Three layers, each testable alone (the OpenSees split of material, section and element):
+//
+//   FibreLaw    uniaxial stress-strain law of one fibre: a parallel overlay of elastic-perfectly-
+//               plastic layers (Besseling's model). K layers of stiffness E_k and yield strain e_k
+//               give a piecewise linear tensile curve with K corners, kinematic hardening with the
+//               Bauschinger effect and Masing's rule on reversal, and it stays variational: the
+//               incremental potential of a layer is convex in the strain.
+//   SectionLaw  the round cross-section as F strips across the diameter with the exact areas and
+//               second moments of a circle; a fibre at height y has the strain -y kappa. The
+//               section's incremental potential psi(kappa) (J/m) is the area-weighted sum over
+//               fibres and layers; its derivative is the bending moment M and its second
+//               derivative the consistent tangent.
+//   joints      a joint between two segments stands for l_j of wire (l inside, l/2 at a grip):
+//               psi_j(theta) = l_j psi(theta / l_j). A grip joint is that law in series with the
+//               grip's rotational spring k_g, condensed by a 1-D minimisation over the wire's share
+//               of the angle.
+//
+// Plastic state is per fibre and layer (the layers' plastic strains). Newton iterations only ever
+// evaluate trial states from the committed state at the start of a substep; commit_section() is
+// called once per accepted substep (trial state vs committed state).
+#pragma once
+
+#include <limits>
+
+#include <cmath>
+#include <vector>
+
+#include "core/util/config.hpp"
+
+namespace ductile {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// Closed-form properties of a solid round cross-section.
+struct Section {
+  double area = 0;             ///< m^2, pi r^2
+  double second_moment = 0;    ///< m^4, I = pi r^4 / 4
+  double plastic_modulus = 0;  ///< m^3, Z_p = 4 r^3 / 3 (M_p = sigma_y Z_p)
+  double elastic_modulus = 0;  ///< m^3, Z_e = pi r^3 / 4 (M_e = sigma_y Z_e)
+};
+
+inline Section round_section(double r) {
+  return {kPi * r * r, kPi * r * r * r * r / 4.0, 4.0 * r * r * r / 3.0, kPi * r * r * r / 4.0};
+}
+
+// [SECTION] fibre
+
+/// Uniaxial elastoplastic law of one fibre: layers in parallel, each elastic-perfectly-plastic.
+struct FibreLaw {
+  std::vector<double> stiffness;     ///< Pa, E_k of each layer; they add up to Young's modulus
+  std::vector<double> yield_strain;  ///< -, e_k: layer k yields at |strain - its plastic strain| > e_k (inf: never)
+
+  int layers() const { return static_cast<int>(stiffness.size()); }
+  double youngs_modulus() const;
+  /// The layers for a material definition (perfect, linear or a tensile table).
+  /// Throws ConfigError naming the key for a curve that no overlay can represent.
+  static FibreLaw from_material(const MaterialDef& m);
+  /// The layers of a piecewise linear tensile curve through (0, 0) and the corners
+  /// (strain_i, stress_i): slopes must decrease and stay >= 0.
+  static FibreLaw from_corners(double E, const std::vector<double>& strain, const std::vector<double>& stress);
+};
+
+// The fibre functions read a fibre's layer plastic strains at ep[0], ep[stride], ... (K values).
+
+/// Stress of a fibre at total strain `eps` from committed layer plastic strains `ep`;
+/// `tangent`, if given, receives d sigma / d eps.
+double fibre_stress(const FibreLaw& law, const double* ep, double eps, double* tangent = nullptr, int stride = 1);
+/// Incremental potential of a fibre (J/m^3) at strain `eps` from committed plastic strains `ep`.
+double fibre_energy(const FibreLaw& law, const double* ep, double eps, int stride = 1);
+/// Commits the layers' plastic strains at the converged strain `eps`.
+void fibre_commit(const FibreLaw& law, double* ep, double eps, int stride = 1);
+/// True if a layer of the fibre is on its yield limit at strain `eps` (further loading flows).
+bool fibre_at_yield(const FibreLaw& law, const double* ep, double eps, int stride = 1);
+/// Back stress: the stress at the centre of the fibre's current elastic range (Pa).
+double fibre_back_stress(const FibreLaw& law, const double* ep, int stride = 1);
+
+// [SECTION] section
+
+/// Linear response of a section inside its current elastic range, derived from its plastic state.
+struct SectionCache {
+  double lo = -1, hi = 1;  ///< 1/m, curvatures between which no layer of any fibre yields
+  double b = 0, c = 0;     ///< psi = EI kappa^2 / 2 + b kappa + c inside [lo, hi] (N m, J/m)
+};
+
+/// Response of a section or joint at a trial curvature or angle.
+struct SectionResponse {
+  double energy = 0;   ///< J/m for a section, J for a joint
+  double moment = 0;   ///< N m
+  double tangent = 0;  ///< N m^2 for a section, N m/rad for a joint
+};
+
+/// The round cross-section as strips of fibres, with one fibre law.
+struct SectionLaw {
+  FibreLaw fibre;
+  std::vector<double> y;        ///< m, height of each fibre (its strip's radius of gyration about the axis)
+  std::vector<double> area;     ///< m^2, exact area of each strip
+  std::vector<double> ay, ayy;  ///< -area y (m^3) and area y^2 (m^4) of each strip
+  double radius = 0;            ///< m
+  double EI = 0;                ///< N m^2, elastic bending stiffness (exact: sum of area y^2 E)
+
+  int fibres() const { return static_cast<int>(y.size()); }
+  int layers() const { return fibre.layers(); }
+  /// Plastic strains per section: fibres * layers, layer-major (layer k of fibre f at k * fibres + f).
+  int state_size() const { return fibres() * layers(); }
+  /// F strips between heights -r (0.75 cos(pi i / F) + 0.25 (1 - 2 i / F)), i = 0 .. F: finer
+  /// towards the surface, where yield starts, without coarsening the centre too much.
+  static SectionLaw build(const MaterialDef& m, double radius, int fibres);
+
+  /// The cache of a section's plastic state `ep` (state_size() values).
+  SectionCache cache(const double* ep) const;
+  /// psi, M and dM/dkappa at curvature kappa from the committed state.
+  SectionResponse evaluate(const double* ep, const SectionCache& cache, double kappa) const;
+  /// Commits the plastic strains at the converged curvature kappa and returns the new cache.
+  SectionCache commit(double* ep, double kappa) const;
+  /// Curvature at which the moment would be zero if unloaded elastically (the permanent bend).
+  double rest_curvature(const SectionCache& c) const { return -c.b / EI; }
+};
+
+// [SECTION] joints
+
+/// Constants of one joint of the chain.
+struct JointLaw {
+  double length = 0;     ///< m, l_j: wire the joint stands for
+  double grip = -1;      ///< N m/rad, series grip spring; < 0: none (inner joint); inf: clamped
+  double damping = 0;    ///< N m s/rad, Kelvin-Voigt damping on the joint angle
+  double stiffness = 0;  ///< N m/rad, elastic stiffness (EI / l_j, in series with the grip spring)
+  /// N m, the grip spring's moment saturates here: the torque limit of a motor that rotates the
+  /// grip, which slips beyond it (a series slip element; inf: no motor, the grip's axis is fixed)
+  double grip_limit = std::numeric_limits<double>::infinity();
+};
+
+/// Incremental potential of a joint at angle theta; `wire_angle`, if given, receives the share of
+/// the angle taken by the wire (theta itself for an inner joint).
+SectionResponse evaluate_joint(const SectionLaw& sec, const JointLaw& law, const double* ep, const SectionCache& cache,
+                               double theta, double* wire_angle = nullptr);
+
+}  // namespace ductile

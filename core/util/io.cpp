@@ -1,0 +1,243 @@
+#include "core/util/io.hpp"
+
+#include <charconv>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace ductile {
+
+std::string read_text_file(const std::string& path, size_t max_bytes) {
+  const std::string name = printable(path, 200);
+  if (path.empty()) throw InputError("empty file name");
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InputError(name + ": cannot open file (" + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) throw InputError(name + ": is a directory, expected a file");
+  if (!S_ISREG(st.st_mode)) throw InputError(name + ": is not a regular file");
+  if (static_cast<uint64_t>(st.st_size) > max_bytes)
+    throw InputError(name + ": " + std::to_string(st.st_size) + " bytes, more than the " + std::to_string(max_bytes) +
+                     " this reader accepts");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(name + ": cannot open file (" + std::strerror(errno) + ")");
+  std::string text(static_cast<size_t>(st.st_size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.gcount() != static_cast<std::streamsize>(text.size()))
+    throw InputError(name + ": read " + std::to_string(in.gcount()) + " of " + std::to_string(text.size()) +
+                     " bytes (the file changed while it was read)");
+  return text;
+}
+
+std::string printable(const std::string& text, size_t max_chars) {
+  std::string out;
+  static const char* hex = "0123456789abcdef";
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (out.size() >= max_chars) {
+      out += "... (" + std::to_string(text.size()) + " bytes)";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  return out;
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(printable(path, 200) + ": is a directory, expected a file name to write");
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename temporary file (" + why + ")");
+  }
+}
+
+void ensure_output_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (dir.empty()) throw InputError("output directory is empty");
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw InputError(dir + ": exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create output directory (" + ec.message() + ")");
+  if (::access(dir.c_str(), W_OK) != 0) throw InputError(dir + ": output directory is not writable");
+}
+
+DirLock::DirLock(const std::string& dir, const std::string& owner) {
+  const std::string path = dir + "/.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);  // never through a symlink
+  if (fd_ < 0) throw InputError(printable(path, 200) + ": cannot create the lock file (" + std::strerror(errno) + ")");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(printable(dir, 200) + ": in use by another " + owner +
+                     (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
+                     "; wait for it to finish or choose another directory");
+  }
+  const std::string pid = std::to_string(::getpid());
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
+    // the lock holds without the pid; the pid is only for the message
+  }
+}
+
+DirLock::~DirLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
+
+Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols) {
+  return parse_numeric_csv(read_text_file(path), printable(path, 200), min_cols, max_cols);
+}
+
+Eigen::MatrixXd parse_numeric_csv(const std::string& text, const std::string& path, int min_cols, int max_cols) {
+  std::istringstream in(text);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int lineno = 0, cols = -1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    std::vector<double> row;
+    std::stringstream ls(line);
+    std::string cell;
+    bool numeric = true;
+    while (std::getline(ls, cell, ',')) {
+      const auto b = cell.find_first_not_of(" \t");
+      const auto e = cell.find_last_not_of(" \t");
+      cell = b == std::string::npos ? "" : cell.substr(b, e - b + 1);
+      char* end = nullptr;
+      errno = 0;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end != cell.c_str() + cell.size()) {
+        numeric = false;
+        break;
+      }
+      if (!std::isfinite(v))
+        throw InputError(path + ":" + std::to_string(lineno) + ": non-finite value '" + printable(cell, 40) + "'");
+      row.push_back(v);
+    }
+    if (!numeric) {
+      if (rows.empty() && cols < 0) {  // a header line
+        cols = 0;
+        continue;
+      }
+      throw InputError(path + ":" + std::to_string(lineno) + ": not a number: '" + printable(cell, 40) + "'");
+    }
+    if (static_cast<int>(row.size()) < min_cols || static_cast<int>(row.size()) > max_cols)
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected " +
+                       (min_cols == max_cols ? std::to_string(min_cols)
+                                             : std::to_string(min_cols) + " to " + std::to_string(max_cols)) +
+                       " columns, got " + std::to_string(row.size()));
+    if (!rows.empty() && row.size() != rows.front().size())
+      throw InputError(path + ":" + std::to_string(lineno) + ": row has " + std::to_string(row.size()) +
+                       " columns, earlier rows have " + std::to_string(rows.front().size()));
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(path + ": no data rows");
+  Eigen::MatrixXd m(rows.size(), rows.front().size());
+  for (size_t r = 0; r < rows.size(); ++r)
+    for (size_t c = 0; c < rows[r].size(); ++c) m(r, c) = rows[r][c];
+  return m;
+}
+
+size_t CsvTable::column(const std::string& c, const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), c);
+  if (it == columns.end()) throw InputError(name + ": no column '" + c + "' in the header");
+  return static_cast<size_t>(it - columns.begin());
+}
+
+namespace {
+std::vector<std::string> split_cells(const std::string& line) {
+  std::vector<std::string> cells(1);
+  for (char ch : line) {
+    if (ch == ',')
+      cells.emplace_back();
+    else
+      cells.back() += ch;
+  }
+  return cells;
+}
+}  // namespace
+
+CsvTable parse_csv_table(const std::string& text, const std::string& name) {
+  CsvTable t;
+  std::istringstream in(text);
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = name + ":" + std::to_string(lineno) + ": ";
+    if (t.columns.empty()) {
+      if (std::count(line.begin(), line.end(), ',') > 10000)
+        throw InputError(where + "a header of more than 10000 columns");
+      t.columns = split_cells(line);
+      for (const auto& c : t.columns)
+        if (c.empty() ||
+            c.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") != std::string::npos)
+          throw InputError(where + "header cell '" + printable(c, 40) + "' is not a column name");
+      continue;
+    }
+    if (line.empty()) continue;
+    const size_t cell_count = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    if (cell_count != t.columns.size())  // before splitting: a line of commas is not a million cells
+      throw InputError(where + std::to_string(cell_count) + " cells, the header has " +
+                       std::to_string(t.columns.size()));
+    const std::vector<std::string> cells = split_cells(line);
+    std::vector<double> row;
+    for (const auto& c : cells) {
+      double v = NAN;
+      if (!c.empty()) {
+        const auto r = std::from_chars(c.data(), c.data() + c.size(), v);
+        if (r.ec != std::errc() || r.ptr != c.data() + c.size() || !std::isfinite(v))
+          throw InputError(where + "'" + printable(c, 40) + "' is not a finite number");
+      }
+      row.push_back(v);
+    }
+    t.rows.push_back(std::move(row));
+    t.lines.push_back(line);
+  }
+  if (t.columns.empty()) throw InputError(name + ": empty file, expected a header line");
+  return t;
+}
+
+CsvTable read_csv_table(const std::string& path) { return parse_csv_table(read_text_file(path), printable(path, 200)); }
+
+std::string num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest text that reads back exactly
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace ductile

@@ -1,0 +1,193 @@
+#include "core/task/env.hpp"
+
+#include <box2d/box2d.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "core/task/goal.hpp"
+
+using namespace ductile;
+
+TEST(Reward, EveryBranchOfEquationFive) {
+  TaskDef t;
+  EXPECT_DOUBLE_EQ(shape_reward(0.5, 0.3, t), -0.5);           // L >= threshold: -L
+  EXPECT_DOUBLE_EQ(shape_reward(0.06, 0.0, t), -0.06);         // the threshold itself counts as not reached
+  EXPECT_DOUBLE_EQ(shape_reward(0.059, 0.25, t), 1.5 - 0.25);  // below: r_max - |a|
+  EXPECT_DOUBLE_EQ(shape_reward(0.0, -0.75, t), 1.5 - 0.75);
+  EXPECT_DOUBLE_EQ(shape_reward(7.0, 0.0, t), -1.5);  // clipped below
+  t.reward_max = 3.0;
+  EXPECT_DOUBLE_EQ(shape_reward(0.0, 0.0, t), 1.5);  // clipped above
+}
+
+TEST(Env, ObservationLayoutAndStraightWire) {
+  const Config c;
+  WireEnv env(c, {});
+  const Eigen::VectorXd o = env.reset(0);
+  ASSERT_EQ(env.observation_size(), c.task.tracked_points - 2 + 6);
+  ASSERT_EQ(o.size(), env.observation_size());
+  for (int i = 0; i < c.task.tracked_points - 2; ++i) EXPECT_LT(std::abs(o[i]), 1e-3);  // sag only
+  EXPECT_EQ(o[o.size() - 4], 0.0);                                                      // F_z
+  EXPECT_TRUE(o.allFinite());
+}
+
+TEST(Env, StepReturnsRewardOfTheDistanceAndTruncatesAtTheTimeLimit) {
+  Config c;
+  c.task.episode_steps = 30;
+  WireEnv env(c, std::vector<double>(c.task.tracked_points - 2, 0.5));
+  env.reset(0);
+  Eigen::VectorXd a(1);
+  a << -1.0;
+  StepResult r;
+  for (int k = 0; k < 30; ++k) {
+    r = env.step(a);
+    EXPECT_EQ(r.truncated, k == 29);
+    EXPECT_FALSE(r.terminated);
+    EXPECT_DOUBLE_EQ(r.reward, shape_reward(r.info.distance, -1.0, c.task));
+    EXPECT_DOUBLE_EQ(r.info.distance, curvature_distance(observed_curvature(env.model(), env.state()), env.goal()));
+  }
+  EXPECT_LT(r.info.gripper_position, c.wire.length - 0.01);
+  EXPECT_GT(r.info.max_plastic_rotation, 0.0);
+}
+
+TEST(Env, ReachingTheGoalAndHoldingStillEarnsRMax) {
+  Config c;
+  const Goal g = make_sine_goal(c, {0.02, 8.0, 3.0});
+  WireEnv env(c, g.curvature);
+  env.reset(0);
+  Eigen::VectorXd a(1);
+  for (double act : g.actions) {
+    a << act;
+    env.step(a);
+  }
+  EXPECT_LT(env.distance(), 1e-12) << "replaying the goal's actions reproduces its curvature";
+  a << 0.0;
+  const StepResult r = env.step(a);
+  EXPECT_DOUBLE_EQ(r.reward, c.task.reward_max);
+}
+
+TEST(Env, SnapshotRestoreGivesBitIdenticalTrajectories) {
+  const Config c;
+  WireEnv env(c, {});
+  env.reset(0);
+  Eigen::VectorXd a(1);
+  for (int k = 0; k < 40; ++k) {
+    a << (k < 25 ? -0.8 : 0.3);
+    env.step(a);
+  }
+  const auto snap = env.snapshot();
+  std::vector<Eigen::VectorXd> first, second;
+  for (int pass = 0; pass < 2; ++pass) {
+    env.restore(snap);
+    for (int k = 0; k < 60; ++k) {
+      a << std::sin(0.1 * k);
+      (pass ? second : first).push_back(env.step(a).observation);
+    }
+  }
+  for (size_t i = 0; i < first.size(); ++i)
+    ASSERT_EQ(0, std::memcmp(first[i].data(), second[i].data(), sizeof(double) * first[i].size())) << i;
+}
+
+TEST(Env, SavedStateRestoresIntoAFreshEnvironment) {
+  const Config c;
+  WireEnv a(c, {}), b(c, {});
+  a.reset(0);
+  b.reset(0);
+  Eigen::VectorXd act(1);
+  act << -0.7;
+  for (int k = 0; k < 30; ++k) a.step(act);
+  b.load_state(a.save_state());
+  for (int k = 0; k < 20; ++k) {
+    act << std::cos(0.3 * k);
+    const StepResult ra = a.step(act), rb = b.step(act);
+    ASSERT_EQ(0, std::memcmp(ra.observation.data(), rb.observation.data(), sizeof(double) * ra.observation.size()));
+    ASSERT_EQ(ra.reward, rb.reward);
+  }
+  EXPECT_THROW(b.load_state({1.0, 2.0}), std::invalid_argument);
+}
+
+TEST(Env, BlowUpTerminatesWithThePenaltyAndNoNaN) {
+  // a tolerance no Newton iteration can reach with one iteration allowed forces a failure
+  Config c;
+  c.sim.max_iterations = 1;
+  c.sim.tolerance = 1e-14;
+  WireEnv env(c, {});
+  env.reset(0);
+  Eigen::VectorXd a(1);
+  a << -1.0;
+  StepResult r;
+  bool flagged = false;
+  for (int k = 0; k < 50 && !flagged; ++k) {
+    r = env.step(a);
+    ASSERT_TRUE(r.observation.allFinite());
+    flagged = r.info.blowup;
+  }
+  EXPECT_TRUE(flagged);
+  EXPECT_TRUE(r.terminated);  // nothing to bootstrap from
+  EXPECT_FALSE(r.truncated);
+  EXPECT_EQ(r.reward, -c.task.blowup_penalty);
+}
+
+TEST(Env, RejectsBadActionsAndGoals) {
+  const Config c;
+  EXPECT_THROW(WireEnv(c, std::vector<double>(3, 0.0)), std::invalid_argument);
+  WireEnv env(c, {});
+  Eigen::VectorXd a(1);
+  a << NAN;
+  EXPECT_THROW(env.step(a), std::invalid_argument);
+  EXPECT_THROW(env.step(Eigen::VectorXd::Zero(2)), std::invalid_argument);
+}
+
+TEST(Env, Box2DChainMirrorsTheJointAngles) {
+  const Config c;
+  WireEnv env(c, {});
+  env.reset(0);
+  Eigen::VectorXd a(1);
+  a << -1.0;
+  for (int k = 0; k < 30; ++k) env.step(a);
+  Box2DChain& chain = env.chain();
+  ASSERT_EQ(chain.num_segments(), env.model().n);
+  for (int j = 0; j <= env.model().n; ++j)
+    EXPECT_NEAR(chain.joint(j)->GetJointAngle(), env.solver().joint_angle(env.state(), j), 2e-5) << j;
+  EXPECT_NEAR(chain.axis()->GetJointTranslation() / Box2DScale::length,
+              env.state().x[2 * env.model().n] - c.wire.length, 1e-6);
+}
+
+TEST(Env, ActionModesSizeTheActionAndTheObservation) {
+  Config c;
+  c.wire.segments_per_metre = 300;
+  const int n = c.task.tracked_points - 2;
+  for (const auto& [mode, d] : {std::pair{"linear", 1}, {"linear_angular", 2}, {"linear_angular_compliance", 3}}) {
+    c.task.action = mode;
+    c.task.mode = "paper";
+    WireEnv env(c, {});
+    EXPECT_EQ(env.action_size(), d) << mode;
+    EXPECT_EQ(env.observation_size(), n + 6 + d - 1) << mode;
+    EXPECT_THROW(env.step(Eigen::VectorXd::Zero(d + 1)), std::invalid_argument);
+    c.task.mode = "goal_conditioned";
+    WireEnv gc(c, {});
+    EXPECT_EQ(gc.goal_offset(), n + 6 + d - 1) << mode;
+    EXPECT_EQ(gc.observation_size(), 2 * n + 6 + d - 1) << mode;
+  }
+  // turning the grip: the observed angle follows the command, the reward counts the largest speed
+  c.task.mode = "paper";
+  c.task.action = "linear_angular_compliance";
+  WireEnv env(c, {});
+  Eigen::VectorXd a(3);
+  a << 0.0, 1.0, 0.0;
+  StepResult r;
+  for (int k = 0; k < 3; ++k) r = env.step(a);
+  EXPECT_NEAR(r.observation[n + 6], 3 * c.gripper.max_angular_speed * c.sim.dt * c.sim.action_repeat, 1e-12);
+  EXPECT_NEAR(r.observation[n + 7], 0.0, 1e-12);  // a2 = 0: the range's geometric mean
+  EXPECT_NEAR(env.commanded_stiffness(0.0), std::sqrt(0.002 * 0.05), 1e-15);
+  EXPECT_NEAR(env.stiffness_action(env.commanded_stiffness(0.37)), 0.37, 1e-12);
+  EXPECT_EQ(r.reward, shape_reward(r.info.distance, 1.0, c.task));
+  // a saved state restores the grip's angle and commanded stiffness
+  a << -0.5, 0.3, 0.8;
+  env.step(a);
+  WireEnv other(c, {});
+  other.load_state(env.save_state());
+  EXPECT_EQ(other.state().grip_angle, env.state().grip_angle);
+  EXPECT_EQ(other.state().grip_stiffness, env.state().grip_stiffness);
+  EXPECT_EQ(other.step(a).observation, env.step(a).observation);
+}
