@@ -55,6 +55,22 @@ std::vector<double> two_phase_actions(const TwoPhase& s, int steps) {
   return a;
 }
 
+namespace {
+
+// adds control step k's result to an episode's outcome; true when the episode is over
+bool record(ScriptOutcome& out, const StepResult& r, int k, double threshold) {
+  out.episode_return += r.reward;
+  if (r.info.distance < threshold && !r.info.blowup) {
+    if (out.success_step < 0) out.success_step = k;
+  } else {
+    out.success_step = -1;
+  }
+  out.final_distance = r.info.distance;
+  return r.terminated || r.truncated;
+}
+
+}  // namespace
+
 ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, const std::vector<double>& actions,
                          const Instance& instance, bool noise) {
   WireEnv env(scripted_task(cfg), goal);
@@ -64,15 +80,7 @@ ScriptOutcome run_script(const Config& cfg, const std::vector<double>& goal, con
   const int n = static_cast<int>(actions.size());
   for (int k = 0; k < cfg.task.episode_steps; ++k) {
     a[0] = k < n ? actions[k] : 0.0;
-    const StepResult r = env.step(a);
-    out.episode_return += r.reward;
-    if (r.info.distance < cfg.task.threshold && !r.info.blowup) {
-      if (out.success_step < 0) out.success_step = k;
-    } else {
-      out.success_step = -1;
-    }
-    out.final_distance = r.info.distance;
-    if (r.terminated || r.truncated) break;
+    if (record(out, env.step(a), k, cfg.task.threshold)) break;
   }
   out.distance = out.final_distance;
   return out;
@@ -257,15 +265,7 @@ MpcOutcome run_mpc(const Config& cfg, const std::vector<double>& goal, const Ins
     }
     a[0] = next < plan.size() ? plan[next++] : 0.0;
     res.actions.push_back(a[0]);
-    const StepResult r = world.step(a);
-    out.episode_return += r.reward;
-    if (r.info.distance < c.task.threshold && !r.info.blowup) {
-      if (out.success_step < 0) out.success_step = k;
-    } else {
-      out.success_step = -1;
-    }
-    out.final_distance = r.info.distance;
-    if (r.terminated || r.truncated) break;
+    if (record(out, world.step(a), k, c.task.threshold)) break;
   }
   out.distance = out.final_distance;
   return res;

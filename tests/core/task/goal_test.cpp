@@ -96,6 +96,22 @@ TEST(Goal, ReadyGoalsStayWellBelowTheBreakingStrain) {
   EXPECT_EQ(count, 4);
 }
 
+namespace {
+
+// what parse_goal says of `good` edited by `edit` ("accepted" if it takes it)
+std::string refusal_of(const nlohmann::json& good, const Config& c, const std::function<void(nlohmann::json&)>& edit) {
+  nlohmann::json j = good;
+  edit(j);
+  try {
+    parse_goal(j.dump(), "g.json", c);
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
+}  // namespace
+
 TEST(Goal, AnInstanceFileRoundTripsAndEveryInstanceFieldIsChecked) {
   const Config c;
   Instance in;
@@ -123,16 +139,7 @@ TEST(Goal, AnInstanceFileRoundTripsAndEveryInstanceFieldIsChecked) {
   EXPECT_EQ(back.curvature, g.curvature);
   const nlohmann::json good = nlohmann::json::parse(read_text_file(p));
   EXPECT_EQ(good["version"], 3);
-  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) {
-    nlohmann::json j = good;
-    edit(j);
-    try {
-      parse_goal(j.dump(), "g.json", c);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) { return refusal_of(good, c, edit); };
   EXPECT_EQ(refusal([](auto&) {}), "accepted");
   for (const char* k : {"bent_depth", "yield_scale", "modulus_scale", "grip_scale", "actuator_gain", "action_noise",
                         "tracker_noise", "noise_seed"}) {
@@ -183,16 +190,7 @@ TEST(Goal, EveryFieldIsValidatedAgainstTheSchema) {
   const std::string p = temp_path("schema.json");
   save_goal(make_sine_goal(c, {0.01, 4.0, 0.5}), p);
   const nlohmann::json good = nlohmann::json::parse(read_text_file(p));
-  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) {
-    nlohmann::json j = good;
-    edit(j);
-    try {
-      parse_goal(j.dump(), "g.json", c);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto refusal = [&](const std::function<void(nlohmann::json&)>& edit) { return refusal_of(good, c, edit); };
   auto has = [](const std::string& msg, const char* word) { return msg.find(word) != std::string::npos; };
   EXPECT_EQ(refusal([](auto&) {}), "accepted");
   EXPECT_TRUE(has(refusal([](auto& j) { j["version"] = true; }), "version"))
