@@ -14,7 +14,11 @@ packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-
   python3-dev pybind11-dev python3-numpy python3-pytest python3-venv python3-pip python3-wheel)
 # the PyTorch examples and their tests (OpenBLAS: Debian's torch otherwise runs on the reference BLAS)
 # and the fuzzers (libFuzzer comes with clang)
-if [ "$mode" = test ]; then packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev); fi
+# and rliable's dependencies from Debian (the statistics are checked against rliable, from PyPI)
+if [ "$mode" = test ]; then
+  packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev
+    python3-scipy python3-pandas python3-statsmodels python3-absl)
+fi
 
 install_missing() {
   local missing=()
@@ -64,9 +68,13 @@ case "$mode" in
     rm -rf build/venv
     /usr/bin/python3 -m venv --system-site-packages build/venv
     build/venv/bin/pip install -q --no-build-isolation . >/dev/null
+    # rliable 1.0.8 pins arch 5.3.0, which has no wheel for Python 3.11: arch 5.6.0 instead, both
+    # without their dependencies (Debian's numpy, scipy, pandas and statsmodels stay)
+    build/venv/bin/pip install -q --no-deps rliable==1.0.8 arch==5.6.0 >/dev/null
     (cd build && env -u PYTHONPATH DUCTILE_EXPECT_INSTALLED=1 DUCTILE_EXE="$root/build/ductile" \
       DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
-      -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py")
+      -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py" \
+      "$root/tests/python/test_stats.py")
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \

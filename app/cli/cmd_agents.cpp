@@ -326,7 +326,19 @@ MeanCI bootstrap_mean(const std::vector<double>& all) {
 }
 
 // the held-out evaluation of one trial's checkpoint: cached next to it as test_<name>.json
-nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, const std::string& goals_dir) {
+// the condition the held-out goals are judged under: the checkpoint's configuration, then these
+struct TestCondition {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string text() const {
+    std::string t = config;
+    for (const auto& o : overrides) t += "|" + o;
+    return t;
+  }
+};
+
+nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, const std::string& goals_dir,
+                          const TestCondition& condition = {}) {
   const fs::path cache = trial / ("test_" + fs::path(checkpoint).stem().string() + ".json");
   // the cache is valid for this checkpoint file and these goal files only
   const std::vector<std::string> files = goal_files_in(goals_dir);
@@ -348,7 +360,8 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
     return j;
   }
   std::string key = std::to_string(fs::file_size(trial / checkpoint)) + ":" +
-                    std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count());
+                    std::to_string(fs::last_write_time(trial / checkpoint).time_since_epoch().count()) + "|" +
+                    condition.text();
   for (const auto& f : files)
     key += "|" + fs::path(f).filename().string() + ":" + std::to_string(fs::file_size(f)) + ":" +
            std::to_string(fs::last_write_time(f).time_since_epoch().count());
@@ -358,6 +371,13 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   }
   RunSpec spec;
   std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
+  if (!condition.config.empty() || !condition.overrides.empty()) {
+    Settings s;
+    bind(s, spec);
+    if (!condition.config.empty()) s.load_file(condition.config);
+    for (const auto& kv : condition.overrides) s.apply_override(kv);
+    validate(spec.wire);
+  }
   std::vector<Goal> goals;
   for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire));
   std::unique_ptr<Env> env = make_env(spec);
@@ -375,7 +395,8 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   return j;
 }
 
-void aggregate(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals) {
+void aggregate(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals,
+               const TestCondition& condition = {}) {
   std::ostringstream summary;
   summary << "algo,trials,max_return,final_return_mean,final_return_ci_lo,final_return_ci_hi,"
              "final_success_rate_mean,final_success_rate_ci_lo,final_success_rate_ci_hi,"
@@ -462,7 +483,7 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
       std::vector<double> rates, Ls;
       std::string each;
       for (const auto& t : trials) {
-        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals, condition);
         rates.push_back(j["success_rate"].get<double>());
         Ls.push_back(j["final_L_mean"].get<double>());
         each += (each.empty() ? "" : " ") + num(rates.back());
@@ -474,7 +495,7 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
       ScoreMatrix L;
       std::vector<std::vector<int>> blew;
       for (const auto& t : trials) {
-        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals);
+        const nlohmann::json j = test_trial(t, "best.safetensors", test_goals, condition);
         if (!j.contains("final_L") || !j["final_L"].is_array() || !j.contains("blowup")) {
           L.clear();
           break;
@@ -579,8 +600,12 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "trials at once (default: the number of cores)")->check(CLI::PositiveNumber);
   cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
   cmd->add_option("--goal", o->goal, "goal file of the wire");
-  cmd->add_option("--config", o->config, "TOML file passed to every trial");
-  cli::add_set_option(cmd, o->overrides, "override passed to every trial (repeatable)");
+  cmd->add_option("--config", o->config,
+                  "TOML file passed to every trial; with --aggregate, applied over each checkpoint's configuration "
+                  "for --test-goals");
+  cli::add_set_option(cmd, o->overrides,
+                      "override passed to every trial (repeatable); with --aggregate, the condition of --test-goals "
+                      "(e.g. task.threshold=0.03)");
   cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
   cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
   cmd->add_option("--test-goals", o->test_goals,
@@ -596,7 +621,8 @@ void register_experiment(CLI::App& app) {
         if (std::find(algorithm_names().begin(), algorithm_names().end(), a) == algorithm_names().end())
           throw InputError("--algos: unknown algorithm '" + a + "'");
       if (!o->aggregate_dir.empty()) {
-        aggregate(o->aggregate_dir, algos, o->test_goals);
+        // with --aggregate, --config and --set are the condition the held-out goals are judged under
+        aggregate(o->aggregate_dir, algos, o->test_goals, {o->config, o->overrides});
         std::printf("wrote %s/summary.csv and %s/figure3.png\n", o->aggregate_dir.c_str(), o->aggregate_dir.c_str());
         return 0;
       }
@@ -657,7 +683,7 @@ void register_experiment(CLI::App& app) {
         failed += !ok;
         std::fprintf(stderr, "%s %s\n", ok ? "finished" : "FAILED", names[done].c_str());
       }
-      aggregate(o->out, algos, o->test_goals);
+      aggregate(o->out, algos, o->test_goals, {o->config, o->overrides});
       std::printf("%zu trials (%d failed); wrote %s/summary.csv and %s/figure3.png\n", commands.size(), failed,
                   o->out.c_str(), o->out.c_str());
       return failed ? 1 : 0;

@@ -341,8 +341,9 @@ void register_leaderboard(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
       "leaderboard",
-      "the markdown table, preset x controller, of committed results: each DIR holds baselines.json (`ductile "
-      "baseline --out`) and optionally summary.csv (`ductile experiment --test-goals`)");
+      "the markdown table, preset x controller, of committed results: each DIR holds baselines.json or "
+      "baselines/baselines.json (`ductile baseline --out`) and optionally summary.csv (`ductile experiment "
+      "--test-goals`)");
   cmd->add_option("dirs", o->dirs, "result directories, one per preset (the row is named after the directory)")
       ->required();
   cmd->callback([o] {
@@ -360,8 +361,10 @@ void register_leaderboard(CLI::App& app) {
         if (!fs::is_directory(dir, ec)) throw InputError(name + ": not a directory");
         Row row;
         row.preset = dir.filename().empty() ? dir.parent_path().filename().string() : dir.filename().string();
-        const fs::path base = dir / "baselines.json";
-        if (!fs::exists(base, ec)) throw InputError(name + ": no baselines.json (from `ductile baseline --out`)");
+        fs::path base = dir / "baselines.json";
+        if (!fs::exists(base, ec)) base = dir / "baselines" / "baselines.json";
+        if (!fs::exists(base, ec))
+          throw InputError(name + ": no baselines.json or baselines/baselines.json (from `ductile baseline --out`)");
         const nlohmann::json j = nlohmann::json::parse(read_text_file(base.string()), nullptr, false);
         if (!j.is_object()) throw InputError(printable(base.string(), 200) + ": not valid JSON");
         for (const char* b : kBaselines)
