@@ -141,7 +141,10 @@ if(pybind11_FOUND)
     COMMAND ${CMAKE_COMMAND} -E make_directory "${pkg}/data/tasks"
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${DUCTILE_PY_SOURCES} "${pkg}/"
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/paper.toml
-      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/goal_conditioned.toml "${pkg}/data/tasks/"
+      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/goal_conditioned.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/robust.toml
+      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/bent_start.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/randomized.toml
+      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/noisy.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/pins.toml
+      "${pkg}/data/tasks/"
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/assets/fonts/DejaVuSans.ttf "${pkg}/data/"
     COMMENT "assembling the Python package in ${pkg}")
   add_dependencies(_ductile ductile_python_files)

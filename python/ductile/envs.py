@@ -30,6 +30,12 @@ DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 TASKS = {
     "WireShape-v0": "paper.toml",  # section III of the paper: one goal, [kappa, F, tau]
     "WireShapeGoal-v0": "goal_conditioned.toml",  # a goal per episode, appended to the observation
+    # the benchmark's presets: every episode an instance, its goal made on it (docs/formats.md)
+    "WireShapeRobust-v0": "robust.toml",  # bent start, uncertain wire and grip, noisy actuator and tracker
+    "WireShapeBentStart-v0": "bent_start.toml",
+    "WireShapeRandomized-v0": "randomized.toml",
+    "WireShapeNoisy-v0": "noisy.toml",
+    "WireShapePins-v0": "pins.toml",  # among three pins
 }
 ACTION_MODES = ("linear", "linear_angular", "linear_angular_compliance")
 

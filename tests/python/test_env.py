@@ -42,9 +42,10 @@ def check_env(env, seed=0, steps=30):
 @pytest.mark.parametrize("action", ductile.ACTION_MODES)
 def test_api(task, action):
     env = ductile.make(task, action=action)
-    n_goal = 9 if task == "WireShapeGoal-v0" else 0
+    n_goal = 0 if task == "WireShape-v0" else 9
+    loads = 6 if task in ("WireShape-v0", "WireShapeGoal-v0") else 4  # the benchmark's: the planar observation
     extra = {"linear": 0, "linear_angular": 1, "linear_angular_compliance": 2}[action]
-    assert env.observation_space.shape == (9 + 6 + extra + n_goal,)
+    assert env.observation_space.shape == (9 + loads + extra + n_goal,)
     assert env.action_space.shape == (1 + extra,)
     check_env(env)
     env.close()

@@ -40,7 +40,8 @@ CHECK = textwrap.dedent('''
     import gymnasium
     import ductile
     assert ductile.HAVE_GYMNASIUM
-    assert set(gymnasium.registry) == {"ductile/WireShape-v0", "ductile/WireShapeGoal-v0"}, gymnasium.registry
+    assert set(gymnasium.registry) == {"ductile/" + t for t in ductile.TASKS}, gymnasium.registry
+    assert "ductile/WireShapeRobust-v0" in gymnasium.registry
     spec = gymnasium.registry["ductile/WireShapeGoal-v0"]
     module, cls = spec["entry_point"].split(":")
     env = getattr(importlib.import_module(module), cls)(**spec["kwargs"])
