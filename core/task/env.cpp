@@ -48,14 +48,22 @@ Eigen::MatrixXd tracked_points(const WireModel& m, const WireState& s, int count
   return p;
 }
 
-std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
-  const TaskDef& t = m.cfg.task;
+namespace {
+
+// the observed curvature (scaled, signed or not) of tracked points
+std::vector<double> curvature_of(const Eigen::MatrixXd& points, const Config& c) {
   CurvatureOptions opt;
-  opt.is_signed = t.signed_curvature;
-  opt.l = m.cfg.wire.length / (t.tracked_points - 1);  // l of eq. (1): the tracker's spacing
-  std::vector<double> k = discrete_curvature(tracked_points(m, s, t.tracked_points), opt);
-  for (double& v : k) v *= t.curvature_scale;
+  opt.is_signed = c.task.signed_curvature;
+  opt.l = c.wire.length / (c.task.tracked_points - 1);  // l of eq. (1): the tracker's spacing
+  std::vector<double> k = discrete_curvature(points, opt);
+  for (double& v : k) v *= c.task.curvature_scale;
   return k;
+}
+
+}  // namespace
+
+std::vector<double> observed_curvature(const WireModel& m, const WireState& s) {
+  return curvature_of(tracked_points(m, s, m.cfg.task.tracked_points), m.cfg);
 }
 
 WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
@@ -109,16 +117,11 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
   std::vector<double> seen;
   if (instance_.tracker_noise > 0) {
     // the tracker's view: every coordinate of the tracked points off by its own noise
-    const TaskDef& t = config().task;
-    Eigen::MatrixXd p = tracked_points(model(), state_, t.tracked_points);
+    Eigen::MatrixXd p = tracked_points(model(), state_, config().task.tracked_points);
     for (Eigen::Index i = 0; i < p.size(); ++i)
       p.data()[i] += instance_.tracker_noise * counter_normal(instance_.noise_seed, 2 * static_cast<uint64_t>(steps_) + 1,
                                                                 static_cast<uint64_t>(i));
-    CurvatureOptions opt;
-    opt.is_signed = t.signed_curvature;
-    opt.l = config().wire.length / (t.tracked_points - 1);
-    seen = discrete_curvature(p, opt);
-    for (double& v : seen) v *= t.curvature_scale;
+    seen = curvature_of(p, config());
   }
   const std::vector<double>& shown = seen.empty() ? kappa : seen;
   const GripLoad load = solver_.grip_load(state_);
