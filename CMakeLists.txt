@@ -210,7 +210,10 @@ if(DUCTILE_BUILD_TESTS)
   target_compile_definitions(app_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)
   gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
-  gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+  # the out-of-distribution check (1,000 training goals simulated, about 70 s) is a test of its own
+  # that starts early (COST below); the rest of core_tests is discovered
+  gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Instance.TheOodFamilyIsOutOfTheTrainingDistribution")
+  add_test(NAME ood_family COMMAND core_tests --gtest_filter=Instance.TheOodFamilyIsOutOfTheTrainingDistribution)
   gtest_discover_tests(agents_tests DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60)
   # the update path compiled once more with Eigen's allocation check (tests/agents/alloc_check.hpp);
@@ -239,6 +242,7 @@ if(DUCTILE_BUILD_TESTS)
   # the longest tests start first (ctest runs in order of COST on a fresh build): last in line, the
   # command-line test ran alone on one core for 35 s (Release) and 146 s (sanitizers)
   set_tests_properties(cli_test PROPERTIES COST 1000)
+  set_tests_properties(ood_family PROPERTIES COST 500)
   if(TARGET _ductile)
     set_tests_properties(python_tests PROPERTIES COST 100)
   endif()
