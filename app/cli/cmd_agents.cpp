@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -330,8 +331,8 @@ MeanCI bootstrap_mean(const std::vector<double>& all) {
 struct TestCondition {
   std::string config;
   std::vector<std::string> overrides;
-  std::string text() const {
-    std::string t = config;
+  std::string text() const {  // the file's contents, not only its name
+    std::string t = config.empty() ? std::string() : config + ":" + std::to_string(std::hash<std::string>()(read_text_file(config)));
     for (const auto& o : overrides) t += "|" + o;
     return t;
   }
@@ -381,6 +382,11 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   std::vector<Goal> goals;
   for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire));
   std::unique_ptr<Env> env = make_env(spec);
+  if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
+    throw InputError((trial / checkpoint).string() + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
+                     std::to_string(agent->act_dim()) + " do not match the environment's " +
+                     std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()) +
+                     " under the test condition");
   const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
   const nlohmann::json j = {{"goals_dir", goals_dir},
                             {"checkpoint", checkpoint},
@@ -502,6 +508,8 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
         }
         L.push_back(j["final_L"].get<std::vector<double>>());
         blew.push_back(j["blowup"].get<std::vector<int>>());
+        if (blew.back().size() != L.back().size())
+          throw InputError((t / "test_best.json").string() + ": \"blowup\" and \"final_L\" differ in length");
       }
       const bool full = !L.empty() && std::all_of(L.begin(), L.end(), [&](const auto& r) {
         return !r.empty() && r.size() == L[0].size();

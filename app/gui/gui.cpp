@@ -157,8 +157,10 @@ void GuiApp::collect_baseline(bool wait) {
   if (!wait && baseline_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
   try {
     baseline_actions = baseline_job_.get();
-    // from the episode's start: the same instance, the same noise, so the commands replay it
+    // from the episode's start: the same instance, the same noise, so the commands replay it (the
+    // oracle's plan is played without noise, as `ductile baseline` plays it)
     rebuild(cfg);
+    if (baseline_name == "oracle" && has_instance) env->reset_instance(goal.instance, goal.curvature, false);
     baseline_next = 0;
     baseline_running = true;
     policy_running = false;

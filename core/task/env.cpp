@@ -274,17 +274,20 @@ void WireEnv::load_state(const std::vector<double>& saved) {
     if (!(e[0] >= 0.1 && e[0] <= 10)) throw std::invalid_argument("wire state: bad actuator gain");
     if (!(e[1] >= 0 && e[1] <= 10) || !(e[2] >= 0 && e[2] <= 0.01))
       throw std::invalid_argument("wire state: bad noise level");
-    for (int i = 3; i < 5; ++i)
-      if (!(e[i] >= 0 && e[i] < 4294967296.0 && e[i] == std::floor(e[i])))
-        throw std::invalid_argument("wire state: bad noise seed");
+    // the seed's halves: below 2^21 and 2^32, so the seed is below kMaxNoiseSeed = 2^53
+    if (!(e[3] >= 0 && e[3] < 2097152.0 && e[3] == std::floor(e[3])) ||
+        !(e[4] >= 0 && e[4] < 4294967296.0 && e[4] == std::floor(e[4])))
+      throw std::invalid_argument("wire state: bad noise seed");
     in.actuator_gain = e[0];
     in.action_noise = e[1];
     in.tracker_noise = e[2];
     in.noise_seed = (static_cast<uint64_t>(e[3]) << 32) | static_cast<uint64_t>(e[4]);
   }
   const double* tail = v.data() + v.size() - 3;
+  // (the grip's factor may be 0, as domain.grip_stiffness_scale allows: a free hinge)
   for (int i = 0; i < 3; ++i)
-    if (!(tail[i] > 0 && tail[i] <= 100)) throw std::invalid_argument("wire state: bad randomisation factor");
+    if (!(tail[i] >= (i == 2 ? 0.0 : 0.1) && tail[i] <= 100))
+      throw std::invalid_argument("wire state: bad randomisation factor");
   if (!goal_conditioned_ && (tail[0] != 1 || tail[1] != 1 || tail[2] != 1))
     throw std::invalid_argument("wire state: randomisation factors in the paper's mode");
   if (!(tail[-1] == -1.0 || tail[-1] > 0)) throw std::invalid_argument("wire state: bad grip stiffness");
@@ -296,6 +299,7 @@ void WireEnv::load_state(const std::vector<double>& saved) {
   in.grip_scale = episode_.grip_scale = tail[2];
   in.bent_depth = instance_.bent_depth;  // the start has been played; recorded only
   apply_instance(in, true);
+  static_cast<Instance&>(episode_) = in;
   goal_.assign(tail - 2 - G, tail - 2);
   state_.grip_angle = tail[-2];
   state_.grip_stiffness = tail[-1] > 0 ? tail[-1] : std::nan("");

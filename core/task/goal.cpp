@@ -75,12 +75,14 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state
   return g;
 }
 
-Goal make_instance_goal(const Config& cfg, const SineSpec& s, const Instance& instance) {
+Goal make_instance_goal(const Config& cfg, const SineSpec& s, const Instance& instance,
+                        std::vector<double>* start_curvature) {
   if (sine_steps(cfg, s) > kMaxSineSteps)
     throw InputError("--sine: duration " + num(s.duration) + " s is " + std::to_string(sine_steps(cfg, s)) +
                      " control steps, at most " + std::to_string(kMaxSineSteps));
   WireEnv env(scripted_task(cfg), {});
   env.reset_instance(instance, {}, false);
+  if (start_curvature) *start_curvature = observed_curvature(env.model(), env.state());
   Goal g;
   g.sine = s;
   g.config = cfg;

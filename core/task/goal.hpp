@@ -71,7 +71,9 @@ Goal make_sine_goal(const Config& cfg, const SineSpec& s, WireState* final_state
 /// The same on an episode instance: its model and start, the sine relative to the grip's start, no
 /// noise. The result records the instance (on_instance); its actions replayed on the instance
 /// without noise give the goal again, bit for bit.
-Goal make_instance_goal(const Config& cfg, const SineSpec& s, const Instance& instance);
+/// `start_curvature`, if given, receives the observed curvature of the instance's start.
+Goal make_instance_goal(const Config& cfg, const SineSpec& s, const Instance& instance,
+                        std::vector<double>* start_curvature = nullptr);
 /// Largest noise seed a goal file holds (2^53: JSON numbers are exact below it).
 inline constexpr uint64_t kMaxNoiseSeed = 1ULL << 53;
 

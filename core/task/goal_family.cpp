@@ -74,17 +74,20 @@ EpisodeDraw GoalFamily::draw(uint64_t seed, bool with_goal) const {
       if (d.redraws == 100)
         throw std::runtime_error(
             "goals: 100 sine goals in a row were nearer than goals.min_distance to the "
-            "straight wire or blew up; widen goals.amplitude or goals.duration");
+            "straight wire (or to the episode's start) or blew up; widen goals.amplitude or goals.duration");
       SineSpec s;
       s.amplitude = rng.uniform(g.amplitude[0], g.amplitude[1]);
       s.period = rng.uniform(g.period[0], g.period[1]);
       s.duration = rng.uniform(g.duration[0], g.duration[1]);
+      std::vector<double> start;  // the instance's start: a goal must be away from it too
       try {
-        d.goal = g.on_instance ? make_instance_goal(goal_cfg_, s, d) : make_sine_goal(goal_cfg_, s);
+        d.goal = g.on_instance ? make_instance_goal(goal_cfg_, s, d, &start) : make_sine_goal(goal_cfg_, s);
       } catch (const std::runtime_error&) {
         continue;  // a blow-up: not a goal
       }
-      if (curvature_distance(d.goal.curvature, straight_) >= g.min_distance) break;
+      if (curvature_distance(d.goal.curvature, straight_) >= g.min_distance &&
+          (start.empty() || curvature_distance(d.goal.curvature, start) >= g.min_distance))
+        break;
     }
   }
   return d;

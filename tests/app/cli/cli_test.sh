@@ -224,15 +224,23 @@ expect 2 "no baselines.json" "$bin" leaderboard "$tmp/rset"
 sed 's/"yield_scale": [0-9.e-]*/"yield_scale": 40/' "$tmp/rset/goal_0000.json" >"$tmp/bad_instance.json"
 expect 2 "instance.yield_scale = 40 is out of range" "$bin" baseline --goal "$tmp/bad_instance.json"
 expect 0 "\"0.03\"" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --set task.threshold=0.03 --json
-grep -q '"threshold": 0.03' "$tmp/out" || { echo "FAIL: eval --set task.threshold"; fails=$((fails + 1)); }
+# under the threshold 0.03 the success rate is the one at 0.03, which is at most the one at 0.06
+python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); a=j["success_rate_at"]
+assert j["threshold"] == 0.03 and j["success_rate"] == a["0.03"] <= a["0.06"], j' "$tmp/out" ||
+  { echo "FAIL: eval --set task.threshold"; fails=$((fails + 1)); }
 # an evaluation on a goal set gives the same result twice
 "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --json >"$tmp/ev1" 2>/dev/null
 "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --json >"$tmp/ev2" 2>/dev/null
 cmp -s "$tmp/ev1" "$tmp/ev2" || { echo "FAIL: eval --goals twice differs"; fails=$((fails + 1)); }
 # experiment --aggregate judges the held-out goals under --set
 expect 0 "summary.csv" "$bin" experiment --algos sac --aggregate "$tmp/gagg" --test-goals "$tmp/gset" --set task.threshold=0.2
-grep -q 'task.threshold=0.2' "$tmp/gagg/sac/seed_0/test_best.json" ||
-  { echo "FAIL: experiment --aggregate --set should judge the held-out goals under it"; fails=$((fails + 1)); }
+"$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --set task.threshold=0.2 --json >"$tmp/ev02" 2>/dev/null
+python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); b=json.load(open(sys.argv[2]))
+assert a["success_rate"] == b["success_rate"] and a["final_L"][0] == b["final_L"], (a, b)' \
+  "$tmp/gagg/sac/seed_0/test_best.json" "$tmp/ev02" ||
+  { echo "FAIL: experiment --aggregate --set should judge the held-out goals as eval --set does"; fails=$((fails + 1)); }
+expect 2 "do not match" "$bin" experiment --algos sac --aggregate "$tmp/gagg" --test-goals "$tmp/gset" --set 'task.observation="planar"'
+
 expect 2 "do not match" "$bin" eval --policy "$tmp/grun/best.safetensors" --goals "$tmp/gset" --set 'task.observation="planar"' --json
 
 # action modes: one CSV column per action value

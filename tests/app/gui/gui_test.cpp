@@ -231,10 +231,11 @@ TEST(Gui, APinIsPlacedDraggedWithTheMouseIntoTheWireAndSavedWithTheGoal) {
   (void)L;
 }
 
-// Load goal with an episode instance brings its model, start and scene; the oracle baseline plays
-// there and reaches the goal; adding a pin away from the wire keeps the wire where it is
+// Load goal with an episode instance (of the robust preset: noise, factors, a bent start) brings its
+// model, start and scene; the oracle baseline plays there without noise and reaches the goal; adding
+// a pin away from the wire keeps the wire where it is, one across it starts the episode again
 TEST(Gui, AnInstanceLoadsWithItsStartAndABaselinePlaysOnIt) {
-  Config c = resolve_config(std::string(DUCTILE_SOURCE_DIR) + "/assets/tasks/bent_start.toml",
+  Config c = resolve_config(std::string(DUCTILE_SOURCE_DIR) + "/assets/tasks/robust.toml",
                             {"wire.segments_per_metre=300", "task.episode_steps=120"});
   const GoalFamily family(c);
   const EpisodeDraw d = family.draw(goal_set_seed(4, 0));
@@ -262,4 +263,12 @@ TEST(Gui, AnInstanceLoadsWithItsStartAndABaselinePlaysOnIt) {
   EXPECT_TRUE(h.app.error.empty()) << h.app.error;
   EXPECT_EQ(h.app.cfg.scene.pins.size(), 4u);
   EXPECT_EQ(h.app.env->state().x, before);
+  // a pin where the wire is now: the episode starts again, and the window says why
+  const int mid = h.app.env->model().n / 2;
+  char spec[96];
+  std::snprintf(spec, sizeof spec, "%.6f,%.6f,0.001,0.3", h.app.env->state().x[2 * mid],
+                h.app.env->state().x[2 * mid + 1] + 0.0012);  // the pin overlaps the wire
+  h.run(1, {command("add_pin", spec)});
+  EXPECT_NE(h.app.error.find("touches the wire"), std::string::npos) << h.app.error;
+  EXPECT_EQ(h.app.env->steps(), 0);
 }

@@ -180,10 +180,40 @@ TEST(Instance, NoiseActsWhereDocumentedAndResumesExactly) {
     EXPECT_EQ(r.info.applied_action[0], first[k].info.applied_action[0]) << k;
   }
   // a state saved before the instance's tail still loads (no gain, no noise)
+  ASSERT_NE(other.instance().actuator_gain, 1.0);
   std::vector<double> old(saved.begin(), saved.end() - 5);
   EXPECT_NO_THROW(other.load_state(old));
   EXPECT_EQ(other.instance().action_noise, 0.0);
-  EXPECT_FALSE(WireEnv(c, {}).deterministic());
+  EXPECT_EQ(other.instance().tracker_noise, 0.0);
+  EXPECT_EQ(other.instance().actuator_gain, 1.0);
+  // the tracker's noise has the documented size: the turning angle off by about sqrt(6) sigma / l, the
+  // curvature by that over l, times curvature_scale (0.05 a value at 0.2 mm)
+  const double l = c.wire.length / (c.task.tracked_points - 1);
+  const double expected = std::sqrt(6.0) * in.tracker_noise / (l * l) * c.task.curvature_scale;
+  double sq = 0;
+  int count = 0;
+  for (int k = 0; k < 40; ++k) {
+    const StepResult r = env.step(Eigen::VectorXd::Zero(1));
+    for (int i = 0; i < c.task.tracked_points - 2; ++i, ++count)
+      sq += std::pow(r.observation[i] - r.info.achieved[i], 2);
+  }
+  EXPECT_NEAR(std::sqrt(sq / count), expected, 0.3 * expected);
+  // the noise is the seed's: another seed, other noise; the same seed, the same
+  Instance other_seed = in, same_seed = in;
+  other_seed.noise_seed += 1;
+  WireEnv e1(c, {}), e2(c, {}), e3(c, {});
+  e1.reset_instance(in, env.goal());
+  e2.reset_instance(other_seed, env.goal());
+  e3.reset_instance(same_seed, env.goal());
+  const StepResult s1 = e1.step(a), s2 = e2.step(a), s3 = e3.step(a);
+  EXPECT_NE(s1.info.applied_action[0], s2.info.applied_action[0]);
+  EXPECT_EQ(s1.info.applied_action[0], s3.info.applied_action[0]);
+  // determinism is declared where it holds: the paper's task without noise, and only there
+  Config paper;
+  paper.wire.segments_per_metre = 300;
+  EXPECT_TRUE(WireEnv(paper, {}).deterministic());
+  paper.task.action_noise = 0.1;
+  EXPECT_FALSE(WireEnv(paper, {}).deterministic());
 }
 
 // the baselines of instances on known cases
@@ -206,7 +236,7 @@ TEST(Instance, BaselinesOnKnownCases) {
   const std::vector<TwoPhaseShape> grid = two_phase_grid(task);
   const NearestTwoPhase open = nearest_two_phase(task, grid, goal);
   const NearestTwoPhase oracle = nearest_two_phase(task, two_phase_grid(task, 3, Instance{}), goal, 3, Instance{});
-  EXPECT_EQ(open.script.push, oracle.script.push);
+  EXPECT_EQ(open.script.push, oracle.script.push);  // the nominal straight wire: the same search
   EXPECT_EQ(open.script.pull, oracle.script.pull);
   EXPECT_LT(open.distance, 1e-9);
   // the same plan on a bent start misses: the start matters to an open-loop plan
@@ -241,6 +271,14 @@ TEST(Instance, BaselinesOnKnownCases) {
   EXPECT_GT(
       run_script(task, bent_goal, two_phase_actions(nominal.script, c.task.episode_steps), noisy, true).final_distance,
       c.task.threshold);
+  // the oracle searches on the instance: from the bent start it finds the plan that made the goal
+  const NearestTwoPhase on_instance =
+      nearest_two_phase(task, two_phase_grid(task, 3, bent), bent_goal, 3, bent);
+  EXPECT_LT(on_instance.distance, 1e-6);
+  EXPECT_LT(
+      run_script(task, bent_goal, two_phase_actions(on_instance.script, c.task.episode_steps), bent, false).final_distance,
+      c.task.threshold);
+  EXPECT_NE(on_instance.script.push, nominal.script.push);
 }
 
 // the out-of-distribution family: every goal farther than the threshold from every one of 1,000

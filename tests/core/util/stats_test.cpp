@@ -38,6 +38,12 @@ TEST(Stats, BootstrapOfAHandComputedCase) {
   // with the tasks resampled too, a resample can draw column 1 twice and a run of 0 in both
   const Interval x = stratified_bootstrap(u, aggregate_mean, 4000, 3, true);
   EXPECT_LT(x.lo, w.lo);
+  // cells are resampled one by one, not whole runs: each run of this matrix scores 0.5 on average,
+  // so resampling runs would give [0.5, 0.5]; cell by cell, all four cells can be 0 (p = 1/16)
+  const ScoreMatrix v = {{1, 0}, {0, 1}};
+  const Interval z = stratified_bootstrap(v, aggregate_mean, 4000, 4, false);
+  EXPECT_EQ(z.lo, 0.0);
+  EXPECT_EQ(z.hi, 1.0);
   // same seed, same interval
   const Interval y = stratified_bootstrap(u, aggregate_mean, 4000, 3, true);
   EXPECT_EQ(x.lo, y.lo);
