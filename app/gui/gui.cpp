@@ -138,13 +138,25 @@ void GuiApp::load_goal_and_scene(const std::string& path) {
 
 void GuiApp::start_baseline(const std::string& name) {
   if (!has_goal) throw InputError("a baseline needs a goal: load or set one first");
-  if (name != "open_loop" && name != "oracle" && name != "mpc")
-    throw InputError("baseline '" + printable(name, 40) + "': the GUI plays open_loop, oracle and mpc");
+  if (name != "open_loop" && name != "oracle" && name != "nearest_neighbour" && name != "mpc")
+    throw InputError("baseline '" + printable(name, 40) +
+                     "': the GUI plays open_loop, oracle, nearest_neighbour and mpc");
   collect_baseline(true);  // one at a time
   const Instance inst = has_instance ? goal.instance : Instance{};
   baseline_name = name;
-  baseline_job_ = std::async(std::launch::async, [c = scripted_task(cfg), g = goal.curvature, inst, name] {
+  baseline_job_ = std::async(std::launch::async, [c = scripted_task(cfg), g = goal.curvature, inst, name,
+                                                  library = library_, made_for = library_config_] {
     if (name == "mpc") return run_mpc(c, g, inst).actions;
+    if (name == "nearest_neighbour") {
+      // the training family's goals on this wire (the [goals] defaults), made once
+      Config lc = c;
+      lc.goals = GoalFamilyDef();
+      if (library->empty() || *made_for != to_toml(lc)) {
+        *library = training_library(lc, 1000);
+        *made_for = to_toml(lc);
+      }
+      return (*library)[nearest_goal(*library, g)].actions;
+    }
     const std::vector<TwoPhaseShape> grid = name == "oracle" ? two_phase_grid(c, 3, inst) : two_phase_grid(c);
     const NearestTwoPhase p =
         name == "oracle" ? nearest_two_phase(c, grid, g, 3, inst) : nearest_two_phase(c, grid, g);
@@ -531,14 +543,16 @@ void GuiApp::build_ui(int width, int height) {
   }
   // scripted baselines on the current goal and instance
   if (ImGui::CollapsingHeader("Baselines")) {
-    static const char* kNames[] = {"open_loop", "oracle", "mpc"};
+    static const char* kNames[] = {"open_loop", "oracle", "nearest_neighbour", "mpc"};
     ImGui::TextWrapped("%s", has_instance ? "goal: an episode instance (its model, start and noise)"
                                           : "goal on the nominal wire from the straight start");
-    ImGui::Combo("baseline", &baseline_choice, kNames, 3);
+    ImGui::Combo("baseline", &baseline_choice, kNames, 4);
     ImGui::SameLine();
     if (ImGui::Button("Play") && !baseline_pending()) attempt([&] { start_baseline(kNames[baseline_choice]); });
     if (baseline_pending())
-      ImGui::Text("planning %s ...", baseline_name.c_str());
+      ImGui::Text("planning %s ...%s", baseline_name.c_str(),
+                  baseline_name == "nearest_neighbour" && library_->empty() ? " (1,000 training goals, about a minute)"
+                                                                             : "");
     else if (baseline_running)
       ImGui::Text("%s: step %zu of its %zu commands, L %.4f", baseline_name.c_str(), baseline_next,
                   baseline_actions.size(), env->distance());

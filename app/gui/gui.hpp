@@ -57,8 +57,8 @@ public:
   char policy_path[512] = "";
   std::shared_ptr<Agent> policy;
   bool policy_running = false;
-  /// a scripted baseline (open_loop, oracle, mpc) playing its commands from a reset; they are
-  /// computed on a worker (baseline_pending)
+  /// a scripted baseline (open_loop, oracle, nearest_neighbour, mpc) playing its commands from a
+  /// reset; they are computed on a worker (baseline_pending)
   int baseline_choice = 1;
   std::vector<double> baseline_actions;
   size_t baseline_next = 0;
@@ -105,6 +105,10 @@ private:
   void collect_preview(bool wait);
   void collect_baseline(bool wait);
   std::future<std::vector<double>> baseline_job_;
+  /// nearest_neighbour's library (1,000 training-family goals, made once per configuration on the
+  /// worker) and the configuration it was made for
+  std::shared_ptr<std::vector<Goal>> library_ = std::make_shared<std::vector<Goal>>();
+  std::shared_ptr<std::string> library_config_ = std::make_shared<std::string>();
 
   const Font& font_;
   DrawList list_;

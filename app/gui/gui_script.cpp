@@ -131,8 +131,8 @@ std::vector<std::pair<int, GuiEvent>> parse_gui_script_text(const std::string& t
         throw bad(what + ": a path of " + std::to_string(e.argument.size()) + " characters, at most " +
                   std::to_string(kMaxScriptPath));
     } else if (what == "run_baseline") {
-      if (w.size() != 3 || (w[2] != "open_loop" && w[2] != "oracle" && w[2] != "mpc"))
-        throw bad("run_baseline takes one of open_loop, oracle, mpc");
+      if (w.size() != 3 || (w[2] != "open_loop" && w[2] != "oracle" && w[2] != "nearest_neighbour" && w[2] != "mpc"))
+        throw bad("run_baseline takes one of open_loop, oracle, nearest_neighbour, mpc");
       e.kind = GuiEvent::Command;
       e.command = what;
       e.argument = w[2];
