@@ -76,7 +76,9 @@ case "$mode" in
       -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py" \
       "$root/tests/python/test_stats.py")
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer
-    build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
+    build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs")
@@ -84,7 +86,8 @@ case "$mode" in
     # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops CI with its input saved
     fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-10}
     CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
-      -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo --target fuzz_all
+      -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+      --target fuzz_all
     mkdir -p build-fuzz/findings
     targets=$(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt)
     [ -n "$targets" ] || { echo "no DUCTILE_FUZZ_TARGETS line in CMakeLists.txt" >&2; exit 1; }

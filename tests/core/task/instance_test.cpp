@@ -282,9 +282,10 @@ TEST(Instance, BaselinesOnKnownCases) {
 }
 
 // the out-of-distribution family: every goal farther than the threshold from every one of 1,000
-// training-family goals (100 in the sanitizer builds, DUCTILE_STRESS_STEPS set)
+// training-family goals (20 in the sanitizer builds, DUCTILE_STRESS_STEPS set: there the code's
+// memory is checked, the figure by the Release build)
 TEST(Instance, TheOodFamilyIsOutOfTheTrainingDistribution) {
-  const int library_size = std::getenv("DUCTILE_STRESS_STEPS") ? 100 : 1000;
+  const int library_size = std::getenv("DUCTILE_STRESS_STEPS") ? 20 : 1000;
   Config train = resolve_config(std::string(DUCTILE_SOURCE_DIR) + "/assets/tasks/goal_conditioned.toml", {});
   const std::vector<Goal> library = training_library(train, library_size);
   Config ood = train;
