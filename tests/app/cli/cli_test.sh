@@ -192,7 +192,7 @@ expect 0 "wrote 3 goals" "$bin" goals --count 3 --seed 2 $coarse --out "$tmp/gse
 expect 2 "already holds a goal set" "$bin" goals --count 3 $coarse --out "$tmp/gset"
 expect 2 "goals.amplitude.*minimum above its maximum" "$bin" goals --count 3 --set goals.amplitude=[0.04,0.01] --out "$tmp/bad"
 expect 2 "task.mode" "$bin" config --set task.mode=\"random\"
-expect 0 "two_phase" "$bin" baseline --goals "$tmp/gset" $coarse --library 20 --json
+expect 0 "two_phase" "$bin" baseline --goals "$tmp/gset" $coarse --only monotone_push,two_phase,nearest_neighbour --library 20 --json
 expect 2 "not a directory" "$bin" baseline --goals "$tmp/nothing" $coarse
 gsmall="--config $src/assets/tasks/goal_conditioned.toml $coarse --set sac.hidden1=16 --set sac.hidden2=16 --set sac.min_steps_learn=20 --set train.eval_interval=30 --set train.eval_episodes=2"
 expect 0 "done" "$bin" train --algo sac --steps 60 $gsmall --out "$tmp/grun"
