@@ -44,6 +44,23 @@ void resolve_goal(RunSpec& spec, const std::string& goal_file) {
   }
 }
 
+// a run's configuration with a TOML file (if any) and `--set` overrides applied over it, validated
+void apply_condition(RunSpec& spec, const std::string& config, const std::vector<std::string>& overrides) {
+  Settings s;
+  bind(s, spec);
+  if (!config.empty()) s.load_file(config);
+  for (const auto& kv : overrides) s.apply_override(kv);
+  validate(spec.wire);
+}
+
+// refuses (InputError) a checkpoint whose sizes the environment does not have
+void check_sizes(const Agent& agent, const Env& env, const std::string& name) {
+  if (env.observation_size() != agent.obs_dim() || env.action_size() != agent.act_dim())
+    throw InputError(name + ": checkpoint sizes " + std::to_string(agent.obs_dim()) + "/" +
+                     std::to_string(agent.act_dim()) + " do not match the environment's " +
+                     std::to_string(env.observation_size()) + "/" + std::to_string(env.action_size()));
+}
+
 // [SECTION] train
 void register_train(CLI::App& app) {
   struct Opts {
@@ -85,12 +102,8 @@ void register_train(CLI::App& app) {
         spec.env = o->env;
         spec.seed = o->seed;
       }
-      Settings s;
-      bind(s, spec);
-      if (!o->config.empty()) s.load_file(o->config);
-      for (const auto& kv : o->overrides) s.apply_override(kv);
+      apply_condition(spec, o->config, o->overrides);
       if (o->steps > 0) spec.train.steps = o->steps;
-      validate(spec.wire);
       if (o->resume.empty()) resolve_goal(spec, o->goal);
       TrainOptions opt;
       opt.out_dir = dir;
@@ -150,14 +163,8 @@ void register_eval(CLI::App& app) {
       if (o->out.empty() && !o->json) throw InputError("eval needs --out DIR or --json");
       RunSpec spec;
       std::shared_ptr<Agent> agent = load_policy(o->policy, &spec);
-      if (!o->config.empty() || !o->overrides.empty()) {
-        // judged under another condition or threshold; the sizes are checked below
-        Settings s;
-        bind(s, spec);
-        if (!o->config.empty()) s.load_file(o->config);
-        for (const auto& kv : o->overrides) s.apply_override(kv);
-        validate(spec.wire);
-      }
+      // judged under another condition or threshold; the sizes are checked below
+      if (!o->config.empty() || !o->overrides.empty()) apply_condition(spec, o->config, o->overrides);
       std::vector<Goal> goals;
       std::vector<std::string> goal_names;
       if (!o->goal.empty()) {
@@ -175,10 +182,7 @@ void register_eval(CLI::App& app) {
         for (const auto& f : goal_names) goals.push_back(load_goal(f, spec.wire));
       }
       std::unique_ptr<Env> env = make_env(spec);
-      if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
-        throw InputError(o->policy + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
-                         std::to_string(agent->act_dim()) + " do not match the environment's " +
-                         std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()));
+      check_sizes(*agent, *env, o->policy);
       if (!o->out.empty()) ensure_output_dir(o->out);
       const int episodes = o->episodes > 0        ? o->episodes
                            : !o->goals.empty()    ? static_cast<int>(goals.size())
@@ -372,21 +376,12 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   }
   RunSpec spec;
   std::unique_ptr<Agent> agent = load_policy((trial / checkpoint).string(), &spec);
-  if (!condition.config.empty() || !condition.overrides.empty()) {
-    Settings s;
-    bind(s, spec);
-    if (!condition.config.empty()) s.load_file(condition.config);
-    for (const auto& kv : condition.overrides) s.apply_override(kv);
-    validate(spec.wire);
-  }
+  if (!condition.config.empty() || !condition.overrides.empty())
+    apply_condition(spec, condition.config, condition.overrides);
   std::vector<Goal> goals;
   for (const auto& f : goal_files_in(goals_dir)) goals.push_back(load_goal(f, spec.wire));
   std::unique_ptr<Env> env = make_env(spec);
-  if (env->observation_size() != agent->obs_dim() || env->action_size() != agent->act_dim())
-    throw InputError((trial / checkpoint).string() + ": checkpoint sizes " + std::to_string(agent->obs_dim()) + "/" +
-                     std::to_string(agent->act_dim()) + " do not match the environment's " +
-                     std::to_string(env->observation_size()) + "/" + std::to_string(env->action_size()) +
-                     " under the test condition");
+  check_sizes(*agent, *env, (trial / checkpoint).string() + " (under the test condition)");
   const EvalResult ev = evaluate(*agent, *env, static_cast<int>(goals.size()), kEvalSeedBase, {}, &goals);
   const nlohmann::json j = {{"goals_dir", goals_dir},
                             {"checkpoint", checkpoint},

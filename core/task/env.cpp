@@ -112,7 +112,7 @@ void WireEnv::set_goal(std::vector<double> goal) {
   goal_ = std::move(goal);
 }
 
-Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
+Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out, GripLoad* load_out) const {
   const auto kappa = observed_curvature(model(), state_);
   std::vector<double> seen;
   if (instance_.tracker_noise > 0) {
@@ -140,6 +140,7 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out) const {
   if (goal_conditioned_)
     for (int i = 0; i < n_kappa_; ++i) o[k + i] = goal_[i];
   if (kappa_out) *kappa_out = kappa;
+  if (load_out) *load_out = load;
   return o;
 }
 
@@ -372,7 +373,10 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
     r.terminated = true;
     r.reward = -c.task.blowup_penalty;
   } else {
-    obs_ = observe(&r.info.achieved);
+    GripLoad load;
+    obs_ = observe(&r.info.achieved, &load);
+    r.info.grip_force = load.force;
+    r.info.grip_torque = load.torque;
     distance_ = curvature_distance(r.info.achieved, goal_);
     r.reward = shape_reward(distance_, motion, c.task);
     r.truncated = steps_ >= c.task.episode_steps;
@@ -387,9 +391,11 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   r.info.max_plastic_rotation = WireSolver::max_plastic_rotation(state_);
   r.info.motor_force = state_.motor_force;
   r.info.contacts = state_.contacts;
-  const GripLoad load = solver_.grip_load(state_);
-  r.info.grip_force = load.force;
-  r.info.grip_torque = load.torque;
+  if (r.info.blowup) {  // the last valid state's load, as the observation kept
+    const GripLoad load = solver_.grip_load(state_);
+    r.info.grip_force = load.force;
+    r.info.grip_torque = load.torque;
+  }
   return r;
 }
 

@@ -176,7 +176,8 @@ public:
   const Timing& timing() const { return timing_; }
 
 private:
-  Eigen::VectorXd observe(std::vector<double>* kappa_out) const;
+  /// The observation; `kappa_out` and `load_out`, if given, receive the true curvature and the grip load.
+  Eigen::VectorXd observe(std::vector<double>* kappa_out, GripLoad* load_out = nullptr) const;
   Eigen::VectorXd start_episode();
   void apply_scales(double yield, double modulus, double grip);
   void apply_instance(const Instance& in, bool noise);
