@@ -115,6 +115,8 @@ target_link_libraries(ductile_gui PUBLIC ductile_agents ductile_render ductile_g
 add_executable(ductile
   app/cli/main.cpp
   app/cli/cli_common.cpp
+  app/cli/process.cpp
+  app/cli/slurm.cpp
   app/script.cpp
   app/cli/cmd_wire.cpp
   app/cli/cmd_task.cpp

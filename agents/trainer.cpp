@@ -555,6 +555,15 @@ int train(RunSpec spec, const TrainOptions& opt) {
     }
     if (ls.step % spec.train.checkpoint_interval == 0)
       save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+    if (opt.stop && *opt.stop && ls.step < total) {
+      // a step boundary: everything the next step needs is in latest, so --resume goes on exactly
+      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+      if (opt.progress_bar) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "ductile: train stopped by signal %d (%s) at step %lld of %lld; latest.safetensors "
+                   "saved: continue with --resume %s\n", static_cast<int>(*opt.stop), strsignal(*opt.stop),
+                   static_cast<long long>(ls.step), static_cast<long long>(total), printable(dir, 200).c_str());
+      return kTrainStopped;
+    }
   }
   if (opt.progress_bar) std::fprintf(stderr, "\n");
   if (status == 0) {

@@ -2,6 +2,7 @@
 // checkpoints and exact resume.
 #pragma once
 
+#include <csignal>
 #include <functional>
 #include <memory>
 #include <string>
@@ -124,13 +125,20 @@ struct TrainOptions {
   bool quiet = false;         ///< no progress lines (benchmarks)
   bool progress_bar = false;  ///< a terminal: redraw one line; else print a line per evaluation
   EvalObserver on_eval_step;  ///< optional
+  /// optional: when it holds a nonzero value (the number of the signal that asked the run to stop),
+  /// the run saves latest.safetensors at the next step boundary and returns kTrainStopped
+  const volatile std::sig_atomic_t* stop = nullptr;
 };
+
+/// train's status when `TrainOptions::stop` ended the run early: latest.safetensors holds the run
+/// and `--resume` continues it exactly (EX_TEMPFAIL of sysexits.h: try again)
+constexpr int kTrainStopped = 75;
 
 /// Trains, writing RUN_DIR/config.toml, progress.csv, latest.safetensors (resumable),
 /// best.safetensors and final.safetensors, holding RUN_DIR/.lock for the whole run (a second
 /// writer is refused). A directory that already holds a run is refused unless `resume` (continue
-/// it) or `force` (start over). Returns 0, or 1 if training stopped on a non-finite
-/// value (the last good checkpoint is kept). Throws InputError for a bad resume directory.
+/// it) or `force` (start over). Returns 0, 1 if training stopped on a non-finite
+/// value (the last good checkpoint is kept), or kTrainStopped if `stop` was raised. Throws InputError for a bad resume directory.
 int train(RunSpec spec, const TrainOptions& opt);
 
 /// Loads a policy checkpoint written by train() and the run spec it records.

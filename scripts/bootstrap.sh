@@ -15,9 +15,11 @@ packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-
 # the PyTorch examples and their tests (OpenBLAS: Debian's torch otherwise runs on the reference BLAS)
 # and the fuzzers (libFuzzer comes with clang)
 # and rliable's dependencies from Debian (the statistics are checked against rliable, from PyPI)
+# and a single-node Slurm for the Slurm launcher's test (scripts/slurm-local.sh)
 if [ "$mode" = test ]; then
   packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev
-    python3-scipy python3-pandas python3-statsmodels python3-absl python3-cloudpickle python3-typing-extensions)
+    python3-scipy python3-pandas python3-statsmodels python3-absl python3-cloudpickle python3-typing-extensions
+    slurmctld slurmd slurm-client munge)
 fi
 
 install_missing() {
@@ -79,6 +81,14 @@ case "$mode" in
       -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py" \
       "$root/tests/python/test_stats.py" "$root/tests/python/test_gymnasium_real.py" \
       "$root/tests/python/test_vector.py")
+    # the Slurm launcher on a real single-node Slurm started here (and stopped, also on failure);
+    # if Slurm cannot start on this machine, slurm-local.sh says why and this stage fails
+    export DUCTILE_SLURM_DIR="$root/build/slurm-local"
+    trap 'scripts/slurm-local.sh stop >/dev/null 2>&1 || true' EXIT
+    scripts/slurm-local.sh start
+    (eval "$(scripts/slurm-local.sh env)" && tests/slurm/slurm_test.sh build/ductile "$root")
+    scripts/slurm-local.sh stop
+    trap - EXIT
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer, but for two
     # searches over many goals whose code the other baseline tests run too (140 s under the
     # sanitizers; the release run above runs them)

@@ -1,6 +1,7 @@
 // ductile — shared pieces of the command line.
 #pragma once
 
+#include <csignal>
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <functional>
@@ -59,6 +60,11 @@ CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& 
 
 /// Exit code of the subcommand that ran.
 int& exit_code();
+
+/// From now on SIGINT, SIGTERM and SIGUSR1 ask a long command to stop at its next step boundary:
+/// the returned flag holds the signal's number once one came (0 before). Each handler is reset
+/// when it fires, so a second Ctrl-C ends the program at once.
+const volatile std::sig_atomic_t* catch_stop_signals();
 
 }  // namespace ductile::cli
 

@@ -2,7 +2,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -13,17 +15,21 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "agents/checkpoint.hpp"
 #include "agents/nn.hpp"
 #include "agents/pair_runner.hpp"
 #include "agents/trainer.hpp"
 #include "app/cli/cli_common.hpp"
+#include "app/cli/process.hpp"
+#include "app/cli/slurm.hpp"
 #include "app/frames.hpp"
 #include "app/script.hpp"
 #include "core/task/goal_family.hpp"
 #include "core/util/io.hpp"
 #include "core/util/stats.hpp"
+#include "render/font.hpp"
 #include "render/plot.hpp"
 
 namespace ductile {
@@ -119,6 +125,7 @@ void register_train(CLI::App& app) {
       opt.resume = !o->resume.empty();
       opt.force = o->force;
       opt.progress_bar = ::isatty(2);
+      opt.stop = cli::catch_stop_signals();
       std::unique_ptr<FrameDumper> dump;
       int eval_index = 0;
       if (o->frames_every > 0 && spec.env == "wire") {
@@ -137,7 +144,7 @@ void register_train(CLI::App& app) {
       }
       const int status = train(spec, opt);
       if (dump) dump->finish();
-      std::printf("run %s: %s\n", dir.c_str(), status == 0 ? "done" : "stopped");
+      std::printf("run %s: %s\n", dir.c_str(), status == 0 ? "done" : status == kTrainStopped ? "interrupted" : "stopped");
       return status;
     });
   });
@@ -406,6 +413,60 @@ nlohmann::json test_trial(const fs::path& trial, const std::string& checkpoint, 
   return j;
 }
 
+// Where a trial stands: finished when its progress.csv reached the steps of its config.toml (a
+// trial without config.toml, from older builds, is taken as finished), else what it is: failed
+// (TRIAL.status holds a nonzero exit status, with the last line of TRIAL.log), not started, or
+// under way (at step N of M: running, pending in a queue, or stopped and resumable).
+struct TrialState {
+  bool finished = false;
+  std::string what;
+};
+
+std::string last_line(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) return "";
+  std::string text = read_text_file(file.string());
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  const size_t nl = text.find_last_of("\r\n");
+  return printable(nl == std::string::npos ? text : text.substr(nl + 1), 160);
+}
+
+TrialState trial_state(const fs::path& trial) {
+  TrialState st;
+  std::error_code ec;
+  const fs::path status = trial.string() + ".status";
+  if (fs::is_regular_file(status, ec)) {
+    std::string code = read_text_file(status.string());
+    while (!code.empty() && std::isspace(static_cast<unsigned char>(code.back()))) code.pop_back();
+    if (code != "0") {
+      const std::string why = last_line(trial.string() + ".log");
+      st.what = "failed (exit status " + printable(code, 12) + (why.empty() ? "" : ": " + why) + ")";
+      return st;
+    }
+  }
+  if (!fs::exists(trial / "progress.csv", ec)) {
+    st.what = "has not started";
+    return st;
+  }
+  if (!fs::exists(trial / "config.toml", ec)) {
+    st.finished = true;
+    return st;
+  }
+  const int64_t steps = read_run_toml((trial / "config.toml").string()).train.steps;
+  const CsvTable t = read_csv_table((trial / "progress.csv").string());
+  const size_t col = t.column("env_steps", printable((trial / "progress.csv").string(), 200));
+  const double last = t.rows.empty() ? 0 : t.rows.back()[col];
+  st.finished = last >= static_cast<double>(steps);
+  if (!st.finished) st.what = "is not finished (evaluated at step " + num(last) + " of " + std::to_string(steps) + ")";
+  return st;
+}
+
+std::string join_names(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + v[i];
+  return s;
+}
+
 void aggregate(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals,
                const TestCondition& condition = {}) {
   std::ostringstream summary;
@@ -441,16 +502,30 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
   plot.x_label = "environment steps";
   plot.y_label = "return";
   const Color palette[] = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255}, {214, 39, 40, 255}};
-  int ci = 0;
+  int ci = 0, summarised = 0;
   for (const auto& algo : algos) {
     std::vector<Progress> runs;
     std::vector<fs::path> trials;
-    if (!fs::is_directory(dir + "/" + algo)) throw InputError(dir + "/" + algo + ": no trials of " + algo);
-    for (const auto& e : fs::directory_iterator(dir + "/" + algo))
-      if (e.is_directory() && fs::exists(e.path() / "progress.csv")) trials.push_back(e.path());
-    std::sort(trials.begin(), trials.end());
+    std::vector<fs::path> found;
+    if (fs::is_directory(dir + "/" + algo))
+      for (const auto& e : fs::directory_iterator(dir + "/" + algo))
+        if (e.is_directory()) found.push_back(e.path());
+    std::sort(found.begin(), found.end());
+    // only finished trials are summarised; the others are named with what they are
+    for (const auto& t : found) {
+      const TrialState st = trial_state(t);
+      if (st.finished)
+        trials.push_back(t);
+      else
+        std::fprintf(stderr, "ductile: %s %s: left out of the summary\n", t.string().c_str(), st.what.c_str());
+    }
     for (const auto& t : trials) runs.push_back(read_progress((t / "progress.csv").string()));
-    if (runs.empty()) throw InputError(dir + "/" + algo + ": no finished trials");
+    if (runs.empty()) {
+      std::fprintf(stderr, "ductile: %s/%s: no finished trials of %s yet: no row in the summary\n", dir.c_str(),
+                   algo.c_str(), algo.c_str());
+      continue;
+    }
+    ++summarised;
     double best = -INFINITY, succ_sum = 0;
     int succ_n = 0;
     size_t len = runs[0].steps.size();
@@ -566,6 +641,7 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
     }
     plot.series.push_back(s);
   }
+  if (summarised == 0) throw InputError(printable(dir, 200) + ": no finished trials of " + join_names(algos) + " yet");
   write_file_atomic(dir + "/summary.csv", summary.str());
   const Font font = load_font("");
   const int W = 900, H = 560;
@@ -597,22 +673,80 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-// One word for a POSIX shell: as it is when it holds only safe characters, otherwise in single quotes.
-std::string shell_quote(const std::string& w) {
-  const bool safe = !w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                                       "0123456789_-.,/=:+@%") == std::string::npos;
-  if (safe) return w;
-  std::string q = "'";
-  for (char ch : w) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
+// A preset of --presets: a name under assets/tasks/ (robust, pins, ...) or a TOML file; its trials go
+// under DIR/STEM/.
+struct Preset {
+  std::string name, file;
+};
+std::vector<Preset> resolve_presets(const std::vector<std::string>& given) {
+  std::vector<Preset> out;
+  for (const auto& g : given) {
+    Preset p;
+    std::error_code ec;
+    if (g.size() > 5 && g.compare(g.size() - 5, 5, ".toml") == 0) {
+      if (!fs::is_regular_file(g, ec)) throw InputError("--presets: " + printable(g, 200) + ": no such file");
+      p.file = fs::absolute(g).lexically_normal().string();
+    } else {
+      if (g.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") != std::string::npos)
+        throw InputError("--presets: '" + printable(g, 60) + "' is neither a preset name of assets/tasks/ nor a .toml file");
+      const std::string f = find_asset("tasks/" + g + ".toml");
+      if (!fs::is_regular_file(f, ec)) throw InputError("--presets: no preset '" + g + "' in assets/tasks/");
+      p.file = fs::absolute(f).lexically_normal().string();
+    }
+    p.name = fs::path(p.file).stem().string();
+    for (const auto& q : out)
+      if (q.name == p.name) throw InputError("--presets: '" + p.name + "' is given twice");
+    out.push_back(p);
+  }
+  return out;
+}
+
+// summary.csv and figure3.png of DIR, or, for an experiment over presets, of each DIR/PRESET;
+// names the listed trials that have not started (a queue's)
+void aggregate_experiment(const std::string& dir, const std::vector<std::string>& algos, const std::string& test_goals,
+                          const TestCondition& condition) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(printable(dir, 200) + ": no such experiment directory");
+  const fs::path listed = fs::path(dir) / "slurm" / "trials.txt";
+  if (fs::is_regular_file(listed, ec)) {
+    std::istringstream lines(read_text_file(listed.string()));
+    for (std::string t; std::getline(lines, t);)
+      if (!t.empty() && !fs::exists(t, ec))  // a trial that failed before it made its directory, or queued
+        std::fprintf(stderr, "ductile: %s %s: left out of the summary\n", printable(t, 200).c_str(),
+                     trial_state(t).what.c_str());
+  }
+  const auto holds_algos = [&](const fs::path& d) {
+    for (const auto& a : algos)
+      if (fs::is_directory(d / a, ec)) return true;
+    return false;
+  };
+  std::vector<std::string> groups;
+  if (holds_algos(dir)) {
+    groups.push_back(dir);
+  } else {
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_directory() && holds_algos(e.path())) groups.push_back(e.path().string());
+    std::sort(groups.begin(), groups.end());
+  }
+  if (groups.empty())
+    throw InputError(printable(dir, 200) + ": no trials of " + join_names(algos) + " (DIR/ALGO/seed_N or DIR/PRESET/ALGO/seed_N)");
+  if (groups.size() > 1 && !test_goals.empty())
+    throw InputError("--test-goals: " + printable(dir, 200) + " holds several presets; give each its own set with "
+                     "experiment --aggregate DIR/PRESET --test-goals SET");
+  for (const auto& g : groups) {
+    aggregate(g, algos, test_goals, condition);
+    std::printf("wrote %s/summary.csv and %s/figure3.png\n", g.c_str(), g.c_str());
+  }
 }
 
 void register_experiment(CLI::App& app) {
   struct Opts {
-    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config, test_goals;
+    std::string algos = "ddpg,td3,sac", env = "wire", goal, out, aggregate_dir, config, test_goals, presets;
+    std::string launcher = "local";
     std::vector<std::string> overrides;
     int trials = 5, steps = 0, jobs = 0;
-    bool print = false, force = false;
+    bool print = false, force = false, wait = false, dry_run = false;
+    cli::SlurmOptions slurm;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd =
@@ -623,19 +757,39 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "trials at once (default: the number of cores)")->check(CLI::PositiveNumber);
   cmd->add_option("--env", o->env, "wire or pendulum")->check(CLI::IsMember({"wire", "pendulum"}));
   cmd->add_option("--goal", o->goal, "goal file of the wire");
-  cmd->add_option("--config", o->config,
+  auto* config = cmd->add_option("--config", o->config,
                   "TOML file passed to every trial; with --aggregate, applied over each checkpoint's configuration "
                   "for --test-goals");
+  cmd->add_option("--presets", o->presets,
+                  "comma-separated task presets (names of assets/tasks/, or .toml files): the trials of each under "
+                  "DIR/PRESET/, with the preset as their --config")
+      ->excludes(config);
   cli::add_set_option(cmd, o->overrides,
                       "override passed to every trial (repeatable); with --aggregate, the condition of --test-goals "
                       "(e.g. task.threshold=0.03)");
   cmd->add_flag("--print-commands", o->print, "print one `ductile train` command per trial and exit");
-  cmd->add_option("--aggregate", o->aggregate_dir, "only build summary.csv and figure3.png from finished runs in DIR");
+  cmd->add_option("--aggregate", o->aggregate_dir,
+                  "only build summary.csv and figure3.png from the finished trials in DIR (and name the others)");
   cmd->add_option("--test-goals", o->test_goals,
                   "held-out goal set: evaluate every trial's best.safetensors on it (summary.csv's test_ columns)");
   cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
   cmd->add_flag("--force", o->force, "pass --force to every trial: start over where a trial directory holds a run");
-  cmd->callback([o] {
+  cmd->add_option("--launcher", o->launcher,
+                  "local: the trials run here, --jobs at once (default); slurm: one Slurm array task per trial")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_option("--partition", o->slurm.partition, "slurm: the partition");
+  cmd->add_option("--time", o->slurm.time, "slurm: time limit of one task (sbatch's format, e.g. 30:00)");
+  cmd->add_option("--cpus-per-task", o->slurm.cpus_per_task, "slurm: cores of one task (default 1)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--mem", o->slurm.mem, "slurm: memory of one task (sbatch's format, e.g. 4G)");
+  cmd->add_option("--signal-lead", o->slurm.signal_lead,
+                  "slurm: seconds before the time limit at which a task saves and requeues itself (default 120)")
+      ->check(CLI::Range(1, 65535));
+  cmd->add_option("--sbatch", o->slurm.sbatch_args, "slurm: one more sbatch option for the script (repeatable), "
+                  "e.g. --sbatch=--account=X");
+  cmd->add_flag("--wait", o->wait, "slurm: wait until every task has ended, then aggregate");
+  cmd->add_flag("--dry-run", o->dry_run, "slurm: write DIR/slurm/array.sbatch and print how to submit it, only");
+  cmd->callback([o, cmd] {
     cli::exit_code() = cli::guarded([&] {
       const auto algos = split_list(o->algos);
       if (algos.empty()) throw InputError("--algos: no algorithm given");
@@ -643,13 +797,22 @@ void register_experiment(CLI::App& app) {
       for (const auto& a : algos)
         if (std::find(algorithm_names().begin(), algorithm_names().end(), a) == algorithm_names().end())
           throw InputError("--algos: unknown algorithm '" + a + "'");
+      const bool slurm = o->launcher == "slurm";
+      for (const char* f : {"--partition", "--time", "--cpus-per-task", "--mem", "--signal-lead", "--sbatch", "--wait",
+                            "--dry-run"})
+        if (!slurm && cmd->count(f)) throw InputError(std::string(f) + " is an option of --launcher slurm");
+      if (o->wait && o->dry_run) throw InputError("--wait and --dry-run: a dry run submits nothing to wait for");
+      if (cmd->count("--jobs") && slurm) throw InputError("--jobs is an option of --launcher local (Slurm schedules)");
       if (!o->aggregate_dir.empty()) {
         // with --aggregate, --config and --set are the condition the held-out goals are judged under
-        aggregate(o->aggregate_dir, algos, o->test_goals, {o->config, o->overrides});
-        std::printf("wrote %s/summary.csv and %s/figure3.png\n", o->aggregate_dir.c_str(), o->aggregate_dir.c_str());
+        aggregate_experiment(o->aggregate_dir, algos, o->test_goals, {o->config, o->overrides});
         return 0;
       }
       if (o->out.empty()) throw InputError("experiment needs --out DIR (or --aggregate DIR)");
+      const std::vector<Preset> presets = resolve_presets(split_list(o->presets));
+      if (presets.size() > 1 && !o->test_goals.empty())
+        throw InputError("--test-goals with several --presets: each preset has its own held-out instances; aggregate "
+                         "each with experiment --aggregate DIR/PRESET --test-goals SET");
       char exe[4096];
       const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof exe - 1);
       const std::string self = n > 0 ? std::string(exe, n) : "ductile";
@@ -657,65 +820,117 @@ void register_experiment(CLI::App& app) {
       const auto absolute = [](const std::string& p) {
         return p.empty() ? p : fs::absolute(p).lexically_normal().string();
       };
-      const std::string out_dir = absolute(o->out), goal = absolute(o->goal), config = absolute(o->config);
-      std::vector<std::vector<std::string>> commands;
-      for (const auto& a : algos)
-        for (int t = 0; t < o->trials; ++t) {
-          std::vector<std::string> c = {
-              self,   "train",  "--algo",          a,       "--env",
-              o->env, "--seed", std::to_string(t), "--out", out_dir + "/" + a + "/seed_" + std::to_string(t)};
-          if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
-          if (o->force) c.push_back("--force");
-          if (!goal.empty()) c.insert(c.end(), {"--goal", goal});
-          if (!config.empty()) c.insert(c.end(), {"--config", config});
-          for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
-          commands.push_back(c);
-        }
+      const std::string out_dir = absolute(o->out), goal = absolute(o->goal);
+      std::vector<cli::Trial> trials;
+      std::vector<Preset> groups = presets;
+      if (groups.empty()) groups.push_back({"", absolute(o->config)});
+      for (const auto& g : groups)
+        for (const auto& a : algos)
+          for (int t = 0; t < o->trials; ++t) {
+            const std::string dir =
+                out_dir + (g.name.empty() ? "" : "/" + g.name) + "/" + a + "/seed_" + std::to_string(t);
+            std::vector<std::string> c = {self,   "train",  "--algo",          a,       "--env",
+                                          o->env, "--seed", std::to_string(t), "--out", dir};
+            if (o->steps > 0) c.insert(c.end(), {"--steps", std::to_string(o->steps)});
+            if (o->force) c.push_back("--force");
+            if (!goal.empty()) c.insert(c.end(), {"--goal", goal});
+            if (!g.file.empty()) c.insert(c.end(), {"--config", g.file});
+            for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
+            trials.push_back({dir, c});
+          }
       if (o->print) {
-        for (const auto& c : commands) {
+        for (const auto& t : trials) {
           // the absolute path of this executable and of the files, so that the lines run anywhere
           std::string line;
-          for (size_t i = 0; i < c.size(); ++i) line += (i ? " " : "") + shell_quote(c[i]);
+          for (size_t i = 0; i < t.command.size(); ++i) line += (i ? " " : "") + cli::shell_quote(t.command[i]);
           std::printf("%s\n", line.c_str());
         }
         return 0;
       }
       ensure_output_dir(o->out);
-      const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
-      size_t next = 0;
-      int running = 0, failed = 0;
-      std::map<pid_t, std::string> names;
-      while (next < commands.size() || running > 0) {
-        while (running < jobs && next < commands.size()) {
-          const auto& c = commands[next++];
-          const std::string log = c[9] + ".log";
-          fs::create_directories(fs::path(c[9]).parent_path());
-          const pid_t pid = ::fork();
-          if (pid == 0) {
-            // the child: its stderr (progress) goes to the trial's log
-            if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
-            std::vector<char*> argv;
-            for (const auto& s : c) argv.push_back(const_cast<char*>(s.c_str()));
-            argv.push_back(nullptr);
-            ::execv(argv[0], argv.data());
-            _exit(127);
-          }
-          names[pid] = c[9];
-          ++running;
-          std::fprintf(stderr, "started %s\n", c[9].c_str());
+      const TestCondition condition{presets.empty() ? o->config : std::string(), o->overrides};
+      const volatile std::sig_atomic_t* stop = cli::catch_stop_signals();
+      if (slurm) {
+        const std::string script = cli::write_array_script(out_dir, trials, o->slurm);
+        if (o->dry_run) {
+          std::printf("wrote %s (%zu array tasks); submit it with: sbatch %s\n", script.c_str(), trials.size(),
+                      script.c_str());
+          return 0;
         }
-        int status = 0;
-        const pid_t done = ::wait(&status);
-        if (done < 0) break;
-        --running;
-        const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-        failed += !ok;
-        std::fprintf(stderr, "%s %s\n", ok ? "finished" : "FAILED", names[done].c_str());
+        const std::string job = cli::submit_array(script);
+        write_file_atomic(out_dir + "/slurm/job_id", job + "\n");
+        std::printf("submitted %s: Slurm job %s, %zu array tasks (logs %s/slurm/task_N.out)\n", script.c_str(),
+                    job.c_str(), trials.size(), out_dir.c_str());
+        if (!o->wait) {
+          std::printf("when they have ended: ductile experiment --algos %s --aggregate %s\n", o->algos.c_str(),
+                      cli::shell_quote(out_dir).c_str());
+          return 0;
+        }
+        std::fflush(stdout);
+        if (!cli::wait_for_job(job, stop)) {
+          std::fprintf(stderr, "ductile: stopped waiting (signal %d); job %s goes on: aggregate it later with "
+                       "ductile experiment --aggregate %s\n", static_cast<int>(*stop), job.c_str(), out_dir.c_str());
+          return kTrainStopped;
+        }
+      } else {
+        const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
+        size_t next = 0;
+        std::map<pid_t, std::string> running;
+        bool forwarded = false;
+        while (next < trials.size() || !running.empty()) {
+          while (!*stop && static_cast<int>(running.size()) < jobs && next < trials.size()) {
+            const auto& t = trials[next++];
+            const std::string log = t.dir + ".log";
+            fs::create_directories(fs::path(t.dir).parent_path());
+            fs::remove(t.dir + ".status");
+            const pid_t pid = ::fork();
+            if (pid == 0) {
+              // the child: its stderr (progress) goes to the trial's log
+              if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
+              std::vector<char*> argv;
+              for (const auto& w : t.command) argv.push_back(const_cast<char*>(w.c_str()));
+              argv.push_back(nullptr);
+              ::execv(argv[0], argv.data());
+              _exit(127);
+            }
+            running[pid] = t.dir;
+            std::fprintf(stderr, "started %s\n", t.dir.c_str());
+          }
+          if (running.empty()) break;
+          if (*stop && !forwarded) {
+            // a signal to this process alone reaches the trials too (they stop at a step boundary)
+            for (const auto& r : running) ::kill(r.first, SIGUSR1);
+            forwarded = true;
+          }
+          int status = 0;
+          const pid_t done = ::wait(&status);
+          if (done < 0) {
+            if (errno == EINTR) continue;
+            break;
+          }
+          const auto it = running.find(done);
+          if (it == running.end()) continue;
+          const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+          if (code != kTrainStopped) write_file_atomic(it->second + ".status", std::to_string(code) + "\n");
+          std::fprintf(stderr, "%s %s\n", code == 0 ? "finished" : code == kTrainStopped ? "interrupted" : "FAILED",
+                       it->second.c_str());
+          running.erase(it);
+        }
+        if (*stop) {
+          std::fprintf(stderr, "ductile: experiment stopped by signal %d; the trials that ran saved latest.safetensors: "
+                       "continue one with ductile train --resume TRIAL_DIR\n", static_cast<int>(*stop));
+          return kTrainStopped;
+        }
       }
-      aggregate(o->out, algos, o->test_goals, {o->config, o->overrides});
-      std::printf("%zu trials (%d failed); wrote %s/summary.csv and %s/figure3.png\n", commands.size(), failed,
-                  o->out.c_str(), o->out.c_str());
-      return failed ? 1 : 0;
+      // the trials' own status files say which failed
+      std::vector<std::string> failed;
+      for (const auto& t : trials) {
+        const TrialState st = trial_state(t.dir);
+        if (!st.finished) failed.push_back(t.dir + " " + st.what);
+      }
+      aggregate_experiment(out_dir, algos, o->test_goals, condition);
+      std::printf("%zu trials (%zu not finished)\n", trials.size(), failed.size());
+      return failed.empty() ? 0 : 1;
     });
   });
 }

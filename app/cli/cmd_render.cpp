@@ -8,36 +8,18 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "app/cli/cli_common.hpp"
+#include "app/cli/process.hpp"
 #include "app/frames.hpp"
 #include "app/script.hpp"
 #include "core/util/io.hpp"
 #include "render/offscreen.hpp"
 #include "render/scene.hpp"
 
-extern char** environ;
-
 namespace ductile {
 namespace {
-
-// runs a program found on PATH with these arguments, no shell; its exit status, 127 if it could
-// not be started (not installed), 128 + N if signal N ended it
-int run_program(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (::posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return 127;
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return 127;
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : 1;
-}
 
 // an output name ffmpeg cannot take for an option
 std::string video_name(const std::string& name) { return !name.empty() && name[0] == '-' ? "./" + name : name; }
@@ -104,7 +86,7 @@ void register_render(CLI::App& app) {
                                                "-framerate", num(fps),  "-i",       o->out + "/frame_%06d.png",
                                                "-pix_fmt", "yuv420p",   "-vf",      "pad=ceil(iw/2)*2:ceil(ih/2)*2",
                                                video_name(o->video)};
-        const int status = run_program(args);
+        const int status = cli::run_program(args);
         if (status == 127) {
           std::fprintf(stderr, "ductile: ffmpeg is not installed, no video written (the frames are in %s/)\n",
                        printable(o->out, 200).c_str());

@@ -239,7 +239,68 @@ mkdir -p "$tmp/agg/sac/seed_0"
 cp "$tmp/run/progress.csv" "$tmp/agg/sac/seed_0/"
 expect 0 "figure3" "$bin" experiment --algos sac --aggregate "$tmp/agg"
 [ -s "$tmp/agg/figure3.png" ] && [ -s "$tmp/agg/summary.csv" ] || { echo "FAIL: aggregate"; fails=$((fails + 1)); }
-expect 2 "no finished trials|cannot open|sac" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
+expect 2 "nothing: no such experiment directory" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
+mkdir -p "$tmp/empty_exp"
+expect 2 "empty_exp: no trials of sac" "$bin" experiment --algos sac --aggregate "$tmp/empty_exp"
+
+# a signal stops train at a step boundary with exit 75 and latest saved; --resume ends as an
+# uninterrupted run, byte for byte
+sigrun="--algo sac --env pendulum --seed 2 --steps 1500 --set sac.min_steps_learn=300 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
+"$bin" train $sigrun --out "$tmp/sig_ref" >/dev/null 2>&1
+"$bin" train $sigrun --out "$tmp/sig" >"$tmp/sig.out" 2>"$tmp/sig.err" &
+pid=$!
+for _ in $(seq 1 300); do [ -f "$tmp/sig/progress.csv" ] && [ "$(wc -l <"$tmp/sig/progress.csv")" -ge 5 ] && break; sleep 0.05; done
+kill -TERM "$pid"
+wait "$pid"
+code=$?
+if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Terminated) at step [0-9]* of 1500; latest.safetensors saved" "$tmp/sig.err" ||
+  ! grep -q "interrupted" "$tmp/sig.out"; then
+  echo "FAIL: SIGTERM: exit $code, $(tail -n 1 "$tmp/sig.err")"; fails=$((fails + 1))
+fi
+expect 0 "done" "$bin" train --resume "$tmp/sig"
+for f in final best latest; do
+  cmp -s "$tmp/sig_ref/$f.safetensors" "$tmp/sig/$f.safetensors" ||
+    { echo "FAIL: $f.safetensors after a SIGTERM and --resume differs from an uninterrupted run's"; fails=$((fails + 1)); }
+done
+# the local launcher passes a signal on to its trials, which save; it exits 75 too
+"$bin" experiment --env pendulum --algos sac --trials 2 --steps 1500 --set sac.min_steps_learn=300 \
+  --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100 --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
+pid=$!
+for _ in $(seq 1 300); do [ -f "$tmp/sig_exp/sac/seed_1/progress.csv" ] && [ "$(wc -l <"$tmp/sig_exp/sac/seed_1/progress.csv")" -ge 5 ] && break; sleep 0.05; done
+kill -TERM "$pid"
+wait "$pid"
+code=$?
+[ "$code" = 75 ] && grep -q "stopped by signal 10" "$tmp/sig_exp/sac/seed_0.log" && grep -q "stopped by signal 10" "$tmp/sig_exp/sac/seed_1.log" ||
+  { echo "FAIL: experiment on SIGTERM: exit $code; $(tail -n 2 "$tmp/sig_exp.err")"; fails=$((fails + 1)); }
+# aggregating it names each trial with where it stands, and finds nothing finished
+"$bin" experiment --algos sac --aggregate "$tmp/sig_exp" >/dev/null 2>"$tmp/err"
+code=$?
+[ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of 1500)" "$tmp/err" &&
+  grep -q "sig_exp: no finished trials of sac yet" "$tmp/err" ||
+  { echo "FAIL: aggregate of stopped trials: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
+
+# the Slurm launcher's script (tests/slurm runs it on a real Slurm), and what it refuses
+expect 2 "--partition is an option of --launcher slurm" "$bin" experiment --algos sac --partition x --out "$tmp/sl"
+expect 2 "--jobs is an option of --launcher local" "$bin" experiment --algos sac --launcher slurm --jobs 2 --out "$tmp/sl"
+expect 2 "--time .* is not a time limit" "$bin" experiment --algos sac --launcher slurm --dry-run --time $'1:00\n#SBATCH --x' --out "$tmp/sl"
+expect 2 "--mem .* is not a memory size" "$bin" experiment --algos sac --launcher slurm --dry-run --mem lots --out "$tmp/sl"
+expect 2 "--sbatch .* is not one sbatch option" "$bin" experiment --algos sac --launcher slurm --dry-run --sbatch $'--qos=a\nrm -rf /' --out "$tmp/sl"
+expect 2 "without blanks" "$bin" experiment --algos sac --launcher slurm --dry-run --out "$tmp/s l"
+expect 2 "--wait and --dry-run" "$bin" experiment --algos sac --launcher slurm --dry-run --wait --out "$tmp/sl"
+expect 0 "array.sbatch \(4 array tasks\)" "$bin" experiment --algos sac,td3 --trials 2 --env pendulum --launcher slurm --dry-run \
+  --partition gpu --time 30:00 --mem 4G --cpus-per-task 2 --sbatch=--account=lab --out "$tmp/sl"
+for line in "#SBATCH --array=0-3" "#SBATCH --requeue" "#SBATCH --signal=B:USR1@120" "#SBATCH --partition=gpu" \
+  "#SBATCH --time=30:00" "#SBATCH --mem=4G" "#SBATCH --cpus-per-task=2" "#SBATCH --account=lab"; do
+  grep -qx -- "$line" "$tmp/sl/slurm/array.sbatch" || { echo "FAIL: array.sbatch lacks '$line'"; fails=$((fails + 1)); }
+done
+bash -n "$tmp/sl/slurm/array.sbatch" || { echo "FAIL: array.sbatch is not valid bash"; fails=$((fails + 1)); }
+[ "$(wc -l <"$tmp/sl/slurm/trials.txt")" = 4 ] || { echo "FAIL: slurm/trials.txt"; fails=$((fails + 1)); }
+expect 1 "sbatch is not installed" env PATH=/nonexistent "$bin" experiment --algos sac --launcher slurm --out "$tmp/sl2"
+# presets: one group of trials each, with the preset as --config
+expect 0 "/robust/sac/seed_0 .*--config /.*/assets/tasks/robust.toml" "$bin" experiment --algos sac --trials 1 --presets robust,pins --print-commands --out "$tmp/pr"
+grep -q "/pins/sac/seed_0 " "$tmp/out" || { echo "FAIL: --presets pins"; fails=$((fails + 1)); }
+expect 2 "no preset 'nosuch'" "$bin" experiment --algos sac --presets nosuch --print-commands --out "$tmp/pr"
+expect 2 "excludes|--config" "$bin" experiment --algos sac --presets robust --config x.toml --print-commands --out "$tmp/pr"
 
 # the goal-conditioned task: goal sets, baselines, evaluation over a set
 coarse="--set wire.segments_per_metre=300 --set task.episode_steps=30"
