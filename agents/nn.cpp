@@ -9,6 +9,19 @@
 
 namespace ductile::nn {
 
+// Eigen chooses the blocking of its matrix products from the cache sizes it reads off the CPU, so
+// one build would sum in another order, and train to other numbers, on a CPU with other caches
+// (the README's TD3 example ends at L = 0.1073 instead of 0.1267 with 4 KiB, 16 KiB and 64 KiB).
+// Fixed sizes, those Eigen reads on the development machine (AMD EPYC, Zen 3: 32 KiB L1d, 512 KiB
+// L2, 256 MiB L3 as the virtual machine reports it), leave results to the build and the
+// instruction set alone.
+namespace {
+const bool kFixedCacheSizes = [] {
+  Eigen::setCpuCacheSizes(std::ptrdiff_t{32} << 10, std::ptrdiff_t{512} << 10, std::ptrdiff_t{256} << 20);
+  return true;
+}();
+}  // namespace
+
 std::atomic<bool> ProductClock::on{false};
 std::atomic<long long> ProductClock::nanoseconds{0};
 

@@ -630,7 +630,14 @@ void aggregate(const std::string& dir, const std::vector<std::string>& algos, co
     summary << "\n";
     PlotSeries s{algo};
     s.color = palette[ci++ % 4];
-    for (size_t i = 0; i < len; ++i) {
+    // the curve at most kCurvePoints evaluations (evenly spaced, the last one kept), so that
+    // aggregation stays linear in the rows of progress.csv: each point's band is 10,000 resamples
+    constexpr size_t kCurvePoints = 500;
+    const size_t stride = std::max<size_t>(1, (len + kCurvePoints - 1) / kCurvePoints);
+    std::vector<size_t> points;
+    for (size_t i = 0; i < len; i += stride) points.push_back(i);
+    if (points.back() != len - 1) points.push_back(len - 1);
+    for (size_t i : points) {
       std::vector<double> at;
       for (const auto& r : runs) at.push_back(r.eval[i]);
       const MeanCI m = bootstrap_mean(at);
@@ -848,9 +855,19 @@ void register_experiment(CLI::App& app) {
         return 0;
       }
       ensure_output_dir(o->out);
+      // one experiment at a time in a directory (each trial also holds its own run lock)
+      const DirLock lock(o->out, "ductile experiment");
       const TestCondition condition{presets.empty() ? o->config : std::string(), o->overrides};
       const volatile std::sig_atomic_t* stop = cli::catch_stop_signals();
       if (slurm) {
+        const std::string last_job = out_dir + "/slurm/job_id";
+        if (!o->dry_run && fs::exists(last_job)) {
+          std::string id = read_text_file(last_job);
+          while (!id.empty() && std::isspace(static_cast<unsigned char>(id.back()))) id.pop_back();
+          if (!id.empty() && id.find_first_not_of("0123456789") == std::string::npos && cli::job_queued(id) == 1)
+            throw InputError(printable(out_dir, 200) + ": its Slurm job " + id +
+                             " is still queued or running; wait for it (squeue), or choose another --out");
+        }
         const std::string script = cli::write_array_script(out_dir, trials, o->slurm);
         if (o->dry_run) {
           std::printf("wrote %s (%zu array tasks); submit it with: sbatch %s\n", script.c_str(), trials.size(),

@@ -135,19 +135,25 @@ std::string submit_array(const std::string& script) {
   return id;
 }
 
+int job_queued(const std::string& job_id) {
+  std::string out;
+  // the user's jobs by array job id (asking for the id alone fails once Slurm has forgotten it)
+  const int rc = run_program({"squeue", "--noheader", "--me", "--format=%F"}, &out);
+  if (rc != 0) return -rc;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);)
+    if (line == job_id) return 1;
+  return 0;
+}
+
 bool wait_for_job(const std::string& job_id, const volatile std::sig_atomic_t* stop) {
   int failures = 0;
   for (;;) {
-    std::string out;
-    // the user's jobs by array job id (asking for the id alone fails once Slurm has forgotten it)
-    const int rc = run_program({"squeue", "--noheader", "--me", "--format=%F"}, &out);
-    if (rc == 0) {
+    const int q = job_queued(job_id);
+    if (q >= 0) {
       failures = 0;
-      std::istringstream lines(out);
-      bool left = false;
-      for (std::string line; std::getline(lines, line);) left = left || line == job_id;
-      if (!left) return true;
-    } else if (++failures == 30) {  // a minute without an answer from the controller
+      if (q == 0) return true;
+    } else if (const int rc = -q; ++failures == 30) {  // a minute without an answer from the controller
       throw std::runtime_error("squeue failed 30 times in a row (exit " + std::to_string(rc) + ") while waiting for job " +
                                job_id);
     }

@@ -38,6 +38,9 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
 /// sbatch's message).
 std::string submit_array(const std::string& script);
 
+/// 1 if a task of the job is pending or running (squeue), 0 if none is, -status if squeue failed.
+int job_queued(const std::string& job_id);
+
 /// Blocks until no task of the job is pending or running (squeue polled every 2 s). Returns
 /// false if `stop` was raised first (the job keeps running).
 bool wait_for_job(const std::string& job_id, const volatile std::sig_atomic_t* stop);

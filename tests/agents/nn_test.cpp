@@ -206,3 +206,11 @@ TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
     }
   }
 }
+
+// matrix products are blocked for the same cache sizes on every CPU (agents/nn.cpp), so that a
+// machine with other caches does not train to other numbers
+TEST(NN, MatrixProductsUseFixedCacheSizes) {
+  EXPECT_EQ(Eigen::l1CacheSize(), std::ptrdiff_t{32} << 10);
+  EXPECT_EQ(Eigen::l2CacheSize(), std::ptrdiff_t{512} << 10);
+  EXPECT_EQ(Eigen::l3CacheSize(), std::ptrdiff_t{256} << 20);
+}

@@ -43,8 +43,21 @@ wait_rows "$tmp/sweep/sac/seed_0/progress.csv" 3
 scancel --batch --signal=USR1 "${job}_2"
 wait "$waiter" || fail "experiment --wait exited $?: $(cat "$tmp/sweep.err")"
 echo "sweep of 4 trials with 2 interruptions: $(($(date +%s) - start)) s"
-cmp "$tmp/sweep/summary.csv" "$src/docs/results/cluster/pendulum/summary.csv" ||
-  fail "summary.csv differs from docs/results/cluster/pendulum/summary.csv: $(diff "$tmp/sweep/summary.csv" "$src/docs/results/cluster/pendulum/summary.csv")"
+# the committed summary was made on a CPU whose flags hash to the id in made_with.txt: on another,
+# a -march=native build may round differently, and the local launcher's run of the sweep here is
+# the reference instead
+committed=$src/docs/results/cluster/pendulum
+cpu=$(grep -m1 '^flags' /proc/cpuinfo | cut -d: -f2 | tr ' ' '\n' | grep . | sort | sha256sum | cut -c1-16)
+if grep -q "^cpu_flags_sha256_16 = $cpu$" "$committed/made_with.txt"; then
+  reference=$committed/summary.csv
+else
+  echo "this CPU (flags $cpu) is not the one docs/results/cluster/pendulum was made on: the reference is a local run"
+  "$bin" experiment "${sweep[@]}" --out "$tmp/local_sweep" >/dev/null 2>&1 || fail "the local sweep failed"
+  reference=$tmp/local_sweep/summary.csv
+fi
+cmp "$tmp/sweep/summary.csv" "$reference" ||
+  fail "summary.csv differs from $reference: $(diff "$tmp/sweep/summary.csv" "$reference")"
+echo "summary.csv of the Slurm run is $reference, byte for byte"
 for t in "1 td3 1" "2 sac 0"; do
   set -- $t
   out=$tmp/sweep/slurm/task_$1.out log=$tmp/sweep/$2/seed_$3.log
