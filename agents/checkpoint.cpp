@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/util/io.hpp"
@@ -86,7 +88,38 @@ uint64_t unsigned_field(const json& v, const std::string& name, const std::strin
 }  // namespace
 
 CheckpointData load_checkpoint(const std::string& path) {
-  return parse_checkpoint(read_text_file(path, kMaxCheckpointBytes), printable(path, 200));
+  const std::string name = printable(path, 200);
+  // A large file's header is read and checked first: one whose header does not describe the file
+  // (a sparse or foreign file of gigabytes) is refused before its data section is read. Smaller
+  // files are read whole and checked in the order parse_checkpoint checks them.
+  constexpr uintmax_t kReadWholeBelow = uintmax_t{64} << 20;
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  std::ifstream in(path, std::ios::binary);
+  if (!ec && in && size > kReadWholeBelow && size <= kMaxCheckpointBytes) {
+    unsigned char len[8];
+    in.read(reinterpret_cast<char*>(len), 8);
+    uint64_t n = 0;
+    for (int i = 0; i < 8; ++i) n |= static_cast<uint64_t>(len[i]) << (8 * i);
+    if (n > size - 8) throw InputError(name + ": truncated checkpoint (header runs past the end of the file)");
+    if (n > kMaxHeaderBytes) corrupted(name, "header of " + std::to_string(n) + " bytes, at most 100 MiB");
+    std::string header_text(n, '\0');
+    in.read(header_text.data(), static_cast<std::streamsize>(n));
+    if (!in) throw InputError(name + ": cannot read the checkpoint header");
+    const json header = json::parse(header_text, nullptr, false);
+    if (header.is_discarded()) corrupted(name, "the header is not valid JSON");
+    if (!header.is_object()) corrupted(name, "the header is not a JSON object");
+    uint64_t end = 0;  // the data section the header describes ends at its last tensor's end
+    for (const auto& [tname, t] : header.items()) {
+      if (tname == "__metadata__" || !t.is_object() || !t.contains("data_offsets")) continue;
+      const json& off = t["data_offsets"];
+      if (off.is_array() && off.size() == 2 && off[1].is_number_unsigned()) end = std::max(end, off[1].get<uint64_t>());
+    }
+    if (end != size - 8 - n)
+      corrupted(name, "its header describes " + std::to_string(end) + " bytes of tensors, the file holds " +
+                          std::to_string(size - 8 - n));
+  }
+  return parse_checkpoint(read_text_file(path, kMaxCheckpointBytes), name);
 }
 
 CheckpointData parse_checkpoint(const std::string& file, const std::string& name) {

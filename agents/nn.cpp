@@ -12,12 +12,13 @@ namespace ductile::nn {
 // Eigen chooses the blocking of its matrix products from the cache sizes it reads off the CPU, so
 // one build would sum in another order, and train to other numbers, on a CPU with other caches
 // (the README's TD3 example ends at L = 0.1073 instead of 0.1267 with 4 KiB, 16 KiB and 64 KiB).
-// Fixed sizes, those Eigen reads on the development machine (AMD EPYC, Zen 3: 32 KiB L1d, 512 KiB
-// L2, 256 MiB L3 as the virtual machine reports it), leave results to the build and the
-// instruction set alone.
+// Fixed sizes, those of the development machine (AMD EPYC, Zen 3: 32 KiB L1d and 512 KiB L2 per
+// core, 32 MiB L3; Eigen reads the first two, and 256 MiB of L3 from the virtual machine, which
+// trains the README's TD3 example and the Pendulum sweep of docs/results/cluster to the same
+// bytes), so that the cache sizes of a CPU no longer change results.
 namespace {
 const bool kFixedCacheSizes = [] {
-  Eigen::setCpuCacheSizes(std::ptrdiff_t{32} << 10, std::ptrdiff_t{512} << 10, std::ptrdiff_t{256} << 20);
+  Eigen::setCpuCacheSizes(std::ptrdiff_t{32} << 10, std::ptrdiff_t{512} << 10, std::ptrdiff_t{32} << 20);
   return true;
 }();
 }  // namespace

@@ -72,12 +72,25 @@ std::string run_toml(const RunSpec& r) {
 
 RunSpec read_run_toml(const std::string& path) { return parse_run_toml(read_text_file(path), path); }
 
+namespace {
+// a refusal of what the file `path` holds names the file (once)
+[[noreturn]] void rethrow_naming(const ConfigError& e, const std::string& path) {
+  const std::string what = e.what();
+  if (what.rfind(path, 0) == 0) throw e;
+  throw ConfigError(path + ": " + what);
+}
+}  // namespace
+
 void apply_run_toml(RunSpec& r, const std::string& text, const std::string& path) {
   // split off the [goal] table (an array, which Settings does not hold)
   const auto g = text.rfind("[goal]", 0) == 0 ? 0 : text.find("\n[goal]");
   RunSettings rs(r);
-  rs.table().apply_toml(text.substr(0, g), path);
-  rs.commit(path);
+  try {
+    rs.table().apply_toml(text.substr(0, g), path);
+    rs.commit(path);
+  } catch (const ConfigError& e) {
+    rethrow_naming(e, path);
+  }
   if (g != std::string::npos) {
     // the [goal] table: one array of finite numbers, exactly as run_toml() writes it
     toml::table t;
@@ -102,7 +115,11 @@ void apply_run_toml(RunSpec& r, const std::string& text, const std::string& path
 RunSpec parse_run_toml(const std::string& text, const std::string& path) {
   RunSpec r;
   apply_run_toml(r, text, path);
-  validate(r.wire);
+  try {
+    validate(r.wire);
+  } catch (const ConfigError& e) {
+    rethrow_naming(e, path);
+  }
   return r;
 }
 
@@ -345,6 +362,15 @@ void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
                  Env& env, Eigen::VectorXd& obs, double& ep_return) {
   const CheckpointData ck = load_checkpoint(path);
   check_identity(ck, path, spec, agent.obs_dim(), agent.act_dim());
+  // its embedded configuration is checked as `eval --policy` checks a policy's (the run goes on
+  // under RUN_DIR/config.toml, but a checkpoint that eval refuses is not resumed from either)
+  const auto cfg = ck.metadata.find("config");
+  if (cfg == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks 'config'");
+  try {
+    parse_run_toml(cfg->second, path + " (metadata config)");
+  } catch (const ConfigError& e) {
+    throw InputError(e.what());
+  }
   restore_tensors(ck, agent.tensors(), path);
   constexpr int64_t kMaxCount = int64_t(1) << 53;  // counts beyond any run, still exact in a double
   ls.step = metadata_int(ck, path, "step", 0, kMaxCount);

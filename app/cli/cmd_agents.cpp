@@ -27,6 +27,7 @@
 #include "app/frames.hpp"
 #include "app/script.hpp"
 #include "core/task/goal_family.hpp"
+#include "core/task/pendulum.hpp"
 #include "core/util/io.hpp"
 #include "core/util/stats.hpp"
 #include "render/font.hpp"
@@ -217,10 +218,15 @@ void register_eval(CLI::App& app) {
           dump->frame(w, nullptr, action);
         };
       }
+      // a progress line every few seconds over the control steps, so that long episodes (up to
+      // task.episode_steps = 1e8, from a file or a checkpoint's configuration) show theirs too
       cli::ProgressLine progress("eval");
       const EvalObserver frames = observer;
+      const long long per_episode =
+          spec.env == "wire" ? static_cast<long long>(spec.wire.task.episode_steps) : PendulumEnv::episode_steps;
+      long long steps_done = 0;
       observer = [&](const Env& e, int episode, int step, double action) {
-        if (step == 0) progress.update(episode, episodes, "episodes");
+        progress.update(steps_done++, per_episode * episodes, "control steps");
         if (frames) frames(e, episode, step, action);
       };
       const EvalResult ev = evaluate(*agent, *env, episodes, kEvalSeedBase, observer, &goals);

@@ -134,10 +134,17 @@ const std::vector<uint8_t>& GymWire::render() {
 
 // [SECTION] the vector of environments
 
-GymVector::GymVector(const GymSpec& spec, int num_envs, int threads) {
+GymVector::GymVector(const GymSpec& spec, int num_envs, int threads, const std::function<void()>& between)
+    : owner_(::getpid()) {
   if (num_envs < 1) throw std::invalid_argument("num_envs: " + std::to_string(num_envs) + " is not at least 1");
+  if (num_envs > kMaxEnvs)
+    throw std::invalid_argument("num_envs: " + std::to_string(num_envs) + " is more than the maximum, " +
+                                std::to_string(kMaxEnvs));
   if (threads < 0) throw std::invalid_argument("num_threads: " + std::to_string(threads) + " is negative");
-  for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<GymWire>(spec));
+  for (int i = 0; i < num_envs; ++i) {
+    envs_.push_back(std::make_unique<GymWire>(spec));
+    if (between) between();
+  }
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   threads_ = std::min(num_envs, threads > 0 ? threads : cores);
   errors_.resize(num_envs);
@@ -151,12 +158,32 @@ GymVector::GymVector(const GymSpec& spec, int num_envs, int threads) {
 
 GymVector::~GymVector() { stop_workers(); }
 
+void GymVector::check_process() const {
+  if (::getpid() != owner_)
+    throw std::runtime_error("this vector environment was made in process " + std::to_string(owner_) +
+                             " and inherited through fork(): its worker threads are there, not here; make a new "
+                             "one in this process");
+}
+
 void GymVector::stop_workers() {
+  if (::getpid() != owner_) {
+    // inherited through fork(): the workers are the parent's threads, not this process's, and
+    // cannot be woken or joined; their handles are left alone (a joinable std::thread that is
+    // destroyed would end the process)
+    new std::vector<std::thread>(std::move(workers_));
+    workers_.clear();
+    // and the mutex and condition variables they wait on stay too: destroying a condition
+    // variable that has waiters (the parent's workers, as fork() copied it) blocks for ever
+    (void)mu_.release();
+    (void)wake_.release();
+    (void)done_.release();
+    return;
+  }
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(*mu_);
     stop_ = true;
   }
-  wake_.notify_all();
+  wake_->notify_all();
   for (auto& w : workers_) w.join();
   workers_.clear();
 }
@@ -180,12 +207,12 @@ void GymVector::worker(int t) {
   for (;;) {
     const std::function<void(int)>* job;
     if (!spin_for([&] { return generation_.load(std::memory_order_acquire) != seen; }, kSpinMicroseconds)) {
-      std::unique_lock<std::mutex> lock(mu_);
-      wake_.wait(lock, [&] { return stop_ || generation_.load() != seen; });
+      std::unique_lock<std::mutex> lock(*mu_);
+      wake_->wait(lock, [&] { return stop_ || generation_.load() != seen; });
       if (stop_) return;
     }
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      std::lock_guard<std::mutex> lock(*mu_);
       if (stop_) return;
       seen = generation_.load();
       job = job_;
@@ -198,21 +225,22 @@ void GymVector::worker(int t) {
       }
     }
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
-      std::lock_guard<std::mutex> lock(mu_);
-      done_.notify_one();
+      std::lock_guard<std::mutex> lock(*mu_);
+      done_->notify_one();
     }
   }
 }
 
 void GymVector::run(const std::function<void(int)>& job) {
+  check_process();
   std::fill(errors_.begin(), errors_.end(), nullptr);
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(*mu_);
     job_ = &job;
     pending_.store(static_cast<int>(workers_.size()));
     generation_.fetch_add(1, std::memory_order_release);
   }
-  wake_.notify_all();
+  wake_->notify_all();
   const int stride = threads();
   for (int i = 0; i < size(); i += stride) {
     try {
@@ -222,11 +250,11 @@ void GymVector::run(const std::function<void(int)>& job) {
     }
   }
   if (!spin_for([&] { return pending_.load(std::memory_order_acquire) == 0; }, kSpinMicroseconds)) {
-    std::unique_lock<std::mutex> lock(mu_);
-    done_.wait(lock, [&] { return pending_.load() == 0; });
+    std::unique_lock<std::mutex> lock(*mu_);
+    done_->wait(lock, [&] { return pending_.load() == 0; });
   }
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(*mu_);
     job_ = nullptr;
   }
   for (const auto& e : errors_)

@@ -14,6 +14,8 @@
 #include <optional>
 #include <string>
 #include <thread>
+
+#include <unistd.h>
 #include <vector>
 
 #include "core/util/config.hpp"
@@ -103,8 +105,12 @@ private:
 /// (its action ignored, reward 0, not terminated, not truncated).
 class GymVector {
 public:
-  /// `threads` = 0: min(N, cores). Throws as GymWire does.
-  GymVector(const GymSpec& spec, int num_envs, int threads);
+  /// At most this many environments (each is a wire model of its own: about 40 ms and 0.8 MB
+  /// to build at the defaults).
+  static constexpr int kMaxEnvs = 256;
+  /// `threads` = 0: min(N, cores). `between`, if given, runs after each environment is built (it
+  /// may throw to abandon the construction: a Python interrupt). Throws as GymWire does.
+  GymVector(const GymSpec& spec, int num_envs, int threads, const std::function<void()>& between = {});
   ~GymVector();
   GymVector(const GymVector&) = delete;
   GymVector& operator=(const GymVector&) = delete;
@@ -138,13 +144,19 @@ private:
 
   void stop_workers();
 
+  /// Throws if this object was inherited through fork(): its worker threads are in the parent.
+  void check_process() const;
+
   std::vector<std::unique_ptr<GymWire>> envs_;
+  pid_t owner_ = 0;  ///< the process that made it (and its workers)
   int threads_ = 1;  ///< fixed before any worker starts (workers read it)
   std::vector<std::thread> workers_;
   // a job is handed over by bumping generation_; both sides spin briefly before sleeping, since a
   // step takes a few hundred microseconds and a futex wake-up costs tens
-  std::mutex mu_;
-  std::condition_variable wake_, done_;
+  // (on the heap, so that a process that inherited them through fork() can leave them alone)
+  std::unique_ptr<std::mutex> mu_ = std::make_unique<std::mutex>();
+  std::unique_ptr<std::condition_variable> wake_ = std::make_unique<std::condition_variable>();
+  std::unique_ptr<std::condition_variable> done_ = std::make_unique<std::condition_variable>();
   const std::function<void(int)>* job_ = nullptr;
   std::atomic<uint64_t> generation_{0};
   std::atomic<int> pending_{0};

@@ -125,7 +125,10 @@ struct PyVector {
   std::atomic<bool> busy{false};
 
   PyVector(const GymSpec& spec, int n, int threads) {
-    vec = std::make_unique<GymVector>(spec, n, threads);
+    // Ctrl-C stops the construction between two environments (a KeyboardInterrupt)
+    vec = std::make_unique<GymVector>(spec, n, threads, [] {
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    });
     reward.resize(n);
     terminated.resize(n);
     truncated.resize(n);

@@ -212,5 +212,5 @@ TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
 TEST(NN, MatrixProductsUseFixedCacheSizes) {
   EXPECT_EQ(Eigen::l1CacheSize(), std::ptrdiff_t{32} << 10);
   EXPECT_EQ(Eigen::l2CacheSize(), std::ptrdiff_t{512} << 10);
-  EXPECT_EQ(Eigen::l3CacheSize(), std::ptrdiff_t{256} << 20);
+  EXPECT_EQ(Eigen::l3CacheSize(), std::ptrdiff_t{32} << 20);  // Eigen reads 256 MiB on the development VM
 }

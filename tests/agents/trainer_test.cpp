@@ -177,6 +177,17 @@ TEST(Trainer, EditedResumeCountersAreRefusedNotTrusted) {
     EXPECT_THROW(train(small_pendulum_run("td3", 800), o), InputError) << key;
     std::ofstream(latest, std::ios::binary) << saved;
   }
+  // an embedded configuration that eval --policy refuses is refused by --resume too
+  for (const std::string value : {"[sac]\ntau = 5\n", "[train\n", "[run]\nseed = \"-1\"\n"}) {
+    edit_metadata(latest, "config", value);
+    try {
+      train(small_pendulum_run("td3", 800), o);
+      ADD_FAILURE() << "embedded config '" << value << "' was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("metadata config"), std::string::npos) << e.what();
+    }
+    std::ofstream(latest, std::ios::binary) << saved;
+  }
   // the untouched checkpoint still resumes
   o.resume = true;
   EXPECT_EQ(train(small_pendulum_run("td3", 800), o), 0);

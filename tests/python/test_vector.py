@@ -188,3 +188,43 @@ def test_one_call_at_a_time():
             t.join(timeout=60)
         assert not t.is_alive()
         assert errors and all("in use by another thread" in e for e in errors), errors[:3]
+
+
+def test_num_envs_has_a_maximum():
+    with pytest.raises(ValueError, match="num_envs: 257 is more than the maximum, 256"):
+        ductile.make_vec("WireShape-v0", num_envs=257)
+
+
+def test_inherited_through_fork_is_refused_not_hung():
+    """A vector environment with worker threads, inherited by a fork()ed child: its step refuses
+    with a clear error (the workers are the parent's threads) and close() returns, where both
+    used to wait forever; the parent's environment goes on."""
+    import os
+    import time
+
+    vec = ductile.make_vec("WireShape-v0", num_envs=2, num_threads=2)
+    vec.reset(seed=0)
+    pid = os.fork()
+    if pid == 0:  # the child: exit status 0 only if both behave
+        code = 1
+        try:
+            try:
+                vec.step(np.zeros((2, 1)))
+            except RuntimeError as e:
+                code = 0 if "inherited through fork()" in str(e) else 3
+            vec.close()
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + 30
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if time.monotonic() > deadline:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+            pytest.fail("the forked child hung in step() or close()")
+        time.sleep(0.05)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
+    assert vec.step(np.zeros((2, 1)))[0].shape == (2, vec.single_observation_space.shape[0])
+    vec.close()

@@ -228,6 +228,14 @@ expect 2 "truncated" "$bin" eval --policy "$tmp/trunc.safetensors" --out "$tmp/b
 python3 -c "import sys; d=bytearray(open(sys.argv[1],'rb').read()); d[-5]^=0xff; open(sys.argv[2],'wb').write(d)" \
   "$tmp/run/final.safetensors" "$tmp/corrupt.safetensors"
 expect 2 "checksum" "$bin" eval --policy "$tmp/corrupt.safetensors" --out "$tmp/bad"
+# a large file is refused on its header, before its data is read (1 GiB, sparse, under 900 MB of
+# address space: reading it whole could not even allocate)
+truncate -s 1G "$tmp/sparse.safetensors"
+(ulimit -v 900000; exec "$bin" eval --policy "$tmp/sparse.safetensors" --out "$tmp/bad") >/dev/null 2>"$tmp/err"
+code=$?
+[ "$code" = 2 ] && grep -q "sparse.safetensors: corrupted checkpoint (the header is not valid JSON)" "$tmp/err" ||
+  { echo "FAIL: a 1 GiB sparse checkpoint: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
+rm -f "$tmp/sparse.safetensors"
 expect 2 "unknown algorithm" "$bin" experiment --algos ddpg,ppo --out "$tmp/bad"
 expect 0 "^/.*/ductile train --algo td3 --env wire --seed 1" "$bin" experiment --algos td3 --trials 2 --print-commands --out "$tmp/x"
 # each printed line runs as it is, from another directory with an empty PATH; a word with a space is quoted
@@ -304,6 +312,13 @@ expect 2 "excludes|--config" "$bin" experiment --algos sac --presets robust --co
 
 # the goal-conditioned task: goal sets, baselines, evaluation over a set
 coarse="--set wire.segments_per_metre=300 --set task.episode_steps=30"
+# an evaluation of one very long episode shows its progress (over control steps, not episodes)
+"$bin" train --algo td3 --env wire --steps 2 $coarse --out "$tmp/wrun" >/dev/null 2>&1
+timeout 8 "$bin" eval --policy "$tmp/wrun/final.safetensors" --set task.episode_steps=100000000 --episodes 1 \
+  --out "$tmp/wev" >/dev/null 2>"$tmp/err"
+code=$?
+[ "$code" = 124 ] && grep -q "^eval: [0-9]* of 100000000 control steps" "$tmp/err" ||
+  { echo "FAIL: a long eval episode: exit $code, $(head -c 300 "$tmp/err")"; fails=$((fails + 1)); }
 expect 0 "wrote 3 goals" "$bin" goals --count 3 --seed 2 $coarse --out "$tmp/gset"
 [ -s "$tmp/gset/index.json" ] && [ -s "$tmp/gset/goal_0002.json" ] || { echo "FAIL: goals wrote no set"; fails=$((fails + 1)); }
 expect 2 "already holds a goal set" "$bin" goals --count 3 $coarse --out "$tmp/gset"
