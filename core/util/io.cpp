@@ -1,6 +1,7 @@
 #include "core/util/io.hpp"
 
 #include <charconv>
+#include <chrono>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -130,13 +131,21 @@ void ensure_output_dir(const std::string& dir) {
 DirLock::DirLock(const std::string& dir, const std::string& owner) {
   refuse_nul(dir);
   const std::string path = dir + "/.lock";
+  dir_fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd_ < 0) throw InputError(printable(dir, 200) + ": cannot open the directory (" + std::strerror(errno) + ")");
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);  // never through a symlink
-  if (fd_ < 0) throw InputError(printable(path, 200) + ": cannot create the lock file (" + std::strerror(errno) + ")");
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  if (fd_ < 0) {
+    const std::string why = std::strerror(errno);
+    ::close(dir_fd_);
+    dir_fd_ = -1;
+    throw InputError(printable(path, 200) + ": cannot create the lock file (" + why + ")");
+  }
+  if (::flock(dir_fd_, LOCK_EX | LOCK_NB) != 0 || ::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     char buf[32] = {};
     const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
     ::close(fd_);
-    fd_ = -1;
+    ::close(dir_fd_);
+    fd_ = dir_fd_ = -1;
     throw InputError(printable(dir, 200) + ": in use by another " + owner +
                      (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
                      "; wait for it to finish or choose another directory");
@@ -145,10 +154,24 @@ DirLock::DirLock(const std::string& dir, const std::string& owner) {
   if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
     // the lock holds without the pid; the pid is only for the message
   }
+  // temporaries of write_file_atomic left by a writer that died mid-write: no writer of this
+  // directory is running now, and one that finishes a write takes milliseconds, not a minute
+  std::error_code ec;
+  const auto now = std::filesystem::file_time_type::clock::now();
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos || at == 0 || name.size() != at + 5 + 16 ||
+        name.find_first_not_of("0123456789abcdef", at + 5) != std::string::npos || !e.is_regular_file(ec))
+      continue;
+    const auto age = now - e.last_write_time(ec);
+    if (!ec && age > std::chrono::minutes(1)) std::filesystem::remove(e.path(), ec);
+  }
 }
 
 DirLock::~DirLock() {
-  if (fd_ >= 0) ::close(fd_);  // releases the flock
+  if (fd_ >= 0) ::close(fd_);  // releases the flocks
+  if (dir_fd_ >= 0) ::close(dir_fd_);
 }
 
 Eigen::MatrixXd read_numeric_csv(const std::string& path, int min_cols, int max_cols) {

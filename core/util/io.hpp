@@ -31,9 +31,12 @@ void write_file_atomic(const std::string& path, const std::string& content);
 /// Creates a directory (and parents) if needed and checks it is writable. Throws InputError.
 void ensure_output_dir(const std::string& dir);
 
-/// An exclusive lock on a directory (flock on DIR/.lock, which holds the owner's pid), held for
-/// the object's lifetime and released by the kernel if the process dies. Throws InputError
-/// naming the directory and the owner when another process holds it.
+/// An exclusive lock on a directory, held for the object's lifetime and released by the kernel if
+/// the process dies: flock on the directory itself, so that deleting DIR/.lock (which holds the
+/// owner's pid, for the message, and is locked too) lets no second writer in. Throws InputError
+/// naming the directory and the owner when another process holds it. Once held, the temporary
+/// files a writer killed mid-write left in DIR (`NAME.tmp.<16 hex digits>`, older than a minute)
+/// are removed.
 class DirLock {
 public:
   DirLock(const std::string& dir, const std::string& owner);
@@ -43,6 +46,7 @@ public:
 
 private:
   int fd_ = -1;
+  int dir_fd_ = -1;
 };
 
 /// Parses a numeric CSV: an optional header line, then rows of `min_cols` .. `max_cols` finite

@@ -270,6 +270,21 @@ for f in final best latest; do
   cmp -s "$tmp/sig_ref/$f.safetensors" "$tmp/sig/$f.safetensors" ||
     { echo "FAIL: $f.safetensors after a SIGTERM and --resume differs from an uninterrupted run's"; fails=$((fails + 1)); }
 done
+# the run lock is the directory's: deleting RUN_DIR/.lock mid-run lets no second writer in
+"$bin" train $sigrun --out "$tmp/lk" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 300); do [ -f "$tmp/lk/progress.csv" ] && [ "$(wc -l <"$tmp/lk/progress.csv")" -ge 2 ] && break; sleep 0.05; done
+rm -f "$tmp/lk/.lock"
+expect 2 "lk: in use by another ductile train" "$bin" train --resume "$tmp/lk"
+kill -TERM "$pid"
+wait "$pid"
+# a writer killed mid-write leaves a temporary: the next holder of the lock removes it (once a
+# minute old; a younger one may be another writer's)
+touch -d '-2 minutes' "$tmp/lk/progress.csv.tmp.0123456789abcdef"
+touch "$tmp/lk/best.safetensors.tmp.fedcba9876543210"
+expect 0 "done" "$bin" train --resume "$tmp/lk"
+[ ! -e "$tmp/lk/progress.csv.tmp.0123456789abcdef" ] && [ -e "$tmp/lk/best.safetensors.tmp.fedcba9876543210" ] ||
+  { echo "FAIL: stray temporaries: $(ls -a "$tmp/lk")"; fails=$((fails + 1)); }
 # the local launcher passes a signal on to its trials, which save; it exits 75 too
 "$bin" experiment --env pendulum --algos sac --trials 2 --steps 1500 --set sac.min_steps_learn=300 \
   --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100 --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
