@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -119,7 +120,23 @@ CheckpointData load_checkpoint(const std::string& path) {
       corrupted(name, "its header describes " + std::to_string(end) + " bytes of tensors, the file holds " +
                           std::to_string(size - 8 - n));
   }
-  return parse_checkpoint(read_text_file(path, kMaxCheckpointBytes), name);
+  CheckpointData ck = parse_checkpoint(read_text_file(path, kMaxCheckpointBytes), name);
+  if (ck.metadata["version"] == "1")
+    std::fprintf(stderr,
+                 "ductile: warning: %s is a version-1 checkpoint, read as legacy input: its checksum covers the data "
+                 "only, so an edit of its header would go unnoticed (`ductile upgrade-checkpoint` rewrites it as "
+                 "version 2)\n",
+                 name.c_str());
+  return ck;
+}
+
+void upgrade_checkpoint(const std::string& in, const std::string& out) {
+  const CheckpointData ck = parse_checkpoint(read_text_file(in, kMaxCheckpointBytes), printable(in, 200));
+  std::map<std::string, std::string> md = ck.metadata;
+  for (const char* k : {"format", "version", "checksum"}) md.erase(k);
+  std::vector<RawTensor> raw;
+  for (const auto& [tname, t] : ck.tensors) raw.push_back({tname, t.dtype, t.shape, t.bytes.data(), t.bytes.size()});
+  save_checkpoint(out, md, {}, raw);
 }
 
 CheckpointData parse_checkpoint(const std::string& file, const std::string& name) {

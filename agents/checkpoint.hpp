@@ -41,7 +41,11 @@ constexpr int kCheckpointVersion = 2;  ///< 1: the checksum covered the data onl
 void save_checkpoint(const std::string& path, std::map<std::string, std::string> metadata,
                      const std::vector<nn::ParamRef>& tensors, const std::vector<RawTensor>& raw = {});
 /// Reads and validates (header, sizes, offsets, checksum). Throws InputError naming the problem.
+/// A version-1 file is read with a warning on stderr (its checksum does not cover its header).
 CheckpointData load_checkpoint(const std::string& path);
+/// Rewrites a checkpoint of any version this build reads as the current version: the same
+/// metadata and tensors (in name order), a checksum over the whole file. `out` may be `in`.
+void upgrade_checkpoint(const std::string& in, const std::string& out);
 /// The same on a file's bytes; `name` is used in the messages.
 CheckpointData parse_checkpoint(const std::string& bytes, const std::string& name);
 /// A metadata field as a comma-separated list of finite numbers (`count` of them, or any number

@@ -151,6 +151,25 @@ void register_train(CLI::App& app) {
   });
 }
 
+// [SECTION] upgrade-checkpoint
+void register_upgrade_checkpoint(CLI::App& app) {
+  struct Opts {
+    std::string in, out;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand("upgrade-checkpoint",
+                                 "rewrite a checkpoint (a version-1 file: legacy) as the current version");
+  cmd->add_option("CHECKPOINT", o->in, "the checkpoint to read")->required();
+  cmd->add_option("--out", o->out, "where to write it (may be CHECKPOINT itself)")->required();
+  cmd->callback([o] {
+    cli::exit_code() = cli::guarded([&] {
+      upgrade_checkpoint(o->in, o->out);
+      std::printf("wrote %s (checkpoint version %d)\n", o->out.c_str(), kCheckpointVersion);
+      return 0;
+    });
+  });
+}
+
 // [SECTION] eval
 void register_eval(CLI::App& app) {
   struct Opts {
@@ -1122,6 +1141,7 @@ void register_bench_agents(CLI::App& app) {
 void register_agent_commands(CLI::App& app) {
   register_train(app);
   register_eval(app);
+  register_upgrade_checkpoint(app);
   register_experiment(app);
   register_bench_agents(app);
 }

@@ -228,6 +228,29 @@ expect 2 "truncated" "$bin" eval --policy "$tmp/trunc.safetensors" --out "$tmp/b
 python3 -c "import sys; d=bytearray(open(sys.argv[1],'rb').read()); d[-5]^=0xff; open(sys.argv[2],'wb').write(d)" \
   "$tmp/run/final.safetensors" "$tmp/corrupt.safetensors"
 expect 2 "checksum" "$bin" eval --policy "$tmp/corrupt.safetensors" --out "$tmp/bad"
+# a version-1 checkpoint (its checksum, decimal, of the data only) is read with a warning, and
+# upgrade-checkpoint rewrites it as version 2 with the same tensors
+python3 - "$tmp/run/final.safetensors" "$tmp/v1.safetensors" <<'PY'
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+n = struct.unpack("<Q", b[:8])[0]
+h, data = json.loads(b[8:8 + n]), b[8 + n:]
+x = 1469598103934665603
+for c in data:
+    x = ((x ^ c) * 1099511628211) % 2**64
+h["__metadata__"].update(version="1", checksum=str(x))
+t = json.dumps(h, separators=(",", ":")).encode()
+t += b" " * (-(len(t) + 8) % 8)
+open(sys.argv[2], "wb").write(struct.pack("<Q", len(t)) + t + data)
+PY
+expect 0 "" "$bin" eval --policy "$tmp/v1.safetensors" --out "$tmp/evv1"
+grep -q "warning: .*v1.safetensors is a version-1 checkpoint, read as legacy input" "$tmp/err" ||
+  { echo "FAIL: no warning for a version-1 checkpoint: $(cat "$tmp/err")"; fails=$((fails + 1)); }
+expect 0 "checkpoint version 2" "$bin" upgrade-checkpoint "$tmp/v1.safetensors" --out "$tmp/v2.safetensors"
+"$bin" eval --policy "$tmp/v2.safetensors" --out "$tmp/evv2" >"$tmp/out2" 2>"$tmp/err"
+! grep -q warning "$tmp/err" && cmp -s "$tmp/evv1/episodes.csv" "$tmp/evv2/episodes.csv" ||
+  { echo "FAIL: the upgraded checkpoint evaluates differently: $(cat "$tmp/err")"; fails=$((fails + 1)); }
+expect 2 "cannot open" "$bin" upgrade-checkpoint "$tmp/nope.safetensors" --out "$tmp/v2b.safetensors"
 # a large file is refused on its header, before its data is read (1 GiB, sparse, under 900 MB of
 # address space: reading it whole could not even allocate)
 truncate -s 1G "$tmp/sparse.safetensors"
