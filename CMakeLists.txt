@@ -164,7 +164,7 @@ endif()
 
 # [SECTION] fuzz targets: one per reader (tests/fuzz). With DUCTILE_FUZZ they are libFuzzer
 # binaries (fuzz_NAME); in every test build, fuzz_replay_NAME runs the committed corpus once.
-set(DUCTILE_FUZZ_TARGETS checkpoint goal config csv progress gui_script curvature)
+set(DUCTILE_FUZZ_TARGETS checkpoint goal config csv progress gui_script curvature set output_path)
 add_library(ductile_gui_script STATIC app/gui/gui_script.cpp)
 target_link_libraries(ductile_gui_script PUBLIC ductile_core)
 target_include_directories(ductile_gui_script PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -266,6 +266,8 @@ if(DUCTILE_BUILD_TESTS)
   # no shell anywhere: no system() or popen() in the sources (a program runs through posix_spawnp)
   add_test(NAME no_shell COMMAND sh -c "! grep -rnE '(^|[^_a-zA-Z0-9.])(std::)?(system|popen)[[:space:]]*[(]' core app agents render python/src"
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  # one output writer: no file opened for writing outside write_file_atomic but the known ones
+  add_test(NAME one_writer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tests/app/one_writer.sh ${CMAKE_CURRENT_SOURCE_DIR})
   # the longest tests start first (ctest runs in order of COST on a fresh build): last in line, the
   # command-line test ran alone on one core for 35 s (Release) and 146 s (sanitizers)
   set_tests_properties(cli_test PROPERTIES COST 1000)

@@ -104,6 +104,8 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     ok = n > 0;
     if (ok) done += static_cast<size_t>(n);
   }
+  // on the disk before the rename makes it the file: a crash leaves the old file or the new one
+  if (ok && ::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) ok = false;  // EINVAL, EROFS: cannot sync
   const std::string why = ok ? "" : std::strerror(errno);
   ok = (::close(fd) == 0) && ok;
   if (!ok) {

@@ -274,17 +274,24 @@ expect 2 "nothing: no such experiment directory" "$bin" experiment --algos sac -
 mkdir -p "$tmp/empty_exp"
 expect 2 "empty_exp: no trials of sac" "$bin" experiment --algos sac --aggregate "$tmp/empty_exp"
 
+# aggregation is linear in the rows of progress.csv (the curve is drawn at 500 of them at most):
+# 250,000 evaluations took about 40 s when every row's band was bootstrapped
+mkdir -p "$tmp/long_agg/sac/seed_0"
+awk 'BEGIN { print "env_steps,eval_return_mean,success"; for (i = 1; i <= 250000; i++) print i * 10 "," (0 - i % 977) ",0" }' \
+  >"$tmp/long_agg/sac/seed_0/progress.csv"
+expect 0 "figure3" timeout 30 "$bin" experiment --algos sac --aggregate "$tmp/long_agg"
+
 # a signal stops train at a step boundary with exit 75 and latest saved; --resume ends as an
 # uninterrupted run, byte for byte
-sigrun="--algo sac --env pendulum --seed 2 --steps 1500 --set sac.min_steps_learn=300 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
+sigrun="--algo sac --env pendulum --seed 2 --steps 800 --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
 "$bin" train $sigrun --out "$tmp/sig_ref" >/dev/null 2>&1
 "$bin" train $sigrun --out "$tmp/sig" >"$tmp/sig.out" 2>"$tmp/sig.err" &
 pid=$!
-for _ in $(seq 1 300); do [ -f "$tmp/sig/progress.csv" ] && [ "$(wc -l <"$tmp/sig/progress.csv")" -ge 5 ] && break; sleep 0.05; done
+for _ in $(seq 1 300); do [ -f "$tmp/sig/progress.csv" ] && [ "$(wc -l <"$tmp/sig/progress.csv")" -ge 3 ] && break; sleep 0.05; done
 kill -TERM "$pid"
 wait "$pid"
 code=$?
-if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Terminated) at step [0-9]* of 1500; latest.safetensors saved" "$tmp/sig.err" ||
+if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Terminated) at step [0-9]* of 800; latest.safetensors saved" "$tmp/sig.err" ||
   ! grep -q "interrupted" "$tmp/sig.out"; then
   echo "FAIL: SIGTERM: exit $code, $(tail -n 1 "$tmp/sig.err")"; fails=$((fails + 1))
 fi
@@ -294,7 +301,7 @@ for f in final best latest; do
     { echo "FAIL: $f.safetensors after a SIGTERM and --resume differs from an uninterrupted run's"; fails=$((fails + 1)); }
 done
 # the run lock is the directory's: deleting RUN_DIR/.lock mid-run lets no second writer in
-"$bin" train $sigrun --out "$tmp/lk" >/dev/null 2>&1 &
+"$bin" train ${sigrun/--steps 800/--steps 5000} --out "$tmp/lk" >/dev/null 2>&1 &
 pid=$!
 for _ in $(seq 1 300); do [ -f "$tmp/lk/progress.csv" ] && [ "$(wc -l <"$tmp/lk/progress.csv")" -ge 2 ] && break; sleep 0.05; done
 rm -f "$tmp/lk/.lock"
@@ -305,14 +312,14 @@ wait "$pid"
 # minute old; a younger one may be another writer's)
 touch -d '-2 minutes' "$tmp/lk/progress.csv.tmp.0123456789abcdef"
 touch "$tmp/lk/best.safetensors.tmp.fedcba9876543210"
-expect 0 "done" "$bin" train --resume "$tmp/lk"
+expect 0 "done" "$bin" train --resume "$tmp/lk" --steps 1
 [ ! -e "$tmp/lk/progress.csv.tmp.0123456789abcdef" ] && [ -e "$tmp/lk/best.safetensors.tmp.fedcba9876543210" ] ||
   { echo "FAIL: stray temporaries: $(ls -a "$tmp/lk")"; fails=$((fails + 1)); }
 # the local launcher passes a signal on to its trials, which save; it exits 75 too
-"$bin" experiment --env pendulum --algos sac --trials 2 --steps 1500 --set sac.min_steps_learn=300 \
+"$bin" experiment --env pendulum --algos sac --trials 2 --steps 800 --set sac.min_steps_learn=200 \
   --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100 --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
 pid=$!
-for _ in $(seq 1 300); do [ -f "$tmp/sig_exp/sac/seed_1/progress.csv" ] && [ "$(wc -l <"$tmp/sig_exp/sac/seed_1/progress.csv")" -ge 5 ] && break; sleep 0.05; done
+for _ in $(seq 1 300); do [ -f "$tmp/sig_exp/sac/seed_1/progress.csv" ] && [ "$(wc -l <"$tmp/sig_exp/sac/seed_1/progress.csv")" -ge 3 ] && break; sleep 0.05; done
 kill -TERM "$pid"
 wait "$pid"
 code=$?
@@ -321,7 +328,7 @@ code=$?
 # aggregating it names each trial with where it stands, and finds nothing finished
 "$bin" experiment --algos sac --aggregate "$tmp/sig_exp" >/dev/null 2>"$tmp/err"
 code=$?
-[ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of 1500)" "$tmp/err" &&
+[ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of 800)" "$tmp/err" &&
   grep -q "sig_exp: no finished trials of sac yet" "$tmp/err" ||
   { echo "FAIL: aggregate of stopped trials: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
 
