@@ -426,8 +426,9 @@ const char* kProgressHeader =
     "success_rate,final_L_mean,critic_loss,actor_loss,q_mean,critic_grad_norm,actor_grad_norm,alpha,entropy,"
     "updates_per_s\n";
 
-// keeps the scheduled rows of progress.csv up to `step` (for resume)
-std::string progress_up_to(const std::string& path, int64_t step, int64_t interval) {
+// keeps the scheduled rows of progress.csv up to `step` (for resume), and the extra last row of a
+// run that had already ended there (steps not a multiple of the interval)
+std::string progress_up_to(const std::string& path, int64_t step, int64_t interval, int64_t total) {
   std::string out = kProgressHeader;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return out;
@@ -444,7 +445,8 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
     if (!(s >= 0 && s == std::floor(s)))
       throw InputError(printable(path, 200) + ": env_steps " + num(s) + " in data row " + std::to_string(i + 1) +
                        " is not a step count");
-    if (s <= static_cast<double>(step) && static_cast<int64_t>(s) % interval == 0) out += t.lines[i] + "\n";
+    const bool last = step == total && s == static_cast<double>(step);
+    if (s <= static_cast<double>(step) && (static_cast<int64_t>(s) % interval == 0 || last)) out += t.lines[i] + "\n";
   }
   return out;
 }
@@ -484,7 +486,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
   if (opt.resume) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
     load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
-    progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval);
+    progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval, spec.train.steps);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
   write_file_atomic(dir + "/progress.csv", progress);

@@ -96,7 +96,7 @@ case "$mode" in
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
-    (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs" -E "$sanitizer_skip")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under

@@ -71,11 +71,15 @@ extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 }  // namespace
 
 const volatile std::sig_atomic_t* catch_stop_signals() {
-  struct sigaction sa = {};
-  sa.sa_handler = on_stop_signal;
-  sa.sa_flags = SA_RESETHAND;  // no SA_RESTART: a blocking wait() returns, and sees the flag
-  sigemptyset(&sa.sa_mask);
-  for (int sig : {SIGINT, SIGTERM, SIGUSR1}) ::sigaction(sig, &sa, nullptr);
+  for (int sig : {SIGINT, SIGTERM, SIGUSR1}) {
+    struct sigaction sa = {};
+    sa.sa_handler = on_stop_signal;
+    // a second Ctrl-C ends the program at once; a batch system's TERM or USR1 repeated only asks
+    // again (it must not kill a run that is saving). No SA_RESTART: a blocking call returns.
+    sa.sa_flags = sig == SIGINT ? SA_RESETHAND : 0;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(sig, &sa, nullptr);
+  }
   return &g_stop_signal;
 }
 

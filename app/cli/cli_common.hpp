@@ -62,8 +62,8 @@ CLI::App* subcommand(CLI::App& app, const std::string& name, const std::string& 
 int& exit_code();
 
 /// From now on SIGINT, SIGTERM and SIGUSR1 ask a long command to stop at its next step boundary:
-/// the returned flag holds the signal's number once one came (0 before). Each handler is reset
-/// when it fires, so a second Ctrl-C ends the program at once.
+/// the returned flag holds the signal's number once one came (0 before). The SIGINT handler is
+/// reset when it fires, so a second Ctrl-C ends the program at once; TERM and USR1 stay caught.
 const volatile std::sig_atomic_t* catch_stop_signals();
 
 }  // namespace ductile::cli

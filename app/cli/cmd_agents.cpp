@@ -850,7 +850,9 @@ void register_experiment(CLI::App& app) {
       const std::string self = n > 0 ? std::string(exe, n) : "ductile";
       // absolute paths, so that each command runs from any directory
       const auto absolute = [](const std::string& p) {
-        return p.empty() ? p : fs::absolute(p).lexically_normal().string();
+        std::string a = p.empty() ? p : fs::absolute(p).lexically_normal().string();
+        while (a.size() > 1 && a.back() == '/') a.pop_back();  // DIR/ names DIR
+        return a;
       };
       const std::string out_dir = absolute(o->out), goal = absolute(o->goal);
       std::vector<cli::Trial> trials;
@@ -944,8 +946,12 @@ void register_experiment(CLI::App& app) {
             for (const auto& r : running) ::kill(r.first, SIGUSR1);
             forwarded = true;
           }
+          // polled, so that a signal that comes just before the wait is seen within 20 ms
           int status = 0;
-          const pid_t done = ::wait(&status);
+          pid_t done = 0;
+          while ((done = ::waitpid(-1, &status, WNOHANG)) == 0 && !(*stop && !forwarded))
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          if (done == 0) continue;  // a signal: passed on to the trials first
           if (done < 0) {
             if (errno == EINTR) continue;
             break;

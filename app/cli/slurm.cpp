@@ -1,5 +1,6 @@
 #include "app/cli/slurm.hpp"
 
+#include <pwd.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -23,6 +24,28 @@ void check_value(const std::string& what, const std::string& v, const std::regex
     throw InputError(what + " \"" + printable(v, 60) + "\" is not " + expected);
 }
 
+// sbatch's --time in seconds (minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS); -1: no limit
+long long time_limit_seconds(const std::string& t) {
+  if (t.empty() || t == "UNLIMITED" || t == "INFINITE") return -1;
+  long long days = 0;
+  std::string rest = t;
+  const size_t dash = t.find('-');
+  std::vector<long long> parts;
+  if (dash != std::string::npos) {
+    days = std::stoll(t.substr(0, dash));
+    rest = t.substr(dash + 1);
+  }
+  std::istringstream in(rest);
+  for (std::string p; std::getline(in, p, ':');) parts.push_back(std::stoll(p));
+  if (dash != std::string::npos) {  // D-HH[:MM[:SS]]
+    const long long h = parts[0], m = parts.size() > 1 ? parts[1] : 0, sec = parts.size() > 2 ? parts[2] : 0;
+    return ((days * 24 + h) * 60 + m) * 60 + sec;
+  }
+  if (parts.size() == 1) return parts[0] * 60;                    // minutes
+  if (parts.size() == 2) return parts[0] * 60 + parts[1];         // MM:SS
+  return (parts[0] * 60 + parts[1]) * 60 + parts[2];              // HH:MM:SS
+}
+
 }  // namespace
 
 std::string write_array_script(const std::string& experiment_dir, const std::vector<Trial>& trials,
@@ -44,6 +67,16 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
     throw InputError("--cpus-per-task " + std::to_string(opt.cpus_per_task) + " is not within 1 .. 4096");
   if (opt.signal_lead < 1 || opt.signal_lead > 65535)
     throw InputError("--signal-lead " + std::to_string(opt.signal_lead) + " is not within 1 .. 65535 s");
+  // a warning at or before the start would stop and requeue every task as soon as it starts
+  long long limit = -1;
+  try {
+    limit = time_limit_seconds(opt.time);
+  } catch (const std::exception&) {  // a field beyond a long long
+    throw InputError("--time " + printable(opt.time, 60) + " is out of range");
+  }
+  if (limit >= 0 && opt.signal_lead >= limit)
+    throw InputError("--signal-lead " + std::to_string(opt.signal_lead) + " s is not shorter than --time " + opt.time +
+                     " (" + std::to_string(limit) + " s): each task would be told to stop as it starts");
   for (const auto& a : opt.sbatch_args)
     check_value("--sbatch", a, std::regex("--?[A-Za-z][A-Za-z0-9_-]*(=[^\\x00-\\x1f\\x7f]*)?"),
                 "one sbatch option (--name or --name=value, on one line)");
@@ -56,7 +89,7 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
   std::ostringstream s;
   s << "#!/bin/bash\n"
        "# ductile experiment " << experiment_dir << ": one Slurm array task per trial, written by\n"
-       "# `ductile experiment --launcher slurm` (submit it again with `sbatch` as it is; it is safe to resubmit).\n"
+       "# `ductile experiment --launcher slurm`.\n"
        "# Task i runs trial i below: train's progress goes to TRIAL.log, its exit status to TRIAL.status.\n"
        "# SIGUSR1 (sent " << opt.signal_lead << " s before the time limit) makes the trial save latest.safetensors at\n"
        "# a step boundary; the task then requeues itself and continues with `ductile train --resume`,\n"
@@ -83,8 +116,10 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
   }
   s << "  *) echo \"no trial $SLURM_ARRAY_TASK_ID in this array\" >&2; exit 2 ;;\n"
        "esac\n"
-       "if [ -f \"$trial/latest.safetensors\" ]; then\n"
-       "  cmd=(" << shell_quote(exe) << " train --resume \"$trial\")   # a requeued task goes on\n"
+       "# a requeued task goes on from the trial's latest.safetensors; a first start never resumes (a\n"
+       "# directory that holds an earlier run is refused, unless the experiment was given --force)\n"
+       "if [ \"${SLURM_RESTART_COUNT:-0}\" -gt 0 ] && [ -f \"$trial/latest.safetensors\" ]; then\n"
+       "  cmd=(" << shell_quote(exe) << " train --resume \"$trial\")\n"
        "elif [ \"${SLURM_RESTART_COUNT:-0}\" -gt 0 ]; then\n"
        "  cmd=(\"${start[@]}\" --force)   # requeued before its first checkpoint: starts over\n"
        "else\n"
@@ -93,20 +128,25 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
        "mkdir -p \"$(dirname \"$trial\")\"\n"
        "rm -f \"$trial.status\"\n"
        "echo \"task $SLURM_ARRAY_TASK_ID, restart ${SLURM_RESTART_COUNT:-0}, on $(hostname), $(date -Is): ${cmd[*]}\"\n"
-       "requeue=0\n"
+       "# the trial is asked once, with USR1, to stop at its next step boundary (Slurm may also send\n"
+       "# it TERM itself); USR1 to this script is the time-limit warning: it then requeues itself\n"
+       "requeue=0 asked=0 pending=0 child=\"\"\n"
+       "stop_trial() {\n"
+       "  if [ -z \"$child\" ]; then pending=1; elif [ \"$asked\" = 0 ]; then asked=1; kill -USR1 \"$child\" 2>/dev/null; fi\n"
+       "}\n"
+       "trap 'requeue=1; stop_trial' USR1\n"
+       "trap 'stop_trial' TERM\n"
        "\"${cmd[@]}\" >>\"$trial.log\" 2>&1 &\n"
        "child=$!\n"
-       "# the trial is asked with USR1 to stop at its next step boundary (Slurm may have sent it TERM\n"
-       "# already, and a second signal of one kind ends train at once)\n"
-       "trap 'requeue=1; kill -USR1 \"$child\" 2>/dev/null' USR1\n"
-       "trap 'kill -USR1 \"$child\" 2>/dev/null' TERM\n"
+       "[ \"$pending\" = 0 ] || stop_trial\n"
        "wait \"$child\"\n"
        "while kill -0 \"$child\" 2>/dev/null; do wait \"$child\"; done\n"
        "wait \"$child\"; rc=$?\n"
        "if [ \"$rc\" -eq " << kSlurmTrialStopped << " ]; then\n"
        "  echo \"task $SLURM_ARRAY_TASK_ID: stopped at a step boundary, latest.safetensors saved\"\n"
        "  if [ \"$requeue\" = 1 ]; then\n"
-       "    scontrol requeue \"${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}\"\n"
+       "    scontrol requeue \"${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}\" ||\n"
+       "      { echo \"task $SLURM_ARRAY_TASK_ID: scontrol requeue failed: continue it with ductile train --resume $trial\"; exit " << kSlurmTrialStopped << "; }\n"
        "  fi\n"
        "  exit 0\n"
        "fi\n"
@@ -138,7 +178,10 @@ std::string submit_array(const std::string& script) {
 int job_queued(const std::string& job_id) {
   std::string out;
   // the user's jobs by array job id (asking for the id alone fails once Slurm has forgotten it)
-  const int rc = run_program({"squeue", "--noheader", "--me", "--format=%F"}, &out);
+  // (by user name: squeue's --me is Slurm 20.11 and later)
+  const passwd* pw = ::getpwuid(::getuid());
+  const std::string user = pw && pw->pw_name ? pw->pw_name : std::to_string(::getuid());
+  const int rc = run_program({"squeue", "--noheader", "--user=" + user, "--format=%F"}, &out);
   if (rc != 0) return -rc;
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);)

@@ -142,11 +142,31 @@ DirLock::DirLock(const std::string& dir, const std::string& owner) {
     dir_fd_ = -1;
     throw InputError(printable(path, 200) + ": cannot create the lock file (" + why + ")");
   }
-  if (::flock(dir_fd_, LOCK_EX | LOCK_NB) != 0 || ::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  // the directory's lock is the one a deleted .lock cannot undo; a filesystem that has no locks
+  // on directories (NFS) keeps the .lock file's alone
+  bool busy = false;
+  if (::flock(dir_fd_, LOCK_EX | LOCK_NB) != 0) {
+    busy = errno == EWOULDBLOCK;
+    if (!busy) {
+      ::close(dir_fd_);
+      dir_fd_ = -1;
+    }
+  }
+  if (!busy && ::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    busy = errno == EWOULDBLOCK;
+    if (!busy) {
+      const std::string why = std::strerror(errno);
+      ::close(fd_);
+      if (dir_fd_ >= 0) ::close(dir_fd_);
+      fd_ = dir_fd_ = -1;
+      throw InputError(printable(path, 200) + ": cannot lock (" + why + ")");
+    }
+  }
+  if (busy) {
     char buf[32] = {};
     const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
     ::close(fd_);
-    ::close(dir_fd_);
+    if (dir_fd_ >= 0) ::close(dir_fd_);
     fd_ = dir_fd_ = -1;
     throw InputError(printable(dir, 200) + ": in use by another " + owner +
                      (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +

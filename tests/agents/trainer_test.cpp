@@ -352,3 +352,19 @@ TEST(Trainer, EveryAlgorithmTrainsOnEveryActionMode) {
       EXPECT_EQ(back.wire.task.action, mode);
     }
 }
+
+// a finished run whose steps are not a multiple of the evaluation interval ends with an extra
+// evaluation row; resuming it (a requeued task that had already ended) keeps that row, so the
+// run still reads as finished
+TEST(Trainer, ResumingAFinishedRunKeepsItsLastOffScheduleRow) {
+  TrainOptions o;
+  o.out_dir = dir("finished_off_schedule");
+  ASSERT_EQ(train(small_pendulum_run("td3", 500), o), 0);  // rows at 400 and 500
+  const std::string before = read_text_file(o.out_dir + "/progress.csv");
+  o.resume = true;
+  ASSERT_EQ(train(small_pendulum_run("td3", 500), o), 0);
+  const CsvTable t = read_csv_table(o.out_dir + "/progress.csv");
+  ASSERT_EQ(t.rows.size(), 2u) << read_text_file(o.out_dir + "/progress.csv");
+  EXPECT_EQ(t.rows.back()[t.column("env_steps", "progress.csv")], 500.0);
+  EXPECT_EQ(read_text_file(o.out_dir + "/progress.csv"), before);
+}

@@ -11,8 +11,8 @@ bin=$(realpath "$1")
 src=$(realpath "$2")
 : "${SLURM_CONF:?start the local cluster first: eval \"\$(scripts/slurm-local.sh env)\"}"
 tmp=$(mktemp -d)
-job="" bad=""
-trap 'for j in $job $bad; do scancel "$j" >/dev/null 2>&1 || true; done; rm -rf "$tmp"' EXIT
+job="" bad="" waiter=""
+trap '[ -z "$waiter" ] || kill "$waiter" 2>/dev/null; for j in $job $bad; do scancel "$j" >/dev/null 2>&1 || true; done; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*" >&2
   for f in "$tmp"/sweep/slurm/task_*.out; do [ -f "$f" ] && { echo "== $f" >&2; cat "$f" >&2; }; done
@@ -62,7 +62,8 @@ for t in "1 td3 1" "2 sac 0"; do
   set -- $t
   out=$tmp/sweep/slurm/task_$1.out log=$tmp/sweep/$2/seed_$3.log
   grep -q "restart 0" "$out" && grep -q "restart 1, .*train --resume" "$out" || fail "task $1 did not run again with --resume"
-  grep -q "^ductile: train stopped by signal 10 .* latest.safetensors saved" "$log" ||
+  # (USR1 from the script; or TERM, which Slurm sends every process of a requeued task too)
+  grep -Eq "^ductile: train stopped by signal 1[05] .* latest.safetensors saved" "$log" ||
     fail "trial $2/seed_$3 was not stopped at a step boundary: $(cat "$log")"
   # the same trial run here, without interruption
   "$bin" train --algo "$2" --env pendulum --seed "$3" --steps 1500 --set td3.min_steps_learn=500 \
@@ -82,7 +83,7 @@ echo "interrupted trials resumed: final, best and latest identical to local runs
 sed -i "s|^\(  1) .*\)) ;;$|\1 --set sac.tau=2) ;;|" "$tmp/bad/slurm/array.sbatch"
 grep -q -- "--set sac.tau=2) ;;" "$tmp/bad/slurm/array.sbatch" || fail "could not edit the dry run's script"
 bad=$(sbatch --parsable "$tmp/bad/slurm/array.sbatch")
-for _ in $(seq 1 300); do squeue -h --me -o %F | grep -qx "$bad" || break; sleep 0.2; done
+for _ in $(seq 1 300); do squeue -h -u "$(id -un)" -o %F | grep -qx "$bad" || break; sleep 0.2; done
 set +e
 "$bin" experiment --algos td3,sac --aggregate "$tmp/bad" >"$tmp/bad.out" 2>"$tmp/bad.err"
 rc=$?

@@ -253,8 +253,11 @@ expect 0 "checkpoint version 2" "$bin" upgrade-checkpoint "$tmp/v1.safetensors" 
 expect 2 "cannot open" "$bin" upgrade-checkpoint "$tmp/nope.safetensors" --out "$tmp/v2b.safetensors"
 # a large file is refused on its header, before its data is read (1 GiB, sparse, under 900 MB of
 # address space: reading it whole could not even allocate)
+# (AddressSanitizer reserves terabytes of address space: there the limit is left out)
 truncate -s 1G "$tmp/sparse.safetensors"
-(ulimit -v 900000; exec "$bin" eval --policy "$tmp/sparse.safetensors" --out "$tmp/bad") >/dev/null 2>"$tmp/err"
+limit=900000
+[ -z "${ASAN_OPTIONS:-}" ] || limit=unlimited
+(ulimit -v "$limit"; exec "$bin" eval --policy "$tmp/sparse.safetensors" --out "$tmp/bad") >/dev/null 2>"$tmp/err"
 code=$?
 [ "$code" = 2 ] && grep -q "sparse.safetensors: corrupted checkpoint (the header is not valid JSON)" "$tmp/err" ||
   { echo "FAIL: a 1 GiB sparse checkpoint: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
@@ -283,7 +286,10 @@ expect 0 "figure3" timeout 30 "$bin" experiment --algos sac --aggregate "$tmp/lo
 
 # a signal stops train at a step boundary with exit 75 and latest saved; --resume ends as an
 # uninterrupted run, byte for byte
-sigrun="--algo sac --env pendulum --seed 2 --steps 800 --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
+# (long enough that the signal lands mid-run in a Release build; the sanitizer build, several
+# times slower, runs DUCTILE_SIGNAL_STEPS)
+sigsteps=${DUCTILE_SIGNAL_STEPS:-2500}
+sigrun="--algo sac --env pendulum --seed 2 --steps $sigsteps --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
 "$bin" train $sigrun --out "$tmp/sig_ref" >/dev/null 2>&1
 "$bin" train $sigrun --out "$tmp/sig" >"$tmp/sig.out" 2>"$tmp/sig.err" &
 pid=$!
@@ -291,7 +297,7 @@ for _ in $(seq 1 300); do [ -f "$tmp/sig/progress.csv" ] && [ "$(wc -l <"$tmp/si
 kill -TERM "$pid"
 wait "$pid"
 code=$?
-if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Terminated) at step [0-9]* of 800; latest.safetensors saved" "$tmp/sig.err" ||
+if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Terminated) at step [0-9]* of $sigsteps; latest.safetensors saved" "$tmp/sig.err" ||
   ! grep -q "interrupted" "$tmp/sig.out"; then
   echo "FAIL: SIGTERM: exit $code, $(tail -n 1 "$tmp/sig.err")"; fails=$((fails + 1))
 fi
@@ -301,7 +307,7 @@ for f in final best latest; do
     { echo "FAIL: $f.safetensors after a SIGTERM and --resume differs from an uninterrupted run's"; fails=$((fails + 1)); }
 done
 # the run lock is the directory's: deleting RUN_DIR/.lock mid-run lets no second writer in
-"$bin" train ${sigrun/--steps 800/--steps 5000} --out "$tmp/lk" >/dev/null 2>&1 &
+"$bin" train ${sigrun/--steps $sigsteps/--steps $((sigsteps * 3))} --out "$tmp/lk" >/dev/null 2>&1 &
 pid=$!
 for _ in $(seq 1 300); do [ -f "$tmp/lk/progress.csv" ] && [ "$(wc -l <"$tmp/lk/progress.csv")" -ge 2 ] && break; sleep 0.05; done
 rm -f "$tmp/lk/.lock"
@@ -316,7 +322,7 @@ expect 0 "done" "$bin" train --resume "$tmp/lk" --steps 1
 [ ! -e "$tmp/lk/progress.csv.tmp.0123456789abcdef" ] && [ -e "$tmp/lk/best.safetensors.tmp.fedcba9876543210" ] ||
   { echo "FAIL: stray temporaries: $(ls -a "$tmp/lk")"; fails=$((fails + 1)); }
 # the local launcher passes a signal on to its trials, which save; it exits 75 too
-"$bin" experiment --env pendulum --algos sac --trials 2 --steps 800 --set sac.min_steps_learn=200 \
+"$bin" experiment --env pendulum --algos sac --trials 2 --jobs 2 --steps "$sigsteps" --set sac.min_steps_learn=200 \
   --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100 --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
 pid=$!
 for _ in $(seq 1 300); do [ -f "$tmp/sig_exp/sac/seed_1/progress.csv" ] && [ "$(wc -l <"$tmp/sig_exp/sac/seed_1/progress.csv")" -ge 3 ] && break; sleep 0.05; done
@@ -328,7 +334,7 @@ code=$?
 # aggregating it names each trial with where it stands, and finds nothing finished
 "$bin" experiment --algos sac --aggregate "$tmp/sig_exp" >/dev/null 2>"$tmp/err"
 code=$?
-[ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of 800)" "$tmp/err" &&
+[ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of $sigsteps)" "$tmp/err" &&
   grep -q "sig_exp: no finished trials of sac yet" "$tmp/err" ||
   { echo "FAIL: aggregate of stopped trials: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
 
@@ -338,6 +344,8 @@ expect 2 "--jobs is an option of --launcher local" "$bin" experiment --algos sac
 expect 2 "--time .* is not a time limit" "$bin" experiment --algos sac --launcher slurm --dry-run --time $'1:00\n#SBATCH --x' --out "$tmp/sl"
 expect 2 "--mem .* is not a memory size" "$bin" experiment --algos sac --launcher slurm --dry-run --mem lots --out "$tmp/sl"
 expect 2 "--sbatch .* is not one sbatch option" "$bin" experiment --algos sac --launcher slurm --dry-run --sbatch $'--qos=a\nrm -rf /' --out "$tmp/sl"
+expect 2 "--signal-lead 600 s is not shorter than --time 10:00" "$bin" experiment --algos sac --launcher slurm --dry-run --time 10:00 --signal-lead 600 --out "$tmp/sl"
+expect 2 "--time .* is out of range" "$bin" experiment --algos sac --launcher slurm --dry-run --time 99999999999999999999 --out "$tmp/sl"
 expect 2 "without blanks" "$bin" experiment --algos sac --launcher slurm --dry-run --out "$tmp/s l"
 expect 2 "--wait and --dry-run" "$bin" experiment --algos sac --launcher slurm --dry-run --wait --out "$tmp/sl"
 expect 0 "array.sbatch \(4 array tasks\)" "$bin" experiment --algos sac,td3 --trials 2 --env pendulum --launcher slurm --dry-run \
