@@ -12,7 +12,9 @@ src=$(realpath "$2")
 : "${SLURM_CONF:?start the local cluster first: eval \"\$(scripts/slurm-local.sh env)\"}"
 tmp=$(mktemp -d)
 job="" bad="" waiter=""
-trap '[ -z "$waiter" ] || kill "$waiter" 2>/dev/null; for j in $job $bad; do scancel "$j" >/dev/null 2>&1 || true; done; rm -rf "$tmp"' EXIT
+# (every command here ends true: a failing one would end the script under set -e with its status)
+trap 'if [ -n "$waiter" ]; then kill "$waiter" 2>/dev/null || true; fi
+  for j in $job $bad; do scancel "$j" >/dev/null 2>&1 || true; done; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*" >&2
   for f in "$tmp"/sweep/slurm/task_*.out; do [ -f "$f" ] && { echo "== $f" >&2; cat "$f" >&2; }; done
