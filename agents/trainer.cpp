@@ -581,11 +581,12 @@ int train(RunSpec spec, const TrainOptions& opt) {
                      static_cast<long long>(ls.step), ev.mean, ev.stdev, ls.best, ups, wall);
       }
     }
-    if (ls.step % spec.train.checkpoint_interval == 0)
+    // a stop asked for by a signal: at this step boundary everything the next step needs goes into
+    // latest, so --resume goes on exactly
+    const bool stopping = opt.stop && *opt.stop && ls.step < total;
+    if (stopping || ls.step % spec.train.checkpoint_interval == 0)
       save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
-    if (opt.stop && *opt.stop && ls.step < total) {
-      // a step boundary: everything the next step needs is in latest, so --resume goes on exactly
-      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+    if (stopping) {
       if (opt.progress_bar) std::fprintf(stderr, "\n");
       std::fprintf(stderr, "ductile: train stopped by signal %d (%s) at step %lld of %lld; latest.safetensors "
                    "saved: continue with --resume %s\n", static_cast<int>(*opt.stop), strsignal(*opt.stop),

@@ -52,10 +52,9 @@ std::string write_array_script(const std::string& experiment_dir, const std::vec
                                const SlurmOptions& opt) {
   if (trials.empty()) throw InputError("--launcher slurm: no trials to submit");
   // #SBATCH lines are split at blanks and Slurm expands % in file names: the paths on them stay plain
-  for (const std::string& p : {experiment_dir})
-    if (p.find_first_of(" \t\n\r%'\"\\") != std::string::npos)
-      throw InputError(printable(p, 200) + ": the Slurm launcher needs a directory path without blanks, quotes, "
-                       "backslashes or %");
+  if (experiment_dir.find_first_of(" \t\n\r%'\"\\") != std::string::npos)
+    throw InputError(printable(experiment_dir, 200) + ": the Slurm launcher needs a directory path without blanks, quotes, "
+                     "backslashes or %");
   if (!opt.partition.empty())
     check_value("--partition", opt.partition, std::regex("[A-Za-z0-9_.,-]+"), "a partition name (or a list)");
   if (!opt.time.empty())
