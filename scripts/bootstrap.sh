@@ -64,9 +64,14 @@ case "$mode" in
     ;;
   test)
     start=$(date +%s)
+    # each stage's start, in seconds since the start (where CI time goes: docs/results/ci_time.txt)
+    stage() { echo "[test +$(($(date +%s) - start)) s] $*"; }
+    stage "release build"
     build build
+    stage "release ctest"
     (cd build && ctest --output-on-failure -j"$jobs")
     # the Python package as a user installs it (README), then the environment checks against it
+    stage "python install and tests"
     rm -rf build/venv
     /usr/bin/python3 -m venv --system-site-packages build/venv
     build/venv/bin/pip install -q --no-build-isolation . >/dev/null
@@ -83,6 +88,7 @@ case "$mode" in
       "$root/tests/python/test_vector.py")
     # the Slurm launcher on a real single-node Slurm started here (and stopped, also on failure);
     # if Slurm cannot start on this machine, slurm-local.sh says why and this stage fails
+    stage "slurm"
     export DUCTILE_SLURM_DIR="$root/build/slurm-local"
     trap 'scripts/slurm-local.sh stop >/dev/null 2>&1 || true' EXIT
     scripts/slurm-local.sh start
@@ -94,14 +100,17 @@ case "$mode" in
     # sanitizers; the release run above runs them)
     sanitizer_skip='^Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript)$'
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
+    stage "sanitizer build"
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
+    stage "sanitizer ctest"
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs" -E "$sanitizer_skip")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under
     # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops CI with its input saved
     fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-10}
+    stage "fuzz build and runs"
     CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
       -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
       --target fuzz_all
