@@ -27,6 +27,9 @@ if(DUCTILE_NATIVE)
     string(APPEND CMAKE_CXX_FLAGS_RELEASE " -mno-avx512f")
   endif()
 endif()
+# 1 where the Release flags hold -march=native: `ductile --version` and ductile._ductile say which,
+# so that a comparison of the two can expect bit-for-bit results only from builds alike
+set(DUCTILE_NATIVE_BUILD "$<IF:$<AND:$<BOOL:${DUCTILE_NATIVE}>,$<CONFIG:Release>>,1,0>")
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-maybe-uninitialized)
@@ -125,6 +128,7 @@ add_executable(ductile
   app/cli/cmd_agents.cpp
   app/gui/cmd_gui.cpp)
 target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render ductile_gui Threads::Threads)
+set_source_files_properties(app/cli/main.cpp PROPERTIES COMPILE_DEFINITIONS "DUCTILE_NATIVE_BUILD=${DUCTILE_NATIVE_BUILD}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()
@@ -142,6 +146,7 @@ endif()
 if(pybind11_FOUND)
   set_target_properties(ductile_core ductile_agents ductile_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
   pybind11_add_module(_ductile python/src/module.cpp python/src/gym_env.cpp)
+  set_source_files_properties(python/src/module.cpp PROPERTIES COMPILE_DEFINITIONS "DUCTILE_NATIVE_BUILD=${DUCTILE_NATIVE_BUILD}")
   target_include_directories(_ductile PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(_ductile PRIVATE ductile_agents ductile_render)
   set(pkg "${DUCTILE_PYTHON_DIR}/ductile")
@@ -154,7 +159,11 @@ if(pybind11_FOUND)
       ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/goal_conditioned.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/robust.toml
       ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/bent_start.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/randomized.toml
       ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/noisy.toml ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/pins.toml
+      ${CMAKE_CURRENT_SOURCE_DIR}/assets/tasks/goal_conditioned_pins.toml
       "${pkg}/data/tasks/"
+    # the held-out goal sets (ductile.goal_set)
+    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_SOURCE_DIR}/assets/goals/test "${pkg}/data/goals/test"
+    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_SOURCE_DIR}/assets/goals/pins "${pkg}/data/goals/pins"
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/assets/fonts/DejaVuSans.ttf "${pkg}/data/"
     COMMENT "assembling the Python package in ${pkg}")
   add_dependencies(_ductile ductile_python_files)

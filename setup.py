@@ -1,5 +1,10 @@
 """pip's way in: `pip install --no-build-isolation .` builds the compiled module with CMake (the
-same build as the executable's, Release) and installs the package from python/ductile.
+same build as the executable's, Release, in build/pip) and installs the package from python/ductile
+with its data (task presets, held-out goal sets, font).
+
+The build is portable (no -march=native), as the wheel's tag linux_x86_64 says; DUCTILE_NATIVE=1
+builds for this CPU only and marks the version so (0.1.0+native). `scripts/bootstrap.sh python`
+builds build/pip in the foreground first, with its progress, so that pip finds it made.
 
 The build needs what scripts/bootstrap.sh installs (Debian packages, pybind11-dev, python3-dev);
 nothing is downloaded."""
@@ -12,6 +17,7 @@ from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
+NATIVE = os.environ.get("DUCTILE_NATIVE", "0") == "1"
 
 
 class CMakeBuild(build_ext):
@@ -21,7 +27,8 @@ class CMakeBuild(build_ext):
         jobs = str(os.cpu_count() or 2)
         subprocess.run(
             ["cmake", "-S", ROOT, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DDUCTILE_BUILD_TESTS=OFF",
-             f"-DPython_EXECUTABLE={sys.executable}", f"-DDUCTILE_PYTHON_DIR={os.path.dirname(out)}"],
+             f"-DDUCTILE_NATIVE={'ON' if NATIVE else 'OFF'}", f"-DPython_EXECUTABLE={sys.executable}",
+             f"-DDUCTILE_PYTHON_DIR={os.path.dirname(out)}"],
             check=True,
         )
         subprocess.run(["cmake", "--build", build, "-j", jobs, "--target", "_ductile"], check=True)
@@ -29,7 +36,7 @@ class CMakeBuild(build_ext):
 
 setup(
     name="ductile",
-    version="0.1.0",
+    version="0.1.0+native" if NATIVE else "0.1.0",
     description="Shape control of elastoplastic wires: Gymnasium-style environments in C++",
     packages=["ductile"],
     package_dir={"": "python"},

@@ -3,6 +3,8 @@
 #
 #   scripts/bootstrap.sh demo   install what is missing, build Release, run the main job
 #   scripts/bootstrap.sh test   install what is missing, build Release and a sanitizer build, run all tests
+#   scripts/bootstrap.sh python [sb3]   the Python package into .venv (Debian's interpreter), with
+#                                Gymnasium; with sb3 also stable-baselines3 and its Debian dependencies
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -16,8 +18,14 @@ packages=(cmake g++ make pkg-config python3 libbox2d-dev libeigen3-dev libcli11-
 # and the fuzzers (libFuzzer comes with clang)
 # and rliable's dependencies from Debian (the statistics are checked against rliable, from PyPI)
 # and a single-node Slurm for the Slurm launcher's test (scripts/slurm-local.sh)
+# (the Python mode's stable-baselines3 needs torch, pandas and matplotlib; the video example
+# imageio and ffmpeg)
+if [ "$mode" = python ] && [ "${2:-}" = sb3 ]; then
+  packages+=(python3-torch libopenblas0-pthread python3-pandas python3-matplotlib python3-cloudpickle
+    python3-typing-extensions)
+fi
 if [ "$mode" = test ]; then
-  packages+=(python3-torch libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev
+  packages+=(python3-torch python3-matplotlib python3-imageio ffmpeg libopenblas0-pthread clang libfuzzer-14-dev libclang-rt-14-dev
     python3-scipy python3-pandas python3-statsmodels python3-absl python3-cloudpickle python3-typing-extensions
     slurmctld slurmd slurm-client munge)
 fi
@@ -46,6 +54,28 @@ build() { # build DIR [cmake args...] [--target T]
   cmake --build "$dir" -j"$jobs" "${target[@]}"
 }
 
+# pinned PyPI packages Debian 12 lacks, installed without their dependencies (Debian's numpy, torch,
+# cloudpickle, pandas, matplotlib and typing-extensions stay): Gymnasium 1.0.0 and
+# stable-baselines3 2.4.1, the versions the tests run against
+gymnasium_pins=(gymnasium==1.0.0 farama-notifications==0.0.4)
+sb3_pins=(stable-baselines3==2.4.1)
+
+# python_package VENV: the package into VENV, made with Debian's interpreter whatever python3 is
+# first on PATH; the C++ module is built first in the foreground (its progress shown), then pip
+# installs it from that build (build/pip, portable: DUCTILE_NATIVE=1 builds for this CPU only)
+python_package() {
+  local venv=$1
+  [ -x "$venv/bin/python" ] || /usr/bin/python3 -m venv --system-site-packages "$venv"
+  local native=OFF
+  [ "${DUCTILE_NATIVE:-0}" = 1 ] && native=ON
+  echo "building the C++ module (build/pip, DUCTILE_NATIVE=$native)"
+  cmake -S . -B build/pip -DCMAKE_BUILD_TYPE=Release -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_NATIVE=$native \
+    -DPython_EXECUTABLE="$root/$venv/bin/python" >/dev/null
+  cmake --build build/pip -j"$jobs" --target _ductile
+  echo "installing the package into $venv"
+  "$venv/bin/pip" install -q --no-build-isolation . >/dev/null
+}
+
 install_missing
 case "$mode" in
   demo)
@@ -62,6 +92,13 @@ case "$mode" in
     ./build/ductile render --sine 0.02,8,3 --goal "$out/goal.json" --steps 100 --every 5 --out "$out/frames"
     echo "demo: goal $out/goal.json, rollout $out/rollout/, frames $out/frames/"
     ;;
+  python)
+    python_package .venv
+    .venv/bin/pip install -q --no-deps "${gymnasium_pins[@]}" >/dev/null
+    [ "${2:-}" = sb3 ] && .venv/bin/pip install -q --no-deps "${sb3_pins[@]}" >/dev/null
+    .venv/bin/python -c 'import ductile; print("ductile", ductile.__version__, "in .venv:", ductile.__file__)'
+    echo "use it with .venv/bin/python (or: source .venv/bin/activate)"
+    ;;
   test)
     start=$(date +%s)
     # each stage's start, in seconds since the start (where CI time goes: docs/results/ci_time.txt)
@@ -73,19 +110,24 @@ case "$mode" in
     # the Python package as a user installs it (README), then the environment checks against it
     stage "python install and tests"
     rm -rf build/venv
-    /usr/bin/python3 -m venv --system-site-packages build/venv
-    build/venv/bin/pip install -q --no-build-isolation . >/dev/null
+    python_package build/venv
     # rliable 1.0.8 pins arch 5.3.0, which has no wheel for Python 3.11: arch 5.6.0 instead, both
     # without their dependencies (Debian's numpy, scipy, pandas and statsmodels stay)
     build/venv/bin/pip install -q --no-deps rliable==1.0.8 arch==5.6.0 >/dev/null
-    # Gymnasium 1.0.0, the real client of the environments (its dependencies numpy, cloudpickle
-    # and typing-extensions from Debian; farama-notifications from PyPI)
-    build/venv/bin/pip install -q --no-deps gymnasium==1.0.0 farama-notifications==0.0.4 >/dev/null
-    (cd build && env -u PYTHONPATH DUCTILE_EXPECT_INSTALLED=1 DUCTILE_REQUIRE_GYMNASIUM=1 \
+    # Gymnasium 1.0.0 and stable-baselines3 2.4.1, the real clients of the environments
+    build/venv/bin/pip install -q --no-deps "${gymnasium_pins[@]}" "${sb3_pins[@]}" >/dev/null
+    (cd build && env -u PYTHONPATH DUCTILE_EXPECT_INSTALLED=1 DUCTILE_REQUIRE_GYMNASIUM=1 DUCTILE_REQUIRE_SB3=1 \
       DUCTILE_EXE="$root/build/ductile" DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
       -p no:cacheprovider "$root/tests/python/test_env.py" "$root/tests/python/test_installed.py" \
       "$root/tests/python/test_stats.py" "$root/tests/python/test_gymnasium_real.py" \
-      "$root/tests/python/test_vector.py")
+      "$root/tests/python/test_vector.py" "$root/tests/python/test_goal_env.py" "$root/tests/python/test_copies.py" \
+      "$root/tests/python/test_sb3.py" "$root/tests/python/test_goal_sets.py" "$root/tests/python/test_video.py")
+    # and the Gymnasium-facing tests once more under Gymnasium 0.29.1 (put before 1.0.0 on the path)
+    build/venv/bin/pip install -q --no-deps --target build/gymnasium-0.29 gymnasium==0.29.1 >/dev/null
+    (cd build && env PYTHONPATH="$root/build/gymnasium-0.29" DUCTILE_REQUIRE_GYMNASIUM=1 DUCTILE_REQUIRE_SB3=1 \
+      DUCTILE_GYMNASIUM_VERSION=0.29.1 DUCTILE_EXE="$root/build/ductile" DUCTILE_SOURCE_DIR="$root" venv/bin/python -m pytest -q \
+      -p no:cacheprovider "$root/tests/python/test_gymnasium_real.py" "$root/tests/python/test_goal_env.py" \
+      "$root/tests/python/test_copies.py" "$root/tests/python/test_sb3.py")
     # the Slurm launcher on a real single-node Slurm started here (and stopped, also on failure);
     # if Slurm cannot start on this machine, slurm-local.sh says why and this stage fails
     stage "slurm"
@@ -133,7 +175,7 @@ case "$mode" in
     echo "all tests passed in $(($(date +%s) - start)) s"
     ;;
   *)
-    echo "usage: scripts/bootstrap.sh demo|test" >&2
+    echo "usage: scripts/bootstrap.sh demo|test|python [sb3]" >&2
     exit 2
     ;;
 esac

@@ -7,7 +7,8 @@
 int main(int argc, char** argv) {
   CLI::App app{"ductile: shape control of elastoplastic wires (simulation, verification, benchmarks)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ductile 0.1.0");
+  // the build: "native" (-march=native, bit for bit only against builds alike) or "portable"
+  app.set_version_flag("--version", DUCTILE_NATIVE_BUILD ? "ductile 0.1.0 (native build)" : "ductile 0.1.0 (portable build)");
   ductile::register_sim_commands(app);
   ductile::register_bench_commands(app);
   ductile::register_render_commands(app);

@@ -28,6 +28,12 @@ double shape_reward(double distance, double action, const TaskDef& task) {
   return std::clamp(r, -task.reward_clip, task.reward_clip);
 }
 
+double task_reward(const std::vector<double>& achieved, const std::vector<double>& goal, double motion, bool blowup,
+                   const TaskDef& task) {
+  if (blowup) return -task.blowup_penalty;
+  return shape_reward(curvature_distance(achieved, goal), motion, task);
+}
+
 double curvature_distance(const std::vector<double>& a, const std::vector<double>& b) {
   if (a.size() != b.size()) throw std::invalid_argument("curvature vectors differ in length");
   double s = 0;
@@ -357,6 +363,7 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
     motion = std::max(motion, std::abs(std::clamp(action[1], -1.0, 1.0)));
   }
   if (action_dims_ >= 3) state_.grip_stiffness = commanded_stiffness(action[2]);
+  r.info.motion = motion;
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   const double queried = solver_.box2d_query_seconds();
@@ -373,14 +380,14 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
     r.info.blowup = true;
     r.info.blowup_kind = state_.blowup;
     r.terminated = true;
-    r.reward = -c.task.blowup_penalty;
+    r.reward = task_reward({}, goal_, motion, true, c.task);
   } else {
     GripLoad load;
     obs_ = observe(&r.info.achieved, &load);
     r.info.grip_force = load.force;
     r.info.grip_torque = load.torque;
     distance_ = curvature_distance(r.info.achieved, goal_);
-    r.reward = shape_reward(distance_, motion, c.task);
+    r.reward = task_reward(r.info.achieved, goal_, motion, false, c.task);
     r.truncated = steps_ >= c.task.episode_steps;
     const auto t2 = clock::now();
     chain_->sync(state_, a * c.gripper.max_speed);

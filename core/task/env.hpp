@@ -43,6 +43,7 @@ struct StepInfo {
   double grip_torque = 0;                                ///< N m, its moment about the grip's hinge
   std::vector<double> achieved;  ///< the true observed curvature (no tracker noise): what L is measured on
   Eigen::VectorXd applied_action;  ///< the action the grip received (noise, clip and gain applied)
+  double motion = 0;  ///< |a| of the reward: the largest speed command, |a0| (and |a1|), clipped to 1
   /// per obstacle of scene.*: the force of the wire on it and the smallest gap, last substep
   std::vector<ContactForce> contacts;
   /// the wire on itself in the last substep: smallest gap (+inf with scene.self_contact off),
@@ -84,6 +85,13 @@ Config scripted_task(Config c);
 
 /// Reward of eq. (5) of the seed paper.
 double shape_reward(double distance, double action, const TaskDef& task);
+
+/// The task's reward as a pure function of what a step achieved: -task.blowup_penalty after a
+/// blow-up, else shape_reward(|| achieved - goal ||, motion) (`motion`: StepInfo::motion). What
+/// WireEnv::step returns, so that a transition relabelled with another goal of the family gets the
+/// reward the environment would have given for it (hindsight relabelling).
+double task_reward(const std::vector<double>& achieved, const std::vector<double>& goal, double motion, bool blowup,
+                   const TaskDef& task);
 
 /// L2 distance between two curvature vectors of the same length.
 double curvature_distance(const std::vector<double>& a, const std::vector<double>& b);
@@ -154,8 +162,14 @@ public:
   const WireModel& model() const { return solver_.model(); }
   const WireState& state() const { return state_; }
   const WireSolver& solver() const { return solver_; }
+  /// The configuration the episode runs on (domain randomisation's factors applied).
   const Config& config() const { return solver_.model().cfg; }
+  /// The configuration as given (without the episode's factors).
+  const Config& base_config() const { return base_; }
   const std::vector<double>& goal() const { return goal_; }
+  /// The true observed curvature of the current state (no tracker noise): what the distance to the
+  /// goal is measured on (after a blow-up: the last valid state's).
+  std::vector<double> achieved() const { return observed_curvature(model(), state_); }
   void set_goal(std::vector<double> goal);
   const Eigen::VectorXd& observation() const { return obs_; }
   int steps() const { return steps_; }

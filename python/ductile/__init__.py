@@ -6,15 +6,20 @@
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     envs = ductile.make_vec("WireShapeGoal-v0", num_envs=2)  # stepped in C++ on two threads
+    env = ductile.make("WireShapeGoalDict-v0")             # Dict observation, compute_reward (HER)
+    goals = ductile.goal_set("test")                        # the held-out goals: reset(seed=goal.seed)
 
-With Gymnasium installed, the environments are registered as "ductile/WireShape-v0" and
-"ductile/WireShapeGoal-v0" for ``gymnasium.make``.
+With Gymnasium installed, the environments are registered as "ductile/WireShape-v0",
+"ductile/WireShapeGoal-v0", ... for ``gymnasium.make``; with stable-baselines3 installed,
+``ductile.sb3.VecEnv(ductile.make_vec(...))`` is an SB3 VecEnv over the C++ vector.
 """
 
 from __future__ import annotations
 
 from ._ductile import ConfigError, InputError
 from .envs import ACTION_MODES, TASK_STEPS, TASKS, WireShapeEnv
+from .goal_env import DICT_TASKS, WireShapeGoalDictEnv
+from .goal_sets import GoalSet, goal_set, goal_sets
 from .readers import Checkpoint, load_checkpoint, load_goal, sine_goal
 from .spaces import HAVE_GYMNASIUM
 from .vector import VectorWireEnv
@@ -22,10 +27,18 @@ from .vector import VectorWireEnv
 __version__ = "0.1.0"
 
 
+def _name(env_id):
+    return env_id.split("/", 1)[1] if env_id.startswith("ductile/") else env_id
+
+
 def make(env_id="WireShape-v0", **kwargs):
-    """A ``WireShapeEnv`` of the task ``env_id``; keyword arguments as ``WireShapeEnv``'s. With
-    Gymnasium installed it carries the registered spec (``env.spec.max_episode_steps``)."""
-    env = WireShapeEnv(task=env_id, **kwargs)
+    """A ``WireShapeEnv`` of the task ``env_id`` (a ``WireShapeGoalDictEnv`` for the Dict ids of
+    ``DICT_TASKS``); keyword arguments as ``WireShapeEnv``'s. With Gymnasium installed it carries
+    the registered spec (``env.spec.max_episode_steps``)."""
+    if _name(env_id) in DICT_TASKS:
+        env = WireShapeGoalDictEnv(task=env_id, **kwargs)
+    else:
+        env = WireShapeEnv(task=env_id, **kwargs)
     if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
         import copy
 
@@ -42,6 +55,12 @@ def make(env_id="WireShape-v0", **kwargs):
 def make_vec(env_id="WireShape-v0", num_envs=1, **kwargs):
     """A ``VectorWireEnv`` of ``num_envs`` environments of ``env_id`` (``num_threads=0``: one per
     core, at most one per environment; ``copy=False``: two reused observation buffers)."""
+    if _name(env_id) in DICT_TASKS:
+        raise ValueError(
+            f"make_vec: {env_id} has a Dict observation, which the C++ vector does not make; use "
+            "gymnasium.vector.SyncVectorEnv or SB3's DummyVecEnv over ductile.make (or the flat "
+            f"{DICT_TASKS[_name(env_id)]} with make_vec)"
+        )
     return VectorWireEnv(task=env_id, num_envs=num_envs, **kwargs)
 
 
@@ -59,6 +78,16 @@ def register_envs():
                 max_episode_steps=TASK_STEPS[name],
                 vector_entry_point="ductile.vector:VectorWireEnv",
             )
+    for name, flat in DICT_TASKS.items():
+        env_id = "ductile/" + name
+        if env_id not in gymnasium.registry:
+            # no vector entry point: gymnasium.make_vec steps these in a SyncVectorEnv
+            gymnasium.register(
+                id=env_id,
+                entry_point="ductile.goal_env:WireShapeGoalDictEnv",
+                kwargs={"task": name},
+                max_episode_steps=TASK_STEPS[flat],
+            )
 
 
 if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
@@ -66,6 +95,8 @@ if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
 
 __all__ = [
     "ACTION_MODES",
+    "DICT_TASKS",
+    "GoalSet",
     "TASKS",
     "TASK_STEPS",
     "Checkpoint",
@@ -73,6 +104,9 @@ __all__ = [
     "InputError",
     "VectorWireEnv",
     "WireShapeEnv",
+    "WireShapeGoalDictEnv",
+    "goal_set",
+    "goal_sets",
     "load_checkpoint",
     "load_goal",
     "make",

@@ -166,12 +166,17 @@ class WireShapeEnv(Closable, _EnvBase):
         self._core = _ductile.Env(
             *core_args(task, config, config_file, config_text, goal, action, render_mode, width, height, max_episode_steps)
         )
+        # what a copy is made from (pickling): the resolved configuration stands for the preset's
+        # file, config_file, config and action, so a copy does not read a file that may have changed
+        self._copy_kwargs = dict(task=task, config_text=self._core.config_toml(), goal=goal, render_mode=render_mode,
+                                 width=width, height=height)
         self.task = task
         n, d = self._core.observation_size, self._core.action_size
         self.observation_space = box(-np.inf, np.inf, (n,), np.float64)
         self.action_space = box(-1.0, 1.0, (d,), np.float32)
         self.metadata = dict(self.metadata, render_fps=1.0 / self._core.control_dt)
         self._np_random = None
+        self._np_random_seed = None
         self._closed = False
         self.episode_seed = None
 
@@ -181,7 +186,6 @@ class WireShapeEnv(Closable, _EnvBase):
         sets call by that seed, and the stream that later unseeded resets continue; the first
         reset without any seed draws one from the operating system. ``options`` may hold
         ``{"goal": array}`` (a goal curvature in place of the drawn or configured one)."""
-        self._check_open()
         if seed is not None:
             seed = seed_value(seed)
             # what gymnasium.Env.reset(seed=...) sets: the generator and its seed
@@ -195,23 +199,42 @@ class WireShapeEnv(Closable, _EnvBase):
     def step(self, action):
         """One control step. ``action`` has the action space's shape, finite values in [-1, 1]
         (anything else raises ValueError; wrap in ``gymnasium.wrappers.ClipAction`` to clip)."""
-        self._check_open()
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action: shape {a.shape} given, {self.action_space.shape} expected")
         return self._core.step(a)
 
     def render(self):
-        self._check_open()
         if self.render_mode is None:
             return None
         return self._core.render()
 
     def close(self):
-        """Frees the simulation (and the offscreen context). Further calls raise RuntimeError."""
-        if not self._closed:
-            self._core = None
-            self._closed = True
+        """Frees the offscreen context (Gymnasium's meaning: the rendering resources). The
+        environment stays usable: a later ``render()`` makes a new context, and ``step()`` and
+        ``reset()`` go on (as stable-baselines3's ``check_env`` expects)."""
+        self._core.close_renderer()
+        self._closed = True
+
+    # -- copies: pickle and copy.deepcopy continue the episode bit for bit ---------------------
+    def __getstate__(self):
+        return {
+            "kwargs": self._copy_kwargs,
+            "core": self._core.get_state(),
+            "np_random": self._np_random,
+            "np_random_seed": self._np_random_seed,
+            "episode_seed": self.episode_seed,
+            "spec": self.spec,
+        }
+
+    def __setstate__(self, state):
+        type(self).__init__(self, **state["kwargs"])
+        self._core.set_state(*state["core"])
+        self._np_random = state["np_random"]
+        self._np_random_seed = state["np_random_seed"]
+        self.episode_seed = state["episode_seed"]
+        if state["spec"] is not None:
+            self.spec = state["spec"]
 
     @property
     def np_random(self):
@@ -232,28 +255,23 @@ class WireShapeEnv(Closable, _EnvBase):
     @property
     def goal(self):
         """The current goal curvature (task units)."""
-        self._check_open()
         return self._core.goal
 
     @property
     def goal_offset(self):
         """Where the goal starts in the observation (-1 for the paper task)."""
-        self._check_open()
         return self._core.goal_offset
 
     @property
     def threshold(self):
-        self._check_open()
         return self._core.threshold
 
     @property
     def episode_steps(self):
-        self._check_open()
         return self._core.episode_steps
 
     def config_toml(self):
         """The resolved configuration, as ``ductile config`` prints its wire sections."""
-        self._check_open()
         return self._core.config_toml()
 
     def __repr__(self):

@@ -1,6 +1,6 @@
-"""Action and observation spaces: Gymnasium's ``Box`` when Gymnasium is installed, else an
-equivalent plain class with the same attributes (``shape``, ``dtype``, ``low``, ``high``) and
-methods (``sample``, ``contains``, ``seed``)."""
+"""Action and observation spaces: Gymnasium's ``Box`` and ``Dict`` (``gymnasium.spaces``) when
+Gymnasium is installed, else equivalent plain classes with the same attributes (``shape``,
+``dtype``, ``low``, ``high``; ``spaces``) and methods (``sample``, ``contains``, ``seed``)."""
 
 from __future__ import annotations
 
@@ -78,3 +78,45 @@ def box(low, high, shape, dtype):
     if HAVE_GYMNASIUM:
         return _gym.spaces.Box(low=low, high=high, shape=tuple(shape), dtype=dtype)
     return PlainBox(low, high, shape, dtype)
+
+
+class PlainDict:
+    """A dict of spaces: what Gymnasium's ``Dict`` offers for sampling and checks, without Gymnasium."""
+
+    def __init__(self, spaces):
+        self.spaces = dict(spaces)
+        self.shape = None
+        self.dtype = None
+
+    def __getitem__(self, key):
+        return self.spaces[key]
+
+    def keys(self):
+        return self.spaces.keys()
+
+    def items(self):
+        return self.spaces.items()
+
+    def seed(self, seed=None):
+        return [s.seed(None if seed is None else seed + i) for i, s in enumerate(self.spaces.values())]
+
+    def sample(self):
+        return {k: s.sample() for k, s in self.spaces.items()}
+
+    def contains(self, x):
+        return isinstance(x, dict) and x.keys() == self.spaces.keys() and all(s.contains(x[k]) for k, s in self.spaces.items())
+
+    __contains__ = contains
+
+    def __eq__(self, other):
+        return isinstance(other, PlainDict) and self.spaces == other.spaces
+
+    def __repr__(self):
+        return "Dict(" + ", ".join(f"{k!r}: {s}" for k, s in self.spaces.items()) + ")"
+
+
+def dict_space(spaces):
+    """Gymnasium's Dict when available (it sorts the keys), else PlainDict."""
+    if HAVE_GYMNASIUM:
+        return _gym.spaces.Dict(dict(spaces))
+    return PlainDict(spaces)

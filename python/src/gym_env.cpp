@@ -132,6 +132,32 @@ const std::vector<uint8_t>& GymWire::render() {
   return rgb_;
 }
 
+void GymWire::close_renderer() { renderer_.reset(); }
+
+GymWire::Saved GymWire::save() const {
+  Saved s;
+  s.env = env_->save_state();
+  s.stream = stream_;
+  s.seeded = seeded_;
+  s.started = started_;
+  s.needs_reset = needs_reset_;
+  s.custom_goal = custom_goal_;
+  return s;
+}
+
+void GymWire::load(const Saved& s) {
+  if (s.started) env_->load_state(s.env);  // before anything changes: it throws for another wire
+  stream_ = s.stream;
+  seeded_ = s.seeded;
+  started_ = s.started;
+  needs_reset_ = s.needs_reset;
+  // the goal-conditioned episode's goal shape is not part of the state: frames draw no ghost
+  custom_goal_ = s.custom_goal || env_->goal_conditioned();
+  history_.clear();
+  has_last_ = false;
+  last_action_ = 0;
+}
+
 // [SECTION] the vector of environments
 
 GymVector::GymVector(const GymSpec& spec, int num_envs, int threads, const std::function<void()>& between)

@@ -81,6 +81,20 @@ public:
   const std::vector<uint8_t>& render();
   int width() const { return spec_.width; }
   int height() const { return spec_.height; }
+  /// Frees the offscreen context (render() makes a new one if called again).
+  void close_renderer();
+
+  /// Everything a copy needs to continue as this environment (pickling, deepcopy): the wire's
+  /// saved state, the seed stream and where the episode is. Frames restart their history.
+  struct Saved {
+    std::vector<double> env;  ///< WireEnv::save_state()
+    uint64_t stream = 0;
+    bool seeded = false, started = false, needs_reset = true, custom_goal = false;
+  };
+  Saved save() const;
+  /// Restores save()'s output of an environment made from the same spec. Throws
+  /// std::invalid_argument for a state of another wire.
+  void load(const Saved& s);
 
 private:
   GymSpec spec_;

@@ -77,6 +77,7 @@ py::dict step_info(const GymStep& s) {
   d["blowup"] = s.info.blowup;
   d["blowup_kind"] = blowup_name(s.info.blowup_kind);
   d["solver_iterations"] = s.info.solver_iterations;
+  d["motion"] = s.info.motion;  // the |a| of the reward inside the threshold (compute_reward needs it)
   // the wire on itself: its smallest gap (m; inf with scene.self_contact off) and normal force (N)
   d["min_self_gap"] = s.info.self_contact.gap;
   d["self_contact_force"] = s.info.self_contact.force;
@@ -220,6 +221,8 @@ py::dict goal_dict(const Goal& g) {
 
 PYBIND11_MODULE(_ductile, m) {
   m.doc() = "ductile's compiled core: the elastoplastic wire, its vector, checkpoints and goal files";
+  // -march=native or not: results are bit for bit the executable's only for builds alike
+  m.attr("native_build") = static_cast<bool>(DUCTILE_NATIVE_BUILD);
   // ValueError subclasses: a bad key or a bad file is a bad argument
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
@@ -248,8 +251,9 @@ PYBIND11_MODULE(_ductile, m) {
                              })
       .def_property_readonly("steps", [](const GymWire& e) { return e.env().steps(); })
       .def_property_readonly("episode_return", [](const GymWire& e) { return e.env().episode_return(); })
-      .def("config_toml", [](const GymWire& e) { return to_toml(e.config()); })
-      .def("get", [](const GymWire& e, const std::string& key) { return get_text(e.config(), key); })
+      // the configuration as given, not the episode's (whose factors a randomised task changes)
+      .def("config_toml", [](const GymWire& e) { return to_toml(e.env().base_config()); })
+      .def("get", [](const GymWire& e, const std::string& key) { return get_text(e.env().base_config(), key); })
       .def(
           "reset",
           [](GymWire& e, std::optional<uint64_t> seed, std::optional<DoubleArray> goal) {
@@ -305,7 +309,66 @@ PYBIND11_MODULE(_ductile, m) {
       .def("render", [](GymWire& e) {
         Busy guard(e.busy);
         return frame(e);
-      });
+      })
+      .def("close_renderer", [](GymWire& e) {
+        Busy guard(e.busy);
+        e.close_renderer();
+      })
+      .def_property_readonly("achieved",
+                             [](const GymWire& e) {
+                               const std::vector<double> a = e.env().achieved();
+                               return to_array(a.data(), static_cast<py::ssize_t>(a.size()));
+                             })
+      .def(
+          "compute_reward",
+          [](const GymWire& e, const DoubleArray& achieved, const DoubleArray& desired, const DoubleArray& motion,
+             const py::array_t<bool, py::array::c_style | py::array::forcecast>& blowup) {
+            // the task's reward (task_reward) of B transitions, each with its own goal
+            const py::ssize_t n = static_cast<py::ssize_t>(e.env().goal().size());
+            const py::ssize_t b = achieved.ndim() == 2 ? achieved.shape(0) : -1;
+            check_matrix(achieved, b, n, "achieved_goal");
+            check_matrix(desired, b, n, "desired_goal");
+            if (motion.ndim() != 1 || motion.shape(0) != b || blowup.ndim() != 1 || blowup.shape(0) != b)
+              throw std::invalid_argument("info: 'motion' and 'blowup' need one value per transition (" +
+                                          std::to_string(b) + ")");
+            py::array_t<double> out(b);
+            const TaskDef& task = e.config().task;
+            for (py::ssize_t i = 0; i < b; ++i) {
+              const std::vector<double> a(achieved.data(i, 0), achieved.data(i, 0) + n);
+              const std::vector<double> g(desired.data(i, 0), desired.data(i, 0) + n);
+              for (py::ssize_t j = 0; j < n; ++j)
+                if (!std::isfinite(a[j]) || !std::isfinite(g[j]))
+                  throw std::invalid_argument("compute_reward: transition " + std::to_string(i) +
+                                              " has a non-finite goal value");
+              const double m = motion.at(i);
+              if (!std::isfinite(m) || m < 0 || m > 1)
+                throw std::invalid_argument("info['motion'] = " + std::to_string(m) + " is not in [0, 1]");
+              out.mutable_at(i) = task_reward(a, g, m, blowup.at(i), task);
+            }
+            return out;
+          },
+          py::arg("achieved_goal"), py::arg("desired_goal"), py::arg("motion"), py::arg("blowup"))
+      .def("get_state",
+           [](const GymWire& e) {
+             const GymWire::Saved s = e.save();
+             return py::make_tuple(s.env, s.stream, s.seeded, s.started, s.needs_reset, s.custom_goal);
+           })
+      .def(
+          "set_state",
+          [](GymWire& e, const std::vector<double>& env, uint64_t stream, bool seeded, bool started, bool needs_reset,
+             bool custom_goal) {
+            Busy guard(e.busy);
+            GymWire::Saved s;
+            s.env = env;
+            s.stream = stream;
+            s.seeded = seeded;
+            s.started = started;
+            s.needs_reset = needs_reset;
+            s.custom_goal = custom_goal;
+            e.load(s);
+          },
+          py::arg("env"), py::arg("stream"), py::arg("seeded"), py::arg("started"), py::arg("needs_reset"),
+          py::arg("custom_goal"));
 
   py::class_<PyVector>(m, "VectorEnv")
       .def(py::init([](const std::vector<std::string>& config_files, const std::string& config_text,

@@ -23,6 +23,15 @@ def exe():
     return EXE
 
 
+def same_build(exe):
+    """True if the executable and the package were built alike (both -march=native, or both
+    portable): only then are their floating-point results equal bit for bit."""
+    import ductile
+
+    out = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout
+    return ("(native build)" in out) == bool(ductile._ductile.native_build)
+
+
 def run(exe, *args, check=True):
     p = subprocess.run([exe, *args], capture_output=True, text=True)
     if check and p.returncode != 0:

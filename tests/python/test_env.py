@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import ductile
-from conftest import read_csv, run
+from conftest import read_csv, run, same_build
 
 
 def check_env(env, seed=0, steps=30):
@@ -147,20 +147,23 @@ def test_same_trajectory_as_rollout(exe, root, tmp_path, task, action, extra):
     torque_scale = float(env.unwrapped._core.get("task.torque_scale"))
     n = sum(1 for h in header if h.startswith("kappa_"))
     assert len(rows) == steps
+    # bit for bit from builds alike; a portable package against a -march=native executable
+    # (the pip-installed wheel in CI) rounds differently, so there to 1e-6 of the scale
+    eq = (lambda a, b: a == b) if same_build(exe) else (lambda a, b: abs(a - b) <= 1e-6 * max(1.0, abs(b)))
     for k, row in enumerate(rows):
         obs, reward, term, trunc, info = env.step(actions[k])
-        assert reward == row[col["reward"]], k
-        assert info["distance"] == row[col["L"]], k
-        assert info["gripper_position"] == row[col["gripper_position"]], k
+        assert eq(reward, row[col["reward"]]), k
+        assert eq(info["distance"], row[col["L"]]), k
+        assert eq(info["gripper_position"], row[col["gripper_position"]]), k
         for i in range(n):
-            assert obs[i] == row[col[f"kappa_{i}"]], (k, i)
+            assert eq(obs[i], row[col[f"kappa_{i}"]]), (k, i)
         for j, c in enumerate(("F_x", "F_y", "F_z", "tau_x", "tau_y")):
-            assert obs[n + j] == row[col[c]], (k, c)
-        assert obs[n + 5] * torque_scale == row[col["tau_z"]], k  # rollout writes tau_z in N m
+            assert eq(obs[n + j], row[col[c]]), (k, c)
+        assert eq(obs[n + 5] * torque_scale, row[col["tau_z"]]), k  # rollout writes tau_z in N m
         for j, c in enumerate(("action", "angular_action", "stiffness_action")[:d]):
             assert actions[k][j] == row[col[c]], (k, c)
         if d >= 2:
-            assert obs[n + 6] == row[col["grip_angle"]], k  # the grip's angle follows tau
+            assert eq(obs[n + 6], row[col["grip_angle"]]), k  # the grip's angle follows tau
 
 
 def test_frames():
@@ -267,20 +270,6 @@ def test_episode_end_needs_reset():
         env.step(np.zeros(1))
     env.reset()
     env.step(np.zeros(1))
-
-
-def test_closed_environment():
-    env = ductile.make("WireShape-v0")
-    env.reset(seed=0)
-    env.close()
-    env.close()  # twice is fine
-    for call in (lambda: env.reset(), lambda: env.step(np.zeros(1)), lambda: env.render(), lambda: env.goal):
-        with pytest.raises(RuntimeError, match="closed"):
-            call()
-    with ductile.make("WireShape-v0") as e:
-        e.reset(seed=0)
-    with pytest.raises(RuntimeError, match="closed"):
-        e.reset()
 
 
 def test_blowup_terminates_with_penalty(root):

@@ -1,5 +1,5 @@
 """The Gymnasium branch of the package: with a stand-in `gymnasium` (Debian 12 does not package
-the real one), importing ductile registers both ids with entry points that build working
+the real one), importing ductile registers every id with entry points that build working
 environments, and the spaces are Gymnasium's Box called with its documented signature."""
 
 import os
@@ -47,7 +47,8 @@ CHECK = textwrap.dedent('''
     import gymnasium
     import ductile
     assert ductile.HAVE_GYMNASIUM
-    assert set(gymnasium.registry) == {"ductile/" + t for t in ductile.TASKS}, gymnasium.registry
+    assert set(gymnasium.registry) == {"ductile/" + t for t in [*ductile.TASKS, *ductile.DICT_TASKS]}, gymnasium.registry
+    assert gymnasium.registry["ductile/WireShapePinsDict-v0"]["vector_entry_point"] is None
     assert "ductile/WireShapeRobust-v0" in gymnasium.registry
     for t, steps in ductile.TASK_STEPS.items():
         assert gymnasium.registry["ductile/" + t]["max_episode_steps"] == steps, t

@@ -1,6 +1,7 @@
 """The package under the real Gymnasium (1.0.0 from PyPI, which `scripts/bootstrap.sh test`
-installs into its venv; skipped where Gymnasium is absent unless DUCTILE_REQUIRE_GYMNASIUM=1):
-its vector envs over the single environment, make_vec's keywords, the specs' horizons."""
+installs into its venv, and 0.29.1 after it; skipped where Gymnasium is absent unless
+DUCTILE_REQUIRE_GYMNASIUM=1): its vector envs over the single environment, make_vec's keywords,
+the specs' horizons, the Dict ids under Gymnasium's checker."""
 
 import os
 
@@ -13,6 +14,11 @@ if os.environ.get("DUCTILE_REQUIRE_GYMNASIUM") == "1":
     import gymnasium as gym  # noqa: F401 - must be importable here
 else:
     gym = pytest.importorskip("gymnasium")
+
+
+def test_the_version_asked_for():
+    """CI runs this file under 1.0.0 and again under 0.29.1 (DUCTILE_GYMNASIUM_VERSION)."""
+    assert gym.__version__ == os.environ.get("DUCTILE_GYMNASIUM_VERSION", gym.__version__)
 
 
 def test_specs_carry_the_presets_horizons():
@@ -73,3 +79,19 @@ def test_make_truncates_where_the_spec_says():
     ends = [env.step(zero)[3] for _ in range(20)]
     assert ends[19] and not any(ends[:19])
     env.close()
+
+
+def test_dict_ids_pass_gymnasiums_checker_and_vectorise():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("ductile/WireShapeGoalDict-v0", max_episode_steps=30)
+    check_env(env.unwrapped)
+    assert isinstance(env.observation_space, gym.spaces.Dict)
+    obs, info = env.reset(seed=2)
+    obs, reward, *_, info = env.step(np.zeros(1, np.float32))
+    assert reward == env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+    env.close()
+    v = gym.make_vec("ductile/WireShapeGoalDict-v0", num_envs=2, vectorization_mode="sync")
+    obs, _ = v.reset(seed=0)
+    assert obs["desired_goal"].shape == (2, 9)
+    v.close()

@@ -14,8 +14,13 @@ import ductile
 def test_is_the_installed_package():
     here = os.path.dirname(ductile.__file__)
     assert "site-packages" in here, here
-    for f in ("data/DejaVuSans.ttf", "data/tasks/paper.toml", "data/tasks/goal_conditioned.toml"):
+    for f in ("data/DejaVuSans.ttf", "data/tasks/paper.toml", "data/tasks/goal_conditioned.toml",
+              "data/goals/test/index.json", "data/goals/pins/goal_0019.json"):
         assert os.path.isfile(os.path.join(here, f)), f
+    assert ductile.goal_set("test").path.startswith(here)
+    # the wheel is portable unless DUCTILE_NATIVE=1 asked otherwise (its version says so)
+    from importlib.metadata import version
+    assert version("ductile") == "0.1.0", version("ductile")
 
 
 def test_installed_package_works():
