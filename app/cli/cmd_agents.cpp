@@ -323,13 +323,26 @@ struct Progress {
   std::vector<double> wall;                                 ///< s, wall time at each evaluation
 };
 
+// the env_steps column of a progress.csv: whole numbers, strictly increasing (a file whose rows
+// do not follow its header, a header edited or rows moved, is refused here rather than misread)
+size_t steps_column(const CsvTable& t, const std::string& name) {
+  const size_t col = t.column("env_steps", name);
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const double s = t.rows[i][col];
+    if (!(s >= 0 && s == std::floor(s) && s <= 9.0e15) || (i > 0 && !(s > t.rows[i - 1][col])))
+      throw InputError(name + ": env_steps of data row " + std::to_string(i + 1) + " (" + num(s) +
+                       ") is not a step count after the row before it");
+  }
+  return col;
+}
+
 // progress.csv, read by column name (files from before success_rate was logged still read)
 Progress read_progress(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(printable(path, 200) + ": cannot open (is the run finished?)");
   const CsvTable t = read_csv_table(path);
   const std::string name = printable(path, 200);
-  const size_t steps = t.column("env_steps", name), eval = t.column("eval_return_mean", name),
+  const size_t steps = steps_column(t, name), eval = t.column("eval_return_mean", name),
                success = t.column("success", name);
   const auto wall = std::find(t.columns.begin(), t.columns.end(), "wall_time_s");  // optional
   const auto rate = std::find(t.columns.begin(), t.columns.end(), "success_rate");
@@ -479,7 +492,7 @@ TrialState trial_state(const fs::path& trial) {
   }
   const int64_t steps = read_run_toml((trial / "config.toml").string()).train.steps;
   const CsvTable t = read_csv_table((trial / "progress.csv").string());
-  const size_t col = t.column("env_steps", printable((trial / "progress.csv").string(), 200));
+  const size_t col = steps_column(t, printable((trial / "progress.csv").string(), 200));
   const double last = t.rows.empty() ? 0 : t.rows.back()[col];
   st.finished = last >= static_cast<double>(steps);
   if (!st.finished) st.what = "is not finished (evaluated at step " + num(last) + " of " + std::to_string(steps) + ")";

@@ -274,6 +274,10 @@ cp "$tmp/run/progress.csv" "$tmp/agg/sac/seed_0/"
 expect 0 "figure3" "$bin" experiment --algos sac --aggregate "$tmp/agg"
 [ -s "$tmp/agg/figure3.png" ] && [ -s "$tmp/agg/summary.csv" ] || { echo "FAIL: aggregate"; fails=$((fails + 1)); }
 expect 2 "nothing: no such experiment directory" "$bin" experiment --algos sac --aggregate "$tmp/nothing"
+# a progress.csv whose header was reordered over its rows: env_steps no longer counts up, refused
+mkdir -p "$tmp/agg_shuffled/sac/seed_0"
+awk -F, -v OFS=, 'NR == 1 { t = $1; $1 = $2; $2 = t } { print }' "$tmp/run/progress.csv" >"$tmp/agg_shuffled/sac/seed_0/progress.csv"
+expect 2 "progress.csv: env_steps of data row" "$bin" experiment --algos sac --aggregate "$tmp/agg_shuffled"
 mkdir -p "$tmp/empty_exp"
 expect 2 "empty_exp: no trials of sac" "$bin" experiment --algos sac --aggregate "$tmp/empty_exp"
 
@@ -506,7 +510,8 @@ printf '0 random 1e3\n' >"$tmp/rand.txt"
 expect 2 "whole number" "$bin" gui --headless-frames 5 --script "$tmp/rand.txt" --out "$tmp/gui4"
 mkdir -p "$tmp/agg/sac/seed_0"
 printf 'env_steps,eval_return_mean,success\n100000000000000000000,1,0\n100000000000000032768,2,0\n' >"$tmp/agg/sac/seed_0/progress.csv"
-expect 0 "figure3" timeout 60 "$bin" experiment --aggregate "$tmp/agg" --algos sac
+# (step counts of 1e20 once made aggregation hang; no run counts past 2^53, so they are refused)
+expect 2 "env_steps of data row 1" timeout 60 "$bin" experiment --aggregate "$tmp/agg" --algos sac
 printf '0 load_goal %s\n' "$(printf 'x%.0s' $(seq 5000))" >"$tmp/longpath.txt"
 expect 2 "at most 4096" "$bin" gui --headless-frames 5 --script "$tmp/longpath.txt" --out "$tmp/gui4"
 printf '0 preview 0.02,8,100000\n' >"$tmp/longprev.txt"
