@@ -548,5 +548,18 @@ assert s["min_contact_gap"] > 0 and s["peak_contact_force"] > 0
 PY
 expect 0 "3 pins" "$bin" bench sim --seconds 0.05
 
+# a full disk: one line with the path and the errno text, exit 1, no temporary left (root only:
+# a 16 KiB tmpfs; skipped where it cannot be mounted)
+mkdir -p "$tmp/full"
+if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=16k tmpfs "$tmp/full" 2>/dev/null; then
+  head -c 12288 /dev/zero >"$tmp/full/filler"
+  "$bin" goal --sine 0.02,8,1 --out "$tmp/full/g.json" >/dev/null 2>"$tmp/err"
+  code=$?
+  [ "$code" = 1 ] && grep -q "^ductile: .*full/g.json: write failed (No space left on device)$" "$tmp/err" &&
+    [ "$(wc -l <"$tmp/err")" = 1 ] && [ -z "$(ls "$tmp/full" | grep -v '^filler$')" ] ||
+    { echo "FAIL: full disk: exit $code, $(cat "$tmp/err"), left: $(ls "$tmp/full")"; fails=$((fails + 1)); }
+  umount "$tmp/full"
+fi
+
 if [ "$fails" = 0 ]; then echo "cli_test: all passed"; else echo "cli_test: $fails failures"; fi
 [ "$fails" = 0 ]
