@@ -137,10 +137,13 @@ case "$mode" in
     (eval "$(scripts/slurm-local.sh env)" && tests/slurm/slurm_test.sh build/ductile "$root")
     scripts/slurm-local.sh stop
     trap - EXIT
-    # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer, but for two
-    # searches over many goals whose code the other baseline tests run too (140 s under the
-    # sanitizers; the release run above runs them)
-    sanitizer_skip='^Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript)$'
+    # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer, but for the
+    # tests that repeat code others run under them too, over many goals or parameters (the release
+    # run above runs them all): three baseline searches (Baseline.TheMonotonePushScriptReachesAPushGoal
+    # and the Instance baselines run that code), the verification over ranges of length and yield
+    # stress (Verify.AllChecksPassAtTheDefaults runs every check) and the OOD family's statistics
+    # (the GoalFamily code of GoalFamily's tests, with other ranges); about 250 s under the sanitizers
+    sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family)$'
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
     stage "sanitizer build"
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \

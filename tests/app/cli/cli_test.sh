@@ -211,8 +211,10 @@ expect 2 "observation size 3 .* 15" "$bin" rollout --policy "$tmp/run/final.safe
 wsmall="--set td3.hidden1=16 --set td3.hidden2=16 --set td3.min_steps_learn=50 --set train.eval_interval=100 --set wire.segments_per_metre=200"
 expect 0 "done" "$bin" train --algo td3 --env wire --steps 100 $wsmall --goal "$tmp/g.json" --out "$tmp/wrun" --set wire.segments_per_metre=1000 --frames-every 250
 [ -s "$tmp/wrun/frames/eval_0000/frame_000003.png" ] || { echo "FAIL: train --frames-every wrote no frames"; fails=$((fails + 1)); }
-expect 0 "success|no success" "$bin" eval --policy "$tmp/wrun/final.safetensors" --out "$tmp/wev" --frames "$tmp/wevf"
-[ -s "$tmp/wevf/frame_000999.png" ] || { echo "FAIL: eval --frames"; fails=$((fails + 1)); }
+# (an episode of 60 steps: a frame per step; the run's 1000 took most of this test's time)
+expect 0 "success|no success" "$bin" eval --policy "$tmp/wrun/final.safetensors" --set task.episode_steps=60 \
+  --out "$tmp/wev" --frames "$tmp/wevf"
+[ -s "$tmp/wevf/frame_000059.png" ] && [ ! -e "$tmp/wevf/frame_000060.png" ] || { echo "FAIL: eval --frames"; fails=$((fails + 1)); }
 [ -s "$tmp/wev/trajectory.csv" ] || { echo "FAIL: wire eval did not write trajectory.csv"; fails=$((fails + 1)); }
 expect 0 "steps" "$bin" rollout --policy "$tmp/wrun/final.safetensors" --goal "$tmp/g.json" --steps 20 --out "$tmp/wro"
 expect 0 "frames" "$bin" render --policy "$tmp/wrun/final.safetensors" --steps 10 --every 5 --size 64x48 --out "$tmp/wfr"
