@@ -1,5 +1,7 @@
 #include "agents/trainer.hpp"
 
+#include "agents/her.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -28,6 +30,8 @@ void bind(Settings& s, TrainConfig& c) {
   s.add("train.eval_episodes", c.eval_episodes, 0, 10000, "-", "evaluation episodes (0: 1 if deterministic, else 10)");
   s.add("train.checkpoint_interval", c.checkpoint_interval, 1, 2e9, "-", "steps between resumable checkpoints");
   s.add("train.replay_capacity", c.replay_capacity, 1, 1e8, "-", "transitions kept in the replay buffer");
+  s.add("train.her_k", c.her_k, 0, 16, "-",
+        "hindsight relabelling: goals achieved later in the episode stored per transition (0: off)");
 }
 
 RunSettings::RunSettings(RunSpec& r)
@@ -315,7 +319,8 @@ std::string join(const std::vector<double>& v) {
 }
 
 void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, const Rng& rng,
-                 const LoopState& ls, const Env& env, const Eigen::VectorXd& obs, double ep_return) {
+                 const LoopState& ls, const Env& env, const Eigen::VectorXd& obs, double ep_return,
+                 const HerEpisode* her, int her_width) {
   auto md = policy_metadata(spec, agent, ls.step);
   md["episode"] = std::to_string(ls.episode);
   md["updates"] = std::to_string(ls.updates);
@@ -340,6 +345,13 @@ void save_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
       {"replay.reward", "F32", {n}, rb.rewards().data(), static_cast<size_t>(n) * 4},
       {"replay.terminated", "U8", {n}, rb.terminated().data(), static_cast<size_t>(n)},
       {"replay.truncated", "U8", {n}, rb.truncated().data(), static_cast<size_t>(n)}};
+  // the episode under way, which hindsight relabelling stores again when it ends
+  std::vector<double> episode;
+  if (her) {
+    episode = her->flatten();
+    raw.push_back({"her.episode", "F64", {static_cast<int64_t>(her->size()), her_width}, episode.data(),
+                   episode.size() * 8});
+  }
   save_checkpoint(path, md, agent.tensors(), raw);
 }
 
@@ -359,7 +371,7 @@ void check_identity(const CheckpointData& ck, const std::string& path, const Run
 }
 
 void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, ReplayBuffer& rb, Rng& rng, LoopState& ls,
-                 Env& env, Eigen::VectorXd& obs, double& ep_return) {
+                 Env& env, Eigen::VectorXd& obs, double& ep_return, HerEpisode* her, int goal_size) {
   const CheckpointData ck = load_checkpoint(path);
   check_identity(ck, path, spec, agent.obs_dim(), agent.act_dim());
   // its embedded configuration is checked as `eval --policy` checks a policy's (the run goes on
@@ -419,6 +431,18 @@ void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
     throw InputError(path + ": " + e.what());
   }
   std::memcpy(obs.data(), eo->second.bytes.data(), eo->second.bytes.size());
+  if (her) {
+    const auto he = ck.tensors.find("her.episode");
+    if (he == ck.tensors.end() || he->second.dtype != "F64")
+      throw InputError(path + ": checkpoint lacks the episode that train.her_k relabels (tensor her.episode)");
+    std::vector<double> rows(he->second.bytes.size() / 8);
+    std::memcpy(rows.data(), he->second.bytes.data(), rows.size() * 8);
+    try {
+      her->restore(rows, agent.obs_dim(), agent.act_dim(), goal_size);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(path + ": " + e.what());
+    }
+  }
 }
 
 const char* kProgressHeader =
@@ -477,6 +501,15 @@ int train(RunSpec spec, const TrainOptions& opt) {
   std::unique_ptr<Agent> agent =
       make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);
   ReplayBuffer rb(env->observation_size(), env->action_size(), spec.train.replay_capacity);
+  // hindsight relabelling: the goal-conditioned wire's goal is the observation's last part
+  const WireEnv* wire = dynamic_cast<const WireEnv*>(env.get());
+  const bool her_on = spec.train.her_k > 0;
+  if (her_on && !(wire && wire->goal_conditioned()))
+    throw ConfigError("train.her_k: hindsight relabelling needs the goal-conditioned wire (task.mode = "
+                      "\"goal_conditioned\")");
+  const int goal_size = her_on ? static_cast<int>(wire->goal().size()) : 0;
+  const int her_width = HerEpisode::width(env->observation_size(), env->action_size(), goal_size);
+  HerEpisode her;
   Rng rng(spec.seed ^ 0x5eedULL);
   LoopState ls;
   std::string progress = kProgressHeader;
@@ -485,7 +518,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
   double ep_return = 0;
   if (opt.resume) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
-    load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+    load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return, her_on ? &her : nullptr,
+                goal_size);
     progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval, spec.train.steps);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
@@ -504,6 +538,16 @@ int train(RunSpec spec, const TrainOptions& opt) {
     const Eigen::VectorXf a = agent->act_explore(obs.cast<float>(), pretrain, rng);
     const StepResult r = env->step(a.cast<double>());
     rb.add(obs.cast<float>(), a, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated, r.truncated);
+    if (her_on) {
+      HerStep h{obs.cast<float>(), a, r.observation.cast<float>(), r.info.blowup ? wire->achieved() : r.info.achieved,
+                r.info.motion, r.info.blowup, r.terminated, r.truncated};
+      her.add(std::move(h));
+      if (r.terminated || r.truncated) {
+        for (const HerTransition& t : her.relabel(spec.train.her_k, wire->goal_offset(), wire->config().task, rng))
+          rb.add(t.obs, t.act, t.reward, t.next_obs, t.terminated, t.truncated);
+        her.clear();
+      }
+    }
     ep_return += r.reward;
     ++ls.step;
     if (r.terminated || r.truncated) {
@@ -585,7 +629,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
     // latest, so --resume goes on exactly
     const bool stopping = opt.stop && *opt.stop && ls.step < total;
     if (stopping || ls.step % spec.train.checkpoint_interval == 0)
-      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+      save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return, her_on ? &her : nullptr,
+                  her_width);
     if (stopping) {
       if (opt.progress_bar) std::fprintf(stderr, "\n");
       std::fprintf(stderr, "ductile: train stopped by signal %d (%s) at step %lld of %lld; latest.safetensors "
@@ -596,7 +641,8 @@ int train(RunSpec spec, const TrainOptions& opt) {
   }
   if (opt.progress_bar) std::fprintf(stderr, "\n");
   if (status == 0) {
-    save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return);
+    save_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return, her_on ? &her : nullptr,
+                her_width);
     save_checkpoint(dir + "/final.safetensors", policy_metadata(spec, *agent, ls.step), agent->tensors());
   }
   return status;

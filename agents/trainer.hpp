@@ -20,6 +20,9 @@ struct TrainConfig {
   int eval_episodes = 0;            ///< evaluation episodes; 0: 1 if the environment is deterministic, else 10
   int checkpoint_interval = 10000;  ///< environment steps between resumable checkpoints
   int replay_capacity = 1000000;    ///< transitions kept in the replay buffer
+  /// hindsight experience replay (agents/her.hpp): relabelled goals stored per transition, the
+  /// `future` strategy; 0: off (the goal-conditioned wire only)
+  int her_k = 0;
 };
 void bind(Settings& s, TrainConfig& c);
 
