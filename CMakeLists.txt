@@ -85,6 +85,7 @@ add_library(ductile_agents STATIC
   agents/nn.cpp
   agents/replay.cpp
   agents/her.cpp
+  agents/normalizer.cpp
   agents/ddpg.cpp
   agents/td3.cpp
   agents/sac.cpp
@@ -226,6 +227,7 @@ if(DUCTILE_BUILD_TESTS)
     tests/agents/checkpoint_test.cpp
     tests/agents/trainer_test.cpp
     tests/agents/her_test.cpp
+    tests/agents/normalizer_test.cpp
     tests/agents/pair_runner_test.cpp)
   target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
   target_compile_definitions(agents_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -51,6 +51,8 @@ public:
   virtual Eigen::VectorXf act_explore(const Eigen::Ref<const Eigen::VectorXf>& obs, bool pretrain, Rng& rng) = 0;
   /// One gradient update on a minibatch.
   virtual UpdateStats update(const Batch& batch, Rng& rng) = 0;
+  /// An observation the run collected (observation normalisation's statistics; nothing by default).
+  virtual void observe(const Eigen::Ref<const Eigen::VectorXf>& obs) { (void)obs; }
   /// Every tensor that defines the agent's learning state (networks, targets, optimiser moments,
   /// counters), for checkpoints.
   virtual std::vector<nn::ParamRef> tensors() = 0;
@@ -64,12 +66,14 @@ public:
     int min_steps_learn = 10000;  ///< environment steps before the first update
     int updates_per_step = 1;     ///< gradient updates per environment step
   };
+  const Schedule& schedule() const { return schedule_; }
   int batch_size() const { return schedule_.batch_size; }
   int min_steps_learn() const { return schedule_.min_steps_learn; }
   int updates_per_step() const { return schedule_.updates_per_step; }
   double discount() const { return schedule_.discount; }
 
 protected:
+  Agent(int obs_dim, int act_dim, const Schedule& s) : obs_dim_(obs_dim), act_dim_(act_dim), schedule_(s) {}
   int obs_dim_, act_dim_;
   Schedule schedule_;
 };

@@ -1,6 +1,7 @@
 #include "agents/trainer.hpp"
 
 #include "agents/her.hpp"
+#include "agents/normalizer.hpp"
 
 #include <algorithm>
 #include <array>
@@ -32,6 +33,8 @@ void bind(Settings& s, TrainConfig& c) {
   s.add("train.replay_capacity", c.replay_capacity, 1, 1e8, "-", "transitions kept in the replay buffer");
   s.add("train.her_k", c.her_k, 0, 16, "-",
         "hindsight relabelling: goals achieved later in the episode stored per transition (0: off)");
+  s.add("train.normalize_obs", c.normalize_obs, 0, 1, "-",
+        "normalise observations by their running mean and variance (in the checkpoint, frozen at evaluation)");
 }
 
 RunSettings::RunSettings(RunSpec& r)
@@ -479,6 +482,12 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
 
 // [SECTION] training
 
+std::unique_ptr<Agent> make_run_agent(const RunSpec& spec, int obs_dim, int act_dim, uint64_t seed) {
+  std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, obs_dim, act_dim, seed);
+  if (spec.train.normalize_obs) agent = std::make_unique<NormalizedAgent>(std::move(agent));
+  return agent;
+}
+
 int train(RunSpec spec, const TrainOptions& opt) {
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
@@ -498,8 +507,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
     }
   }
   std::unique_ptr<Env> env = make_env(spec), eval_env = make_env(spec);
-  std::unique_ptr<Agent> agent =
-      make_agent(spec.algo, spec.agents, env->observation_size(), env->action_size(), spec.seed);
+  std::unique_ptr<Agent> agent = make_run_agent(spec, env->observation_size(), env->action_size(), spec.seed);
   ReplayBuffer rb(env->observation_size(), env->action_size(), spec.train.replay_capacity);
   // hindsight relabelling: the goal-conditioned wire's goal is the observation's last part
   const WireEnv* wire = dynamic_cast<const WireEnv*>(env.get());
@@ -535,6 +543,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
   while (ls.step < total) {
     // act and store
     const bool pretrain = ls.step < agent->min_steps_learn();
+    agent->observe(obs.cast<float>());  // observation normalisation's statistics (if on)
     const Eigen::VectorXf a = agent->act_explore(obs.cast<float>(), pretrain, rng);
     const StepResult r = env->step(a.cast<double>());
     rb.add(obs.cast<float>(), a, static_cast<float>(r.reward), r.observation.cast<float>(), r.terminated, r.truncated);
@@ -666,7 +675,7 @@ std::unique_ptr<Agent> load_policy(const std::string& path, RunSpec* spec_out, i
   // the run's configuration rebuilds the same networks
   const RunSpec spec = parse_run_toml(get("config"), path + " (metadata config)");
   check_identity(ck, path, spec, obs, act);
-  std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, obs, act, 0);
+  std::unique_ptr<Agent> agent = make_run_agent(spec, obs, act, 0);
   restore_tensors(ck, agent->tensors(), path);
   if (spec_out) *spec_out = spec;
   return agent;

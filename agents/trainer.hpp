@@ -23,6 +23,9 @@ struct TrainConfig {
   /// hindsight experience replay (agents/her.hpp): relabelled goals stored per transition, the
   /// `future` strategy; 0: off (the goal-conditioned wire only)
   int her_k = 0;
+  /// observation normalisation (agents/normalizer.hpp): running mean and variance of the
+  /// collected observations, applied to every observation the agent sees, frozen at evaluation
+  bool normalize_obs = false;
 };
 void bind(Settings& s, TrainConfig& c);
 
@@ -88,6 +91,10 @@ std::string run_toml(const RunSpec& r);
 RunSpec read_run_toml(const std::string& path);
 /// The same from text (`source` names it in messages).
 RunSpec parse_run_toml(const std::string& text, const std::string& source);
+
+/// Builds the agent of a run: its algorithm, wrapped in observation normalisation when
+/// train.normalize_obs says so. Throws ConfigError for an unknown algorithm.
+std::unique_ptr<Agent> make_run_agent(const RunSpec& spec, int obs_dim, int act_dim, uint64_t seed);
 
 /// Builds the environment of a run. Throws ConfigError for an unknown name.
 std::unique_ptr<Env> make_env(const RunSpec& r);

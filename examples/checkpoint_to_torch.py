@@ -44,9 +44,19 @@ class Actor(nn.Module):
         super().__init__()
         self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
         self.act_dim = act_dim
+        # observation normalisation (a run with train.normalize_obs): y = clip((x - mean) /
+        # sqrt(m2 / count + 1e-8), -10, 10), as agents/normalizer.hpp; identity otherwise
+        self.register_buffer("obs_mean", torch.zeros(sizes[0]))
+        self.register_buffer("obs_inv_std", torch.ones(sizes[0]))
+        self.normalize = False
+
+    def normalized(self, obs):
+        if not self.normalize:
+            return obs
+        return torch.clamp((obs - self.obs_mean) * self.obs_inv_std, -10.0, 10.0)
 
     def forward(self, obs):
-        h = obs
+        h = self.normalized(obs)
         for i, layer in enumerate(self.layers):
             h = layer(h)
             if i + 1 < len(self.layers):
@@ -55,7 +65,7 @@ class Actor(nn.Module):
 
     def scale(self, obs):
         """The largest sum of |w x| + |b| of any layer's output (float32 round-off is relative to it)."""
-        h, s = obs, 0.0
+        h, s = self.normalized(obs), 0.0
         for i, layer in enumerate(self.layers):
             s = max(s, float((h.abs() @ layer.weight.abs().T + layer.bias.abs()).max()))
             h = layer(h)
@@ -72,6 +82,13 @@ class Actor(nn.Module):
             for i, layer in enumerate(actor.layers):
                 layer.weight.copy_(torch.from_numpy(ck.tensors[f"actor.{i}.weight"].T.copy()))
                 layer.bias.copy_(torch.from_numpy(ck.tensors[f"actor.{i}.bias"].copy()))
+            if "obs_norm.mean" in ck.tensors:
+                count = float(ck.tensors["obs_norm.count"][0])
+                m2 = torch.from_numpy(ck.tensors["obs_norm.m2"].astype("float64"))
+                var = m2 / count if count >= 2 else torch.ones_like(m2)
+                actor.obs_mean.copy_(torch.from_numpy(ck.tensors["obs_norm.mean"].copy()))
+                actor.obs_inv_std.copy_(1.0 / torch.sqrt(var + 1e-8))
+                actor.normalize = True
         return actor
 
 

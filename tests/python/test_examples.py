@@ -55,3 +55,23 @@ def test_sac_trains_briefly(tmp_path):
     assert len(rows) == 1 and rows[0]["env_steps"] == 600
     assert rows[0]["alpha"] < 1.0  # the temperature was updated
     assert (tmp_path / "progress.csv").read_text().startswith("env_steps,")
+
+
+def test_checkpoint_to_torch_applies_observation_normalisation(tmp_path):
+    """A run with train.normalize_obs: the example reads obs_norm.* and matches eval's actions."""
+    run_dir = tmp_path / "run"
+    p = subprocess.run([EXE, "train", "--algo", "td3", "--env", "wire", "--steps", "60", "--config",
+                        os.path.join(ROOT, "assets", "tasks", "goal_conditioned.toml"), "--set", "train.normalize_obs=true",
+                        "--set", "td3.min_steps_learn=30", "--set", "td3.hidden1=32", "--set", "td3.hidden2=32",
+                        "--set", "train.eval_interval=60", "--set", "train.eval_episodes=1", "--out", str(run_dir)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    import ductile
+
+    ck = ductile.load_checkpoint(str(run_dir / "final.safetensors"))
+    assert "obs_norm.mean" in ck.tensors and float(ck.tensors["obs_norm.count"][0]) == 60.0
+    goal = os.path.join(ROOT, "assets", "goals", "test", "goal_0003.json")
+    p = subprocess.run([sys.executable, os.path.join(EXAMPLES, "checkpoint_to_torch.py"), str(run_dir / "final.safetensors"),
+                        "--goal", goal, "--ductile", EXE], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "within 1e-06" in p.stdout
