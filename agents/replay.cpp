@@ -28,13 +28,17 @@ void ReplayBuffer::add(const Eigen::Ref<const Eigen::VectorXf>& o, const Eigen::
 }
 
 void ReplayBuffer::sample(int n, Rng& rng, Batch& b) const {
-  if (size_ == 0) throw std::logic_error("sampling an empty replay buffer");
   b.obs.resize(obs_.rows(), n);
   b.act.resize(act_.rows(), n);
   b.next_obs.resize(obs_.rows(), n);
   b.reward.resize(n);
   b.terminated.resize(n);
-  for (int i = 0; i < n; ++i) {
+  sample_into(n, 0, rng, b);
+}
+
+void ReplayBuffer::sample_into(int n, int first, Rng& rng, Batch& b) const {
+  if (size_ == 0) throw std::logic_error("sampling an empty replay buffer");
+  for (int i = first; i < first + n; ++i) {
     const int64_t j = static_cast<int64_t>(rng.below(static_cast<uint64_t>(size_)));
     b.obs.col(i) = obs_.col(j);
     b.act.col(i) = act_.col(j);
@@ -42,6 +46,16 @@ void ReplayBuffer::sample(int n, Rng& rng, Batch& b) const {
     b.reward[i] = rew_[j];
     b.terminated[i] = term_[j];
   }
+}
+
+void sample_mixed(const ReplayBuffer& online, const ReplayBuffer& demos, int n, Rng& rng, Batch& b) {
+  b.obs.resize(online.obs_dim(), n);
+  b.act.resize(online.act_dim(), n);
+  b.next_obs.resize(online.obs_dim(), n);
+  b.reward.resize(n);
+  b.terminated.resize(n);
+  online.sample_into(n - n / 2, 0, rng, b);
+  demos.sample_into(n / 2, n - n / 2, rng, b);
 }
 
 }  // namespace ductile

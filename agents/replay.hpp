@@ -22,7 +22,11 @@ public:
            const Eigen::Ref<const Eigen::VectorXf>& next_obs, bool terminated, bool truncated);
   /// Uniform sample with replacement of `n` stored transitions.
   void sample(int n, Rng& rng, Batch& out) const;
+  /// The same into columns first .. first + n - 1 of a batch already sized for them.
+  void sample_into(int n, int first, Rng& rng, Batch& out) const;
   int64_t size() const { return size_; }
+  int obs_dim() const { return static_cast<int>(obs_.rows()); }
+  int act_dim() const { return static_cast<int>(act_.rows()); }
   int64_t capacity() const { return capacity_; }
   int64_t position() const { return pos_; }
   bool truncated_at(int64_t i) const { return trunc_[i] != 0; }
@@ -47,5 +51,9 @@ private:
   std::vector<float> rew_;
   std::vector<uint8_t> term_, trunc_;
 };
+
+/// RLPD's symmetric sampling (Ball et al. 2023): n - n/2 transitions from `online`, then n/2 from
+/// `demos`, in one batch.
+void sample_mixed(const ReplayBuffer& online, const ReplayBuffer& demos, int n, Rng& rng, Batch& out);
 
 }  // namespace ductile

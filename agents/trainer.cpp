@@ -35,6 +35,8 @@ void bind(Settings& s, TrainConfig& c) {
         "hindsight relabelling: goals achieved later in the episode stored per transition (0: off)");
   s.add("train.normalize_obs", c.normalize_obs, 0, 1, "-",
         "normalise observations by their running mean and variance (in the checkpoint, frozen at evaluation)");
+  s.add("train.demo_episodes", c.demo_episodes, 0, 100000, "-",
+        "demonstrations: training episodes played by the goal's recipe, half of every minibatch (0: none)");
 }
 
 RunSettings::RunSettings(RunSpec& r)
@@ -482,6 +484,37 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
 
 // [SECTION] training
 
+// Demonstrations: each episode's goal played by its own recipe (the actions of the sine that made
+// it, then 0) on a training episode (demo_seed), stored with hindsight relabelling as the online
+// transitions are. Made the same way on a fresh start and on resume (nothing of it is saved).
+void make_demonstrations(const RunSpec& spec, ReplayBuffer& demos) {
+  std::unique_ptr<Env> env = make_env(spec);
+  WireEnv* wire = dynamic_cast<WireEnv*>(env.get());
+  if (!wire || !wire->goal_conditioned() || wire->action_size() != 1)
+    throw ConfigError("train.demo_episodes: demonstrations need the goal-conditioned wire with task.action = "
+                      "\"linear\" (the goal's recipe commands the grip's speed)");
+  Rng relabel(spec.seed ^ 0xde705ULL);
+  for (int i = 0; i < spec.train.demo_episodes; ++i) {
+    Eigen::VectorXd obs = env->reset(demo_seed(spec.seed, i));
+    const std::vector<double> recipe = wire->episode().goal.actions;
+    HerEpisode episode;
+    for (int t = 0;; ++t) {
+      Eigen::VectorXd a(1);
+      a[0] = t < static_cast<int>(recipe.size()) ? std::clamp(recipe[t], -1.0, 1.0) : 0.0;
+      const StepResult r = env->step(a);
+      demos.add(obs.cast<float>(), a.cast<float>(), static_cast<float>(r.reward), r.observation.cast<float>(),
+                r.terminated, r.truncated);
+      episode.add({obs.cast<float>(), a.cast<float>(), r.observation.cast<float>(),
+                   r.info.blowup ? wire->achieved() : r.info.achieved, r.info.motion, r.info.blowup, r.terminated,
+                   r.truncated});
+      obs = r.observation;
+      if (r.terminated || r.truncated) break;
+    }
+    for (const HerTransition& h : episode.relabel(spec.train.her_k, wire->goal_offset(), wire->config().task, relabel))
+      demos.add(h.obs, h.act, h.reward, h.next_obs, h.terminated, h.truncated);
+  }
+}
+
 std::unique_ptr<Agent> make_run_agent(const RunSpec& spec, int obs_dim, int act_dim, uint64_t seed) {
   std::unique_ptr<Agent> agent = make_agent(spec.algo, spec.agents, obs_dim, act_dim, seed);
   if (spec.train.normalize_obs) agent = std::make_unique<NormalizedAgent>(std::move(agent));
@@ -518,6 +551,13 @@ int train(RunSpec spec, const TrainOptions& opt) {
   const int goal_size = her_on ? static_cast<int>(wire->goal().size()) : 0;
   const int her_width = HerEpisode::width(env->observation_size(), env->action_size(), goal_size);
   HerEpisode her;
+  std::unique_ptr<ReplayBuffer> demos;
+  if (spec.train.demo_episodes > 0) {
+    const int64_t per = static_cast<int64_t>(spec.wire.task.episode_steps) * (1 + spec.train.her_k);
+    demos = std::make_unique<ReplayBuffer>(env->observation_size(), env->action_size(),
+                                           static_cast<int64_t>(spec.train.demo_episodes) * per);
+    make_demonstrations(spec, *demos);
+  }
   Rng rng(spec.seed ^ 0x5eedULL);
   LoopState ls;
   std::string progress = kProgressHeader;
@@ -570,7 +610,10 @@ int train(RunSpec spec, const TrainOptions& opt) {
     // learn: truncation bootstraps, only termination stops it (the buffer's terminated flag)
     if (ls.step >= agent->min_steps_learn()) {
       for (int u = 0; u < agent->updates_per_step(); ++u) {
-        rb.sample(agent->batch_size(), rng, batch);
+        if (demos)
+          sample_mixed(rb, *demos, agent->batch_size(), rng, batch);
+        else
+          rb.sample(agent->batch_size(), rng, batch);
         last = agent->update(batch, rng);
         ls.stats.add(last);
         ++ls.updates;

@@ -26,7 +26,17 @@ struct TrainConfig {
   /// observation normalisation (agents/normalizer.hpp): running mean and variance of the
   /// collected observations, applied to every observation the agent sees, frozen at evaluation
   bool normalize_obs = false;
+  /// demonstrations (the goal-conditioned wire, linear action): this many training episodes
+  /// played by the goal's own recipe (the sine that made it, then still), in a buffer of their
+  /// own that every minibatch samples half of (RLPD's symmetric sampling); 0: none
+  int demo_episodes = 0;
 };
+
+/// The seeds of demonstration episode i of a run: training episodes of its family (below 2^40, so
+/// never a goal set's; the run's own episodes start at seed * 1000003), past any run's length.
+inline uint64_t demo_seed(uint64_t run_seed, int i) {
+  return run_seed * 1000003ULL + 500000ULL + static_cast<uint64_t>(i);
+}
 void bind(Settings& s, TrainConfig& c);
 
 /// Everything a run is made of: the environment's and the agents' configuration, resolved.
@@ -91,6 +101,12 @@ std::string run_toml(const RunSpec& r);
 RunSpec read_run_toml(const std::string& path);
 /// The same from text (`source` names it in messages).
 RunSpec parse_run_toml(const std::string& text, const std::string& source);
+
+/// Fills `demos` with the run's demonstration episodes (train.demo_episodes, demo_seed()), with
+/// hindsight relabelling if train.her_k. Throws ConfigError unless the run is the goal-conditioned
+/// wire with the linear action.
+class ReplayBuffer;
+void make_demonstrations(const RunSpec& spec, ReplayBuffer& demos);
 
 /// Builds the agent of a run: its algorithm, wrapped in observation normalisation when
 /// train.normalize_obs says so. Throws ConfigError for an unknown algorithm.

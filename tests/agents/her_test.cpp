@@ -8,6 +8,8 @@
 
 #include "agents/her.hpp"
 #include "agents/checkpoint.hpp"
+#include "agents/replay.hpp"
+#include "core/task/goal_family.hpp"
 #include "agents/trainer.hpp"
 #include "core/task/env.hpp"
 #include "core/util/io.hpp"
@@ -161,4 +163,83 @@ TEST(Her, NeedsTheGoalConditionedWire) {
   o.out_dir = (fs::temp_directory_path() / "ductile_her_test" / "pendulum").string();
   fs::remove_all(o.out_dir);
   EXPECT_THROW(train(r, o), ConfigError);
+}
+
+TEST(Demonstrations, RecipeEpisodesReachTheirGoalsOnTrainingSeedsOnly) {
+  RunSpec r;
+  r.env = "wire";
+  r.seed = 2;
+  r.wire = small_goal_task();
+  r.wire.task.episode_steps = 250;  // the family's sines take up to 6 s (150 steps)
+  r.train.demo_episodes = 4;
+  WireEnv probe(r.wire, {});
+  ReplayBuffer demos(probe.observation_size(), 1, 4 * 250);
+  make_demonstrations(r, demos);
+  ASSERT_EQ(demos.size(), 4 * 250);
+  // each recipe ends on its goal (nominal wire from the straight start: the goal's own sine)
+  for (int e = 0; e < 4; ++e) {
+    EXPECT_TRUE(demos.truncated_at(e * 250 + 249));
+    EXPECT_GT(demos.reward_at(e * 250 + 249), 0.0f) << "demo " << e << " ends outside the threshold";
+  }
+  // never a held-out goal: demo seeds are below 2^40, goal sets' at or above it, and never an
+  // evaluation seed of these runs
+  for (uint64_t run = 0; run < 50; ++run)
+    for (int i = 0; i < 1000; ++i) {
+      EXPECT_LT(demo_seed(run, i), 1ULL << 40);
+      EXPECT_TRUE(demo_seed(run, i) < kEvalSeedBase || demo_seed(run, i) >= kEvalSeedBase + 100000);
+    }
+  EXPECT_GE(goal_set_seed(0, 0), 1ULL << 40);
+}
+
+TEST(Demonstrations, ARunWithDemonstrationsResumesByteForByte) {
+  RunSpec r;
+  r.algo = "sac";
+  r.env = "wire";
+  r.seed = 5;
+  r.wire = small_goal_task();
+  r.train.eval_interval = 40;
+  r.train.checkpoint_interval = 40;
+  r.train.eval_episodes = 1;
+  r.train.demo_episodes = 2;
+  r.train.her_k = 1;
+  r.agents.sac.hidden1 = r.agents.sac.hidden2 = 16;
+  r.agents.sac.min_steps_learn = 20;
+  r.agents.sac.batch_size = 16;
+  const auto dir = [](const char* name) {
+    const auto d = fs::temp_directory_path() / "ductile_her_test" / name;
+    fs::remove_all(d);
+    return d.string();
+  };
+  TrainOptions whole, part;
+  whole.out_dir = dir("demo_whole");
+  part.out_dir = dir("demo_part");
+  whole.quiet = part.quiet = true;
+  r.train.steps = 100;
+  ASSERT_EQ(train(r, whole), 0);
+  r.train.steps = 47;
+  ASSERT_EQ(train(r, part), 0);
+  part.resume = true;
+  r.train.steps = 100;
+  ASSERT_EQ(train(r, part), 0);
+  for (const char* f : {"/final.safetensors", "/latest.safetensors"})
+    EXPECT_TRUE(read_text_file(whole.out_dir + f, 1ull << 30) == read_text_file(part.out_dir + f, 1ull << 30)) << f;
+  // the demonstrations change what is learnt
+  RunSpec none = r;
+  none.train.demo_episodes = 0;
+  TrainOptions o;
+  o.out_dir = dir("demo_none");
+  o.quiet = true;
+  ASSERT_EQ(train(none, o), 0);
+  EXPECT_FALSE(read_text_file(o.out_dir + "/final.safetensors", 1ull << 30) ==
+               read_text_file(whole.out_dir + "/final.safetensors", 1ull << 30));
+}
+
+TEST(Demonstrations, NeedTheLinearGoalConditionedWire) {
+  RunSpec r;
+  r.env = "wire";
+  r.wire = small_goal_task();
+  r.wire.task.action = "linear_angular";
+  r.train.demo_episodes = 1;
+  ReplayBuffer demos(40, 2, 100);
+  EXPECT_THROW(make_demonstrations(r, demos), ConfigError);
 }
