@@ -27,7 +27,8 @@ Eigen::VectorXf ObsNormalizer::variance() const {
 }
 
 void ObsNormalizer::apply(const Eigen::Ref<const Eigen::MatrixXf>& x, Eigen::MatrixXf& out) const {
-  const Eigen::VectorXf inv = (variance().array() + kEps).rsqrt();
+  // 1 / sqrt, exact in IEEE arithmetic (Eigen's rsqrt() may take the CPU's approximation)
+  const Eigen::VectorXf inv = (variance().array() + kEps).sqrt().inverse();
   out.resize(x.rows(), x.cols());
   for (Eigen::Index j = 0; j < x.cols(); ++j)
     out.col(j) = ((x.col(j) - mean_).cwiseProduct(inv)).cwiseMax(-kClip).cwiseMin(kClip);

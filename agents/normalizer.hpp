@@ -28,6 +28,9 @@ public:
 
   static constexpr float kClip = 10.0f;
   static constexpr float kEps = 1e-8f;
+  /// The float32 state counts exactly and adds each observation's share to m2 accurately up to
+  /// here; a run that would observe more is refused (train.normalize_obs with train.steps above it).
+  static constexpr int kMaxCount = 1 << 22;
 
 private:
   Eigen::VectorXf count_, mean_, m2_;

@@ -383,11 +383,21 @@ void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
   // under RUN_DIR/config.toml, but a checkpoint that eval refuses is not resumed from either)
   const auto cfg = ck.metadata.find("config");
   if (cfg == ck.metadata.end()) throw InputError(path + ": checkpoint metadata lacks 'config'");
+  RunSpec started;
   try {
-    parse_run_toml(cfg->second, path + " (metadata config)");
+    started = parse_run_toml(cfg->second, path + " (metadata config)");
   } catch (const ConfigError& e) {
     throw InputError(e.what());
   }
+  // what a run learns with stays as it started: its replay and networks depend on these
+  const std::pair<const char*, std::pair<int, int>> kept[] = {
+      {"train.her_k", {started.train.her_k, spec.train.her_k}},
+      {"train.normalize_obs", {started.train.normalize_obs, spec.train.normalize_obs}},
+      {"train.demo_episodes", {started.train.demo_episodes, spec.train.demo_episodes}}};
+  for (const auto& [key, v] : kept)
+    if (v.first != v.second)
+      throw ConfigError(std::string(key) + ": the run started with " + std::to_string(v.first) + ", not " +
+                        std::to_string(v.second) + "; a resumed run keeps its learning options");
   restore_tensors(ck, agent.tensors(), path);
   constexpr int64_t kMaxCount = int64_t(1) << 53;  // counts beyond any run, still exact in a double
   ls.step = metadata_int(ck, path, "step", 0, kMaxCount);
@@ -488,6 +498,9 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
 // it, then 0) on a training episode (demo_seed), stored with hindsight relabelling as the online
 // transitions are. Made the same way on a fresh start and on resume (nothing of it is saved).
 void make_demonstrations(const RunSpec& spec, ReplayBuffer& demos) {
+  if (spec.seed >= kMaxDemoRunSeed)
+    throw ConfigError("train.demo_episodes: demonstrations need run.seed below " + std::to_string(kMaxDemoRunSeed) +
+                      " (their seeds are a range of the run's own, see demo_seed)");
   std::unique_ptr<Env> env = make_env(spec);
   WireEnv* wire = dynamic_cast<WireEnv*>(env.get());
   if (!wire || !wire->goal_conditioned() || wire->action_size() != 1)
@@ -545,6 +558,9 @@ int train(RunSpec spec, const TrainOptions& opt) {
   // hindsight relabelling: the goal-conditioned wire's goal is the observation's last part
   const WireEnv* wire = dynamic_cast<const WireEnv*>(env.get());
   const bool her_on = spec.train.her_k > 0;
+  if (spec.train.normalize_obs && spec.train.steps > ObsNormalizer::kMaxCount)
+    throw ConfigError("train.normalize_obs: at most " + std::to_string(ObsNormalizer::kMaxCount) +
+                      " steps (train.steps), which its float32 statistics count exactly");
   if (her_on && !(wire && wire->goal_conditioned()))
     throw ConfigError("train.her_k: hindsight relabelling needs the goal-conditioned wire (task.mode = "
                       "\"goal_conditioned\")");

@@ -32,10 +32,13 @@ struct TrainConfig {
   int demo_episodes = 0;
 };
 
-/// The seeds of demonstration episode i of a run: training episodes of its family (below 2^40, so
-/// never a goal set's; the run's own episodes start at seed * 1000003), past any run's length.
+/// The seed of demonstration episode i of a run: a training episode of its family in a range of
+/// its own, [2^39 + run_seed 2^20, + 2^20): below 2^40, so never a goal set's (goal_set_seed), and
+/// above the evaluation seeds and every training episode of a run whose seed is below
+/// kMaxDemoRunSeed (seed * 1000003 + episode < 2^39). Runs with demonstrations need such a seed.
+inline constexpr uint64_t kMaxDemoRunSeed = 1ULL << 18;
 inline uint64_t demo_seed(uint64_t run_seed, int i) {
-  return run_seed * 1000003ULL + 500000ULL + static_cast<uint64_t>(i);
+  return (1ULL << 39) + (run_seed << 20) + static_cast<uint64_t>(i);
 }
 void bind(Settings& s, TrainConfig& c);
 

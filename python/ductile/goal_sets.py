@@ -5,6 +5,9 @@ held-out sets the package carries.
     env = goals.make_env()                     # the task they were drawn for
     for i, goal in enumerate(goals):           # as `ductile eval --goals` plays them
         obs, info = env.reset(seed=goals.eval_seed(i), options={"goal": goal["curvature"]})
+
+(for goals made on the straight wire, as the packaged ones are; the instances of a version-3 set
+are replayed only by `ductile eval` and `ductile baseline`).
 """
 
 from __future__ import annotations

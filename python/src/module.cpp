@@ -315,14 +315,16 @@ PYBIND11_MODULE(_ductile, m) {
         e.close_renderer();
       })
       .def_property_readonly("achieved",
-                             [](const GymWire& e) {
+                             [](GymWire& e) {
+                               Busy guard(e.busy);
                                const std::vector<double> a = e.env().achieved();
                                return to_array(a.data(), static_cast<py::ssize_t>(a.size()));
                              })
       .def(
           "compute_reward",
-          [](const GymWire& e, const DoubleArray& achieved, const DoubleArray& desired, const DoubleArray& motion,
+          [](GymWire& e, const DoubleArray& achieved, const DoubleArray& desired, const DoubleArray& motion,
              const py::array_t<bool, py::array::c_style | py::array::forcecast>& blowup) {
+            Busy guard(e.busy);
             // the task's reward (task_reward) of B transitions, each with its own goal
             const py::ssize_t n = static_cast<py::ssize_t>(e.env().goal().size());
             const py::ssize_t b = achieved.ndim() == 2 ? achieved.shape(0) : -1;
@@ -349,7 +351,8 @@ PYBIND11_MODULE(_ductile, m) {
           },
           py::arg("achieved_goal"), py::arg("desired_goal"), py::arg("motion"), py::arg("blowup"))
       .def("get_state",
-           [](const GymWire& e) {
+           [](GymWire& e) {
+             Busy guard(e.busy);
              const GymWire::Saved s = e.save();
              return py::make_tuple(s.env, s.stream, s.seeded, s.started, s.needs_reset, s.custom_goal);
            })

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 
 #include "agents/her.hpp"
@@ -152,6 +153,45 @@ TEST(Her, ARunWithRelabellingResumesByteForByte) {
   // relabelling stored k more transitions per step: 3 x 120 in the buffer
   const CheckpointData ck = load_checkpoint(whole.out_dir + "/latest.safetensors");
   EXPECT_EQ(ck.metadata.at("replay_size"), "360");
+  // the trainer's relabelled rows, read back: each episode's 30 steps, then its 60 relabelled
+  // ones; with no tracker noise the observed curvature is the achieved one, so each relabelled
+  // reward is eq. (5) of its next observation's curvature against its goal (written out here),
+  // and its goal is a curvature the episode reached at that step or later
+  const auto& obs_t = ck.tensors.at("replay.next_obs");
+  const auto& rew_t = ck.tensors.at("replay.reward");
+  const auto& act_t = ck.tensors.at("replay.act");
+  WireEnv probe(small_goal_task(), {});
+  const int od = probe.observation_size(), off = probe.goal_offset(), ng = static_cast<int>(probe.goal().size());
+  auto at = [](const StoredTensor& t, int64_t i) {
+    float v;
+    std::memcpy(&v, t.bytes.data() + 4 * i, 4);
+    return v;
+  };
+  const TaskDef& task = probe.config().task;
+  int inside = 0;
+  for (int e = 0; e < 4; ++e) {
+    const int64_t real = e * 90, fake = real + 30;
+    for (int64_t j = fake; j < fake + 60; ++j) {
+      const int64_t t = real + (j - fake) / 2;  // the real step it relabels
+      double d2 = 0;
+      for (int i = 0; i < ng; ++i) {
+        const double diff = static_cast<double>(at(obs_t, j * od + i)) - at(obs_t, j * od + off + i);
+        d2 += diff * diff;
+      }
+      const double motion = std::min(1.0f, std::abs(at(act_t, j)));
+      const double want = std::sqrt(d2) >= task.threshold ? -std::sqrt(d2) : task.reward_max - motion;
+      EXPECT_NEAR(at(rew_t, j), std::clamp(want, -task.reward_clip, task.reward_clip), 1e-5) << "row " << j;
+      inside += std::sqrt(d2) < task.threshold;
+      bool later = false;
+      for (int64_t f = t; f < real + 30 && !later; ++f) {
+        bool same = true;
+        for (int i = 0; i < ng; ++i) same = same && at(obs_t, f * od + i) == at(obs_t, j * od + off + i);
+        later = same;
+      }
+      EXPECT_TRUE(later) << "row " << j << ": its goal is no curvature of step " << t << " or later";
+    }
+  }
+  EXPECT_GT(inside, 0);
 }
 
 TEST(Her, NeedsTheGoalConditionedWire) {
@@ -183,12 +223,17 @@ TEST(Demonstrations, RecipeEpisodesReachTheirGoalsOnTrainingSeedsOnly) {
   }
   // never a held-out goal: demo seeds are below 2^40, goal sets' at or above it, and never an
   // evaluation seed of these runs
-  for (uint64_t run = 0; run < 50; ++run)
-    for (int i = 0; i < 1000; ++i) {
-      EXPECT_LT(demo_seed(run, i), 1ULL << 40);
-      EXPECT_TRUE(demo_seed(run, i) < kEvalSeedBase || demo_seed(run, i) >= kEvalSeedBase + 100000);
-    }
+  // evaluation seed, nor a training episode's of any run whose seed demonstrations accept (the
+  // largest such seed and index checked: the range's far end)
+  const uint64_t last_seed = kMaxDemoRunSeed - 1;
+  EXPECT_LT(demo_seed(last_seed, 99999), 1ULL << 40);
   EXPECT_GE(goal_set_seed(0, 0), 1ULL << 40);
+  EXPECT_GT(demo_seed(0, 0), kEvalSeedBase + 1000000);
+  EXPECT_LT(last_seed * 1000003ULL + 2000000000ULL, demo_seed(0, 0));  // every training episode's seed
+  EXPECT_LT(demo_seed(4, 99999), demo_seed(5, 0));  // the runs' ranges apart
+  RunSpec big = r;
+  big.seed = kMaxDemoRunSeed;
+  EXPECT_THROW(make_demonstrations(big, demos), ConfigError);
 }
 
 TEST(Demonstrations, ARunWithDemonstrationsResumesByteForByte) {

@@ -7,6 +7,7 @@
 
 #include "agents/checkpoint.hpp"
 #include "agents/normalizer.hpp"
+#include "agents/registry.hpp"
 #include "agents/trainer.hpp"
 #include "core/util/io.hpp"
 
@@ -122,4 +123,60 @@ TEST(ObsNormalizer, ARunWithNormalisationResumesByteForByte) {
   ASSERT_EQ(train(small_run(1200), part), 0);
   for (const char* f : {"/final.safetensors", "/latest.safetensors"})
     EXPECT_TRUE(read_text_file(whole.out_dir + f, 1ull << 30) == read_text_file(part.out_dir + f, 1ull << 30)) << f;
+}
+
+TEST(ObsNormalizer, LearningSeesTheNormalisedBatch) {
+  // the wrapper's update equals the bare algorithm's update on the batch normalised beforehand
+  AgentConfigs cfg;
+  cfg.td3.hidden1 = cfg.td3.hidden2 = 16;
+  NormalizedAgent wrapped(make_agent("td3", cfg, 3, 1, 7));
+  auto bare = make_agent("td3", cfg, 3, 1, 7);
+  Rng data(2);
+  for (int i = 0; i < 50; ++i) {
+    Eigen::Vector3f x(static_cast<float>(data.normal()), static_cast<float>(3 + data.normal()),
+                      static_cast<float>(20 * data.normal()));
+    wrapped.observe(x);
+  }
+  Batch b;
+  b.obs = Eigen::MatrixXf::Random(3, 8) * 10.0f;
+  b.next_obs = Eigen::MatrixXf::Random(3, 8) * 10.0f;
+  b.act = Eigen::MatrixXf::Random(1, 8).cwiseMax(-1.0f).cwiseMin(1.0f);
+  b.reward = Eigen::VectorXf::Random(8);
+  b.terminated = Eigen::VectorXf::Zero(8);
+  Batch pre = b;
+  wrapped.normalizer().apply(b.obs, pre.obs);
+  wrapped.normalizer().apply(b.next_obs, pre.next_obs);
+  Rng r1(11), r2(11);
+  for (int u = 0; u < 3; ++u) {
+    wrapped.update(b, r1);
+    bare->update(pre, r2);
+  }
+  const auto a = wrapped.tensors(), c = bare->tensors();
+  ASSERT_EQ(a.size(), c.size() + 3);  // and obs_norm.count, .mean, .m2
+  for (size_t i = 0; i < c.size(); ++i)
+    EXPECT_TRUE(std::equal(a[i].value, a[i].value + a[i].size, c[i].value)) << c[i].name;
+  // and on the raw batch the bare algorithm learns otherwise
+  auto raw = make_agent("td3", cfg, 3, 1, 7);
+  Rng r3(11);
+  for (int u = 0; u < 3; ++u) raw->update(b, r3);
+  const auto d = raw->tensors();
+  bool differs = false;
+  for (size_t i = 0; i < c.size(); ++i) differs = differs || !std::equal(d[i].value, d[i].value + d[i].size, c[i].value);
+  EXPECT_TRUE(differs);
+}
+
+TEST(ObsNormalizer, LongRunsAndChangedOptionsAreRefused) {
+  RunSpec r = small_run(ObsNormalizer::kMaxCount + 1);
+  TrainOptions o;
+  o.out_dir = dir("long");
+  EXPECT_THROW(train(r, o), ConfigError);
+  // a resumed run keeps its learning options
+  TrainOptions a;
+  a.out_dir = dir("options");
+  a.quiet = true;
+  ASSERT_EQ(train(small_run(400), a), 0);
+  a.resume = true;
+  RunSpec off = small_run(800);
+  off.train.normalize_obs = false;
+  EXPECT_THROW(train(off, a), ConfigError);
 }
