@@ -15,6 +15,7 @@ seconds=${1:?usage: scripts/fuzz-campaign.sh [--merge] SECONDS [OUT]}
 out=${2:-build-fuzz/campaign}
 case $seconds in '' | *[!0-9]*) echo "fuzz-campaign: SECONDS must be a whole number" >&2; exit 2 ;; esac
 jobs=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 2)}  # targets at once (FUZZ_JOBS)
+commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)  # what the fuzzers are built from
 
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
   -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" >/dev/null
@@ -42,7 +43,7 @@ wait
 
 failed=0
 {
-  echo "# fuzz campaign: scripts/fuzz-campaign.sh $seconds, $(date -u +%Y-%m-%d), commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "# fuzz campaign: scripts/fuzz-campaign.sh $seconds, $(date -u +%Y-%m-%d), commit $commit"
   echo "# $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), ASan + UBSan, from tests/fuzz/corpus"
   printf "%-12s %10s %8s %10s %6s %6s %12s %9s\n" target runs seconds runs/s cov ft corpus_added findings
   for t in $targets; do
