@@ -143,7 +143,11 @@ case "$mode" in
     # and the Instance baselines run that code), the verification over ranges of length and yield
     # stress (Verify.AllChecksPassAtTheDefaults runs every check) and the OOD family's statistics
     # (the GoalFamily code of GoalFamily's tests, with other ranges); about 250 s under the sanitizers
-    sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family)$'
+    # and four more that repeat other tests' code over more cases: the known baseline cases (the
+    # cli test runs open_loop, oracle and mpc under the sanitizers), the
+    # bootstrap of every algorithm and the training on every action mode (the Learning, Trainer,
+    # Her and ObsNormalizer tests train each algorithm), the goal family's ranges (GoalFamily's other tests)
+    sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered)$'
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
     stage "sanitizer build"
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -153,28 +157,33 @@ case "$mode" in
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs" -E "$sanitizer_skip")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under
-    # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops CI with its input saved
-    fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-10}
-    stage "fuzz build and runs"
-    CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
-      -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
-      --target fuzz_all
-    mkdir -p build-fuzz/findings
-    targets=$(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt)
-    [ -n "$targets" ] || { echo "no DUCTILE_FUZZ_TARGETS line in CMakeLists.txt" >&2; exit 1; }
-    for target in $targets; do
-      [ -x "build-fuzz/fuzz_$target" ] && [ -d "tests/fuzz/corpus/$target" ] ||
-        { echo "fuzz_$target: no binary or no seed corpus tests/fuzz/corpus/$target" >&2; exit 1; }
-      rm -rf "build-fuzz/corpus/$target" && mkdir -p "build-fuzz/corpus/$target"
-      if ! UBSAN_OPTIONS=print_stacktrace=1 "build-fuzz/fuzz_$target" -max_total_time="$fuzz_seconds" -timeout=10 \
-        -rss_limit_mb=4096 -print_final_stats=0 -artifact_prefix="build-fuzz/findings/${target}_" \
-        "build-fuzz/corpus/$target" "tests/fuzz/corpus/$target" >"build-fuzz/fuzz_$target.log" 2>&1; then
-        tail -40 "build-fuzz/fuzz_$target.log"
-        echo "fuzz_$target found an input that fails (build-fuzz/findings/): add it to tests/fuzz/corpus/$target" >&2
-        exit 1
-      fi
-      echo "fuzz_$target: $(grep -c . <(ls "build-fuzz/corpus/$target")) new inputs in ${fuzz_seconds} s, no finding"
-    done
+    # AddressSanitizer and UndefinedBehaviorSanitizer; a finding stops the run with its input
+    # saved. Only with DUCTILE_FUZZ_SECONDS=N (N > 0): CI replays the committed corpus under the
+    # sanitizers above (fuzz_corpus_*), and scripts/fuzz-campaign.sh runs the fuzzers at length
+    fuzz_seconds=${DUCTILE_FUZZ_SECONDS:-0}
+    case $fuzz_seconds in '' | *[!0-9]*) echo "DUCTILE_FUZZ_SECONDS must be a whole number" >&2; exit 2 ;; esac
+    if [ "$fuzz_seconds" -gt 0 ]; then
+      stage "fuzz build and runs"
+      CC=clang CXX=clang++ build build-fuzz -DDUCTILE_FUZZ=ON -DDUCTILE_BUILD_TESTS=OFF -DDUCTILE_PYTHON=OFF \
+        -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+        --target fuzz_all
+      mkdir -p build-fuzz/findings
+      targets=$(sed -n 's/^set(DUCTILE_FUZZ_TARGETS \(.*\))$/\1/p' CMakeLists.txt)
+      [ -n "$targets" ] || { echo "no DUCTILE_FUZZ_TARGETS line in CMakeLists.txt" >&2; exit 1; }
+      for target in $targets; do
+        [ -x "build-fuzz/fuzz_$target" ] && [ -d "tests/fuzz/corpus/$target" ] ||
+          { echo "fuzz_$target: no binary or no seed corpus tests/fuzz/corpus/$target" >&2; exit 1; }
+        rm -rf "build-fuzz/corpus/$target" && mkdir -p "build-fuzz/corpus/$target"
+        if ! UBSAN_OPTIONS=print_stacktrace=1 "build-fuzz/fuzz_$target" -max_total_time="$fuzz_seconds" -timeout=10 \
+          -rss_limit_mb=4096 -print_final_stats=0 -artifact_prefix="build-fuzz/findings/${target}_" \
+          "build-fuzz/corpus/$target" "tests/fuzz/corpus/$target" >"build-fuzz/fuzz_$target.log" 2>&1; then
+          tail -40 "build-fuzz/fuzz_$target.log"
+          echo "fuzz_$target found an input that fails (build-fuzz/findings/): add it to tests/fuzz/corpus/$target" >&2
+          exit 1
+        fi
+        echo "fuzz_$target: $(grep -c . <(ls "build-fuzz/corpus/$target")) new inputs in ${fuzz_seconds} s, no finding"
+      done
+    fi
     echo "all tests passed in $(($(date +%s) - start)) s"
     ;;
   *)
