@@ -68,27 +68,14 @@ def register_envs():
     """Registers the task ids with Gymnasium (done on import when Gymnasium is installed)."""
     import gymnasium
 
-    for name in TASKS:
-        env_id = "ductile/" + name
-        if env_id not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id,
-                entry_point="ductile.envs:WireShapeEnv",
-                kwargs={"task": name},
-                max_episode_steps=TASK_STEPS[name],
-                vector_entry_point="ductile.vector:VectorWireEnv",
-            )
-    for name, flat in DICT_TASKS.items():
-        env_id = "ductile/" + name
-        if env_id not in gymnasium.registry:
-            # no vector entry point: gymnasium.make_vec steps these in a SyncVectorEnv
-            gymnasium.register(
-                id=env_id,
-                entry_point="ductile.goal_env:WireShapeGoalDictEnv",
-                kwargs={"task": name},
-                max_episode_steps=TASK_STEPS[flat],
-            )
-
+    # the flat ids step in C++ as a vector too; the Dict ids have no vector entry point, so
+    # gymnasium.make_vec steps them in a SyncVectorEnv
+    ids = [(name, "ductile.envs:WireShapeEnv", TASK_STEPS[name], "ductile.vector:VectorWireEnv") for name in TASKS]
+    ids += [(name, "ductile.goal_env:WireShapeGoalDictEnv", TASK_STEPS[flat], None) for name, flat in DICT_TASKS.items()]
+    for name, entry_point, steps, vector_entry_point in ids:
+        if "ductile/" + name not in gymnasium.registry:
+            gymnasium.register(id="ductile/" + name, entry_point=entry_point, kwargs={"task": name},
+                               max_episode_steps=steps, vector_entry_point=vector_entry_point)
 
 if HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
     register_envs()

@@ -361,14 +361,7 @@ PYBIND11_MODULE(_ductile, m) {
           [](GymWire& e, const std::vector<double>& env, uint64_t stream, bool seeded, bool started, bool needs_reset,
              bool custom_goal) {
             Busy guard(e.busy);
-            GymWire::Saved s;
-            s.env = env;
-            s.stream = stream;
-            s.seeded = seeded;
-            s.started = started;
-            s.needs_reset = needs_reset;
-            s.custom_goal = custom_goal;
-            e.load(s);
+            e.load(GymWire::Saved{env, stream, seeded, started, needs_reset, custom_goal});
           },
           py::arg("env"), py::arg("stream"), py::arg("seeded"), py::arg("started"), py::arg("needs_reset"),
           py::arg("custom_goal"));
