@@ -14,7 +14,8 @@ Ddpg::Ddpg(const DdpgConfig& c, int obs_dim, int act_dim, uint64_t seed)
       init_rng_(seed),
       actor_(obs_dim, {c.hidden1, c.hidden2}, act_dim, Activation::ReLU, Activation::Tanh, init_rng_),
       actor_t_(actor_),
-      critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_),
+      critic_(obs_dim + act_dim, {c.hidden1, c.hidden2}, 1, Activation::ReLU, Activation::Identity, init_rng_,
+              c.critic_layer_norm),
       critic_t_(critic_),
       actor_opt_(actor_.params("actor"), static_cast<float>(c.actor_lr)),
       critic_opt_(critic_.params("critic"), static_cast<float>(c.critic_lr)) {

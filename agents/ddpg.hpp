@@ -15,6 +15,7 @@ struct DdpgConfig {
   double actor_lr = 1e-3;            ///< Adam learning rate of the actor
   double critic_lr = 1e-3;           ///< Adam learning rate of the critic
   int hidden1 = 400, hidden2 = 300;  ///< hidden layer sizes of actor and critic
+  bool critic_layer_norm = false;    ///< LayerNorm after each hidden layer of the critics (RLPD)
   double action_std = 0.1;           ///< std of the Gaussian exploration noise N(0, sigma)
 };
 

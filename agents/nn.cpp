@@ -71,11 +71,32 @@ bool worth_splitting(bool parallel, const Linear& L, Eigen::Index batch) {
 Eigen::Index half_batch(Eigen::Index batch) { return (batch / 2) & ~Eigen::Index{3}; }
 }  // namespace
 
-MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng)
+namespace {
+// layer normalisation of columns [c0, c0 + n) of z, in place: z <- gain * zhat + bias, zhat and
+// 1 / std kept in `normed` and `inv_std` when they are given
+template <class M>
+void normalise(M&& z, const LayerNorm& ln, Mat* normed, Eigen::RowVectorXf* inv_std, Eigen::Index c0) {
+  const float f = static_cast<float>(z.rows());
+  for (Eigen::Index j = 0; j < z.cols(); ++j) {
+    auto col = z.col(j);
+    const float mean = col.sum() / f;
+    col.array() -= mean;
+    const float inv = 1.0f / std::sqrt(col.squaredNorm() / f + LayerNorm::kEps);
+    col *= inv;
+    if (normed) normed->col(c0 + j) = col;
+    if (inv_std) (*inv_std)[c0 + j] = inv;
+    col = col.cwiseProduct(ln.gain) + ln.bias;
+  }
+}
+}  // namespace
+
+MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng,
+         bool layer_norm)
     : in_(in), out_(out), hidden_act_(hidden_act), out_act_(out_act) {
   int prev = in;
   for (int h : hidden) {
     layers_.emplace_back(prev, h, rng);
+    if (layer_norm) norms_.emplace_back(h);
     prev = h;
   }
   layers_.emplace_back(prev, out, rng);
@@ -85,18 +106,26 @@ MLP::MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act,
 const Mat& MLP::forward(const Eigen::Ref<const Mat>& x, Tape& tape) const {
   tape.input = x;  // the same shape as last time: no allocation
   tape.outputs.resize(layers_.size());
+  tape.normed.resize(norms_.size());
+  tape.inv_std.resize(norms_.size());
   const Eigen::Index batch = x.cols();
   for (size_t l = 0; l < layers_.size(); ++l) {
     const Linear& L = layers_[l];
     const Mat& in = l == 0 ? tape.input : tape.outputs[l - 1];
     Mat& y = tape.outputs[l];
     y.resize(L.W.rows(), batch);
+    const bool norm = l < norms_.size();
+    if (norm) {
+      tape.normed[l].resize(L.W.rows(), batch);
+      tape.inv_std[l].resize(batch);
+    }
     const Activation act = l + 1 == layers_.size() ? out_act_ : hidden_act_;
-    // columns [c0, c0 + n) of the layer's output: product, bias, activation
+    // columns [c0, c0 + n) of the layer's output: product, bias, normalisation, activation
     const auto columns = [&](Eigen::Index c0, Eigen::Index n) {
       auto yc = y.middleCols(c0, n);
       product([&] { yc.noalias() = L.W * in.middleCols(c0, n); });
       yc.colwise() += L.b;
+      if (norm) normalise(yc, norms_[l], &tape.normed[l], &tape.inv_std[l], c0);
       activate(yc, act);
     };
     if (worth_splitting(parallel_, L, batch)) {
@@ -114,6 +143,7 @@ Mat MLP::predict(const Eigen::Ref<const Mat>& x) const {
   for (size_t l = 0; l < layers_.size(); ++l) {
     Mat y = layers_[l].W * h;
     y.colwise() += layers_[l].b;
+    if (l < norms_.size()) normalise(y, norms_[l], nullptr, nullptr, 0);
     activate(y, l + 1 == layers_.size() ? out_act_ : hidden_act_);
     h.swap(y);
   }
@@ -127,6 +157,22 @@ const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads, b
   for (size_t k = layers_.size(); k-- > 0;) {
     Mat& g = k + 1 == layers_.size() ? grad_out_ : grad_in_[k + 1];  // dL/d(output of layer k)
     activate_backward(g, tape_.outputs[k], k + 1 == layers_.size() ? out_act_ : hidden_act_);
+    if (k < norms_.size()) {
+      // through the normalisation: g = dL/du of u = gain * zhat + bias becomes dL/dz,
+      // (1 / std) (gh - mean(gh) - zhat mean(gh zhat)) per sample, with gh = gain * g
+      LayerNorm& ln = norms_[k];
+      const Mat& zhat = tape_.normed[k];
+      if (param_grads) {
+        ln.dL_dgain += g.cwiseProduct(zhat).rowwise().sum();
+        ln.dL_dbias += g.rowwise().sum();
+      }
+      g = g.array().colwise() * ln.gain.array();
+      const float f = static_cast<float>(g.rows());
+      const Eigen::RowVectorXf mean_g = g.colwise().sum() / f;
+      const Eigen::RowVectorXf mean_gz = g.cwiseProduct(zhat).colwise().sum() / f;
+      for (Eigen::Index j = 0; j < g.cols(); ++j)
+        g.col(j) = (g.col(j).array() - mean_g[j] - zhat.col(j).array() * mean_gz[j]) * tape_.inv_std[k][j];
+    }
     const Mat& in = k == 0 ? tape_.input : tape_.outputs[k - 1];
     Linear& L = layers_[k];
     Mat& dx = grad_in_[k];
@@ -161,12 +207,20 @@ void MLP::zero_grad() {
     l.dL_dW.setZero();
     l.dL_db.setZero();
   }
+  for (auto& n : norms_) {
+    n.dL_dgain.setZero();
+    n.dL_dbias.setZero();
+  }
 }
 
 void MLP::soft_update_from(const MLP& src, float tau) {
   for (size_t l = 0; l < layers_.size(); ++l) {
     layers_[l].W = tau * src.layers_[l].W + (1.0f - tau) * layers_[l].W;
     layers_[l].b = tau * src.layers_[l].b + (1.0f - tau) * layers_[l].b;
+  }
+  for (size_t l = 0; l < norms_.size(); ++l) {
+    norms_[l].gain = tau * src.norms_[l].gain + (1.0f - tau) * norms_[l].gain;
+    norms_[l].bias = tau * src.norms_[l].bias + (1.0f - tau) * norms_[l].bias;
   }
 }
 
@@ -178,6 +232,11 @@ std::vector<ParamRef> MLP::params(const std::string& prefix) {
     // Eigen is column-major; the tensors are stored as (in x out) row-major == (out x in) column-major
     p.push_back({base + ".weight", L.W.data(), L.dL_dW.data(), L.W.size(), {L.W.cols(), L.W.rows()}});
     p.push_back({base + ".bias", L.b.data(), L.dL_db.data(), L.b.size(), {L.b.size()}});
+    if (l < norms_.size()) {
+      LayerNorm& n = norms_[l];
+      p.push_back({base + ".norm.weight", n.gain.data(), n.dL_dgain.data(), n.gain.size(), {n.gain.size()}});
+      p.push_back({base + ".norm.bias", n.bias.data(), n.dL_dbias.data(), n.bias.size(), {n.bias.size()}});
+    }
   }
   return p;
 }

@@ -1,4 +1,5 @@
-// ductile — a small float32 neural-network core on Eigen: dense layers, ReLU and tanh, Adam.
+// ductile — a small float32 neural-network core on Eigen: dense layers, layer normalisation, ReLU
+// and tanh, Adam.
 //
 // Activations are (features x batch) matrices, one column per sample. Backward passes are written
 // by hand and checked against finite differences in tests/agents/nn_test.cpp.
@@ -43,16 +44,35 @@ struct Linear {
   Linear(int in, int out, Rng& rng);
 };
 
+/// Layer normalisation (Ba et al. 2016) over a layer's features, one sample (column) at a time:
+/// y = gain * (z - mean(z)) / sqrt(var(z) + eps) + bias, as PyTorch's nn.LayerNorm (eps 1e-5, the
+/// biased variance, gain 1 and bias 0 at the start).
+struct LayerNorm {
+  Vec gain, dL_dgain, bias, dL_dbias;  ///< (features)
+  static constexpr float kEps = 1e-5f;
+  explicit LayerNorm(int features)
+      : gain(Vec::Ones(features)),
+        dL_dgain(Vec::Zero(features)),
+        bias(Vec::Zero(features)),
+        dL_dbias(Vec::Zero(features)) {}
+};
+
 /// What a forward pass keeps for a backward pass: its input and each layer's output.
 struct Tape {
   Mat input;                 ///< layer l > 0 reads outputs[l - 1]
   std::vector<Mat> outputs;  ///< post-activation output of each layer
+  /// with layer normalisation, each hidden layer's normalised features and 1 / std per sample
+  std::vector<Mat> normed;
+  std::vector<Eigen::RowVectorXf> inv_std;
 };
 
-/// Multi-layer perceptron: Linear, activation, ..., Linear, output activation.
+/// Multi-layer perceptron: Linear, activation, ..., Linear, output activation; with `layer_norm`,
+/// Linear, LayerNorm, activation in every hidden layer (the critics of RLPD and DroQ).
 class MLP {
 public:
-  MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng);
+  MLP(int in, const std::vector<int>& hidden, int out, Activation hidden_act, Activation out_act, Rng& rng,
+      bool layer_norm = false);
+  bool layer_norm() const { return !norms_.empty(); }
   int in_size() const { return in_; }
   int out_size() const { return out_; }
 
@@ -86,9 +106,10 @@ private:
   Activation hidden_act_, out_act_;
   bool parallel_ = false;
   std::vector<Linear> layers_;
-  Tape tape_;                 ///< the last forward()'s, for backward()
-  Mat grad_out_;              ///< backward: dL/dy of the last layer, then of its pre-activation
-  std::vector<Mat> grad_in_;  ///< backward: dL/d(input) of each layer
+  std::vector<LayerNorm> norms_;  ///< one per hidden layer, or none
+  Tape tape_;                     ///< the last forward()'s, for backward()
+  Mat grad_out_;                  ///< backward: dL/dy of the last layer, then of its pre-activation
+  std::vector<Mat> grad_in_;      ///< backward: dL/d(input) of each layer
 };
 
 /// Adam with PyTorch's defaults (beta1 0.9, beta2 0.999, eps 1e-8) and bias correction.

@@ -7,7 +7,7 @@ namespace ductile {
 void bind(Settings& s, AgentConfigs& c) {
   const double big = 1e9;
   auto common = [&](const std::string& p, double& discount, int& batch, int& min_steps, int& ups, double& tau,
-                    double& actor_lr, double& critic_lr, int& h1, int& h2) {
+                    double& actor_lr, double& critic_lr, int& h1, int& h2, bool& critic_layer_norm) {
     const auto key = [&](const char* k) { return p + "." + k; };  // Settings copies the key
     s.add(key("discount").c_str(), discount, 0.0, 1.0, "-", "discount gamma");
     s.add(key("batch_size").c_str(), batch, 1, 100000, "-", "transitions per update");
@@ -18,15 +18,17 @@ void bind(Settings& s, AgentConfigs& c) {
     s.add(key("critic_lr").c_str(), critic_lr, 0.0, 1.0, "-", "Adam learning rate of the critics");
     s.add(key("hidden1").c_str(), h1, 1, 100000, "-", "first hidden layer size");
     s.add(key("hidden2").c_str(), h2, 1, 100000, "-", "second hidden layer size");
+    s.add(key("critic_layer_norm").c_str(), critic_layer_norm, 0, 1, "-",
+          "LayerNorm after each hidden layer of the critics");
   };
   DdpgConfig& d = c.ddpg;
   common("ddpg", d.discount, d.batch_size, d.min_steps_learn, d.updates_per_step, d.tau, d.actor_lr, d.critic_lr,
-         d.hidden1, d.hidden2);
+         d.hidden1, d.hidden2, d.critic_layer_norm);
   s.add("ddpg.policy_delay", d.policy_delay, 1, 1000, "-", "actor and target update interval");
   s.add("ddpg.action_std", d.action_std, 0.0, 10.0, "-", "exploration noise std");
   Td3Config& t = c.td3;
   common("td3", t.discount, t.batch_size, t.min_steps_learn, t.updates_per_step, t.tau, t.actor_lr, t.critic_lr,
-         t.hidden1, t.hidden2);
+         t.hidden1, t.hidden2, t.critic_layer_norm);
   s.add("td3.policy_delay", t.policy_delay, 1, 1000, "-", "actor and target update interval");
   s.add("td3.action_std", t.action_std, 0.0, 10.0, "-", "exploration noise std");
   s.add("td3.pretrain_std", t.pretrain_std, 0.0, 10.0, "-", "exploration noise std before learning starts");
@@ -34,7 +36,7 @@ void bind(Settings& s, AgentConfigs& c) {
   s.add("td3.target_noise_clip", t.target_noise_clip, 0.0, 10.0, "-", "target policy smoothing noise clip");
   SacConfig& a = c.sac;
   common("sac", a.discount, a.batch_size, a.min_steps_learn, a.updates_per_step, a.tau, a.actor_lr, a.critic_lr,
-         a.hidden1, a.hidden2);
+         a.hidden1, a.hidden2, a.critic_layer_norm);
   s.add("sac.initial_alpha", a.initial_alpha, 1e-8, 1e8, "-", "starting temperature");
   s.add("sac.pretrain_std", a.pretrain_std, 0.0, 10.0, "-", "exploration std before learning starts");
   s.add("sac.reward_scale", a.reward_scale, 0.0, 1e6, "-", "rewards are multiplied by this in the critics' targets");

@@ -15,6 +15,7 @@ struct SacConfig {
   double actor_lr = 3e-4;            ///< Adam learning rate of the policy
   double critic_lr = 3e-4;           ///< Adam learning rate of the critics and of log(alpha)
   int hidden1 = 256, hidden2 = 256;  ///< hidden layer sizes
+  bool critic_layer_norm = false;    ///< LayerNorm after each hidden layer of the critics (RLPD)
   double initial_alpha = 1.0;        ///< starting temperature
   double reward_scale = 1.0;         ///< rewards are multiplied by this in the critics' targets
   double target_entropy = NAN;       ///< NaN: -dim(A)

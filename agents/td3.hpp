@@ -15,6 +15,7 @@ struct Td3Config {
   double actor_lr = 1e-3;            ///< Adam learning rate of the actor
   double critic_lr = 1e-3;           ///< Adam learning rate of both critics
   int hidden1 = 400, hidden2 = 300;  ///< hidden layer sizes
+  bool critic_layer_norm = false;    ///< LayerNorm after each hidden layer of the critics (RLPD)
   double action_std = 0.1;           ///< exploration noise std once learning has started
   double pretrain_std = 0.5;         ///< exploration noise std before learning starts
   double target_noise_std = 0.2;     ///< target policy smoothing noise std

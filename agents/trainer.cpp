@@ -390,10 +390,17 @@ void load_latest(const std::string& path, const RunSpec& spec, Agent& agent, Rep
     throw InputError(e.what());
   }
   // what a run learns with stays as it started: its replay and networks depend on these
+  const auto layer_norm = [](const RunSpec& r) {
+    return r.algo == "ddpg" ? r.agents.ddpg.critic_layer_norm
+           : r.algo == "td3" ? r.agents.td3.critic_layer_norm
+                             : r.agents.sac.critic_layer_norm;
+  };
+  const std::string layer_norm_key = spec.algo + ".critic_layer_norm";
   const std::pair<const char*, std::pair<int, int>> kept[] = {
       {"train.her_k", {started.train.her_k, spec.train.her_k}},
       {"train.normalize_obs", {started.train.normalize_obs, spec.train.normalize_obs}},
-      {"train.demo_episodes", {started.train.demo_episodes, spec.train.demo_episodes}}};
+      {"train.demo_episodes", {started.train.demo_episodes, spec.train.demo_episodes}},
+      {layer_norm_key.c_str(), {layer_norm(started), layer_norm(spec)}}};
   for (const auto& [key, v] : kept)
     if (v.first != v.second)
       throw ConfigError(std::string(key) + ": the run started with " + std::to_string(v.first) + ", not " +

@@ -23,8 +23,11 @@ Config scripted_task(Config c) {
 }
 
 double shape_reward(double distance, double action, const TaskDef& task) {
-  // eq. (5) of the seed paper, then the clip of section III-C
-  const double r = distance >= task.threshold ? -distance : task.reward_max - std::abs(action);
+  // eq. (5) of the seed paper (with the precision term inside the threshold, 0 by default), then
+  // the clip of section III-C
+  const double r = distance >= task.threshold
+                       ? -distance
+                       : task.reward_max - std::abs(action) - task.precision * distance / task.threshold;
   return std::clamp(r, -task.reward_clip, task.reward_clip);
 }
 
@@ -125,8 +128,9 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out, GripLoad* load_
     // the tracker's view: every coordinate of the tracked points off by its own noise
     Eigen::MatrixXd p = tracked_points(model(), state_, config().task.tracked_points);
     for (Eigen::Index i = 0; i < p.size(); ++i)
-      p.data()[i] += instance_.tracker_noise * counter_normal(instance_.noise_seed, 2 * static_cast<uint64_t>(steps_) + 1,
-                                                                static_cast<uint64_t>(i));
+      p.data()[i] +=
+          instance_.tracker_noise *
+          counter_normal(instance_.noise_seed, 2 * static_cast<uint64_t>(steps_) + 1, static_cast<uint64_t>(i));
     seen = curvature_of(p, config());
   }
   const std::vector<double>& shown = seen.empty() ? kappa : seen;

@@ -177,8 +177,9 @@ void Settings::apply_override(const std::string& assignment) {
     // exactly one value: trailing text that TOML reads as more keys or tables is refused
     if (t.size() != 1 || !t.contains("v")) throw toml::parse_error("trailing text", toml::source_region{});
   } catch (const toml::parse_error&) {
-    throw ConfigError(key + ": cannot parse value '" + value + "'" +
-                      (std::holds_alternative<std::string*>(e.ref) ? " (a string: a word or a quoted TOML string)" : ""));
+    throw ConfigError(
+        key + ": cannot parse value '" + value + "'" +
+        (std::holds_alternative<std::string*>(e.ref) ? " (a string: a word or a quoted TOML string)" : ""));
   }
   set(key, t.get("v"));
 }
@@ -344,6 +345,8 @@ void bind(Settings& s, Config& c) {
   s.add("task.threshold", c.task.threshold, 0.0, 1e6, "-", "goal distance threshold of eq. (5)");
   s.add("task.reward_max", c.task.reward_max, -1e6, 1e6, "-", "r_max of eq. (5)");
   s.add("task.reward_clip", c.task.reward_clip, 0.0, 1e6, "-", "rewards are clipped to +/- this");
+  s.add("task.precision", c.task.precision, 0.0, 1e6, "-",
+        "inside the threshold the reward loses precision * L / threshold (0: eq. (5))");
   s.add("task.episode_steps", c.task.episode_steps, 1, 100000000, "-", "control steps per episode");
   s.add("task.torque_scale", c.task.torque_scale, 1e-12, 1e6, "N m",
         "gripper torque is observed as tau / torque_scale");
@@ -393,7 +396,8 @@ void bind(Settings& s, Config& c) {
         "sliding speed below which friction is smoothed (sticking)");
   s.add("scene.self_contact", c.scene.self_contact, 0, 1, "-",
         "the wire touches itself (barrier and friction) instead of crossing itself");
-  s.add("scene.self_friction", c.scene.self_friction, 0.0, 10.0, "-", "Coulomb friction coefficient of the wire on itself");
+  s.add("scene.self_friction", c.scene.self_friction, 0.0, 10.0, "-",
+        "Coulomb friction coefficient of the wire on itself");
 }
 
 const std::vector<FieldInfo>& config_fields() {

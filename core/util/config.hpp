@@ -102,6 +102,9 @@ struct TaskDef {
   double reward_clip = 1.5;       ///< rewards are clipped to [-reward_clip, reward_clip]
   int episode_steps = 1000;       ///< control steps per episode (time limit: a truncation)
   double torque_scale = 1e-3;     ///< N m, gripper torque is observed as tau / torque_scale
+  /// -, a precision term inside the threshold: the reward there is r_max - |a| - precision * L /
+  /// threshold, so it keeps rising as L falls (0: eq. (5), flat inside the threshold)
+  double precision = 0.0;
   /// "paper": one goal, observation [kappa, F, tau] (section III-C); "goal_conditioned": every
   /// episode draws its goal from the family in [goals] and the goal curvature is observed too
   std::string mode = "paper";

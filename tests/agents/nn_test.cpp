@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 
 #include "agents/pair_runner.hpp"
 
@@ -60,6 +61,101 @@ TEST_P(GradientCheck, EveryParameterAndTheInputMatchFiniteDifferences) {
     const Mat num = numeric_gradient(loss, p.value, p.size, 1e-3f);
     const Mat ana = Eigen::Map<const Mat>(p.grad, p.size, 1);
     EXPECT_LT((ana - num).cwiseAbs().maxCoeff(), 2e-3f) << p.name;
+  }
+}
+
+// sum(w .* y) of a network with layer normalisation, computed in double from parameters given by
+// name (the tensors of MLP::params, cast), independently of the network's own passes: finite
+// differences of it are exact enough to step over no ReLU kink
+double reference_loss(const std::map<std::string, Eigen::VectorXd>& p, int layers, const Eigen::MatrixXd& x,
+                      const Eigen::MatrixXd& w, Activation hidden) {
+  Eigen::MatrixXd h = x;
+  for (int l = 0; l < layers; ++l) {
+    const std::string base = "net." + std::to_string(l);
+    const Eigen::VectorXd& b = p.at(base + ".bias");
+    // stored (in x out) row-major, which is (out x in) column-major
+    const Eigen::Map<const Eigen::MatrixXd> W(p.at(base + ".weight").data(), b.size(), h.rows());
+    Eigen::MatrixXd z = W * h;
+    z.colwise() += b;
+    if (l + 1 < layers) {
+      for (Eigen::Index j = 0; j < z.cols(); ++j) {
+        const double mean = z.col(j).mean();
+        const double var = (z.col(j).array() - mean).square().mean();
+        z.col(j) = ((z.col(j).array() - mean) / std::sqrt(var + 1e-5)).matrix();
+        z.col(j) = z.col(j).cwiseProduct(p.at(base + ".norm.weight")) + p.at(base + ".norm.bias");
+      }
+      z = hidden == Activation::ReLU ? Eigen::MatrixXd(z.cwiseMax(0.0)) : Eigen::MatrixXd(z.array().tanh().matrix());
+    }
+    h = z;
+  }
+  return (h.array() * w.array()).sum();
+}
+
+TEST(NN, LayerNormGradientsMatchFiniteDifferences) {
+  for (const Activation hidden : {Activation::ReLU, Activation::Tanh}) {
+    SCOPED_TRACE(hidden == Activation::ReLU ? "ReLU" : "tanh");
+    Rng rng(5);
+    MLP net(4, {7, 5}, 2, hidden, Activation::Identity, rng, true);
+    ASSERT_TRUE(net.layer_norm());
+    // gains and biases away from their start, so that their gradients are not special
+    for (auto& p : net.params("net"))
+      if (p.name.find(".norm.") != std::string::npos)
+        for (Eigen::Index i = 0; i < p.size; ++i) p.value[i] += 0.3f * std::sin(1.0f + i + p.size);
+    const Mat x = Mat::Random(4, 6), w = Mat::Random(2, 6);
+    std::map<std::string, Eigen::VectorXd> ref;
+    for (auto& p : net.params("net")) ref[p.name] = Eigen::Map<const Vec>(p.value, p.size).cast<double>();
+    const Eigen::MatrixXd xd = x.cast<double>(), wd = w.cast<double>();
+    const auto loss = [&] { return reference_loss(ref, 3, xd, wd, hidden); };
+    const auto central = [&](double& v) {
+      const double keep = v, h = 1e-6;
+      v = keep + h;
+      const double lp = loss();
+      v = keep - h;
+      const double lm = loss();
+      v = keep;
+      return (lp - lm) / (2 * h);
+    };
+    net.zero_grad();
+    const Mat y = net.forward(x);
+    EXPECT_LT((y - net.predict(x)).cwiseAbs().maxCoeff(), 1e-6f) << "forward and predict agree";
+    EXPECT_NEAR(weighted_sum(y, w), loss(), 1e-4) << "the network computes the reference's function";
+    const Mat dx = net.backward(w);
+    Eigen::MatrixXd xv = xd;
+    const auto input_loss = [&] { return reference_loss(ref, 3, xv, wd, hidden); };
+    for (Eigen::Index i = 0; i < xv.size(); ++i) {
+      const double keep = xv.data()[i];
+      xv.data()[i] = keep + 1e-6;
+      const double lp = input_loss();
+      xv.data()[i] = keep - 1e-6;
+      const double lm = input_loss();
+      xv.data()[i] = keep;
+      EXPECT_NEAR(dx.data()[i], (lp - lm) / 2e-6, 1e-4) << "input " << i;
+    }
+    int norms = 0;
+    for (auto& p : net.params("net")) {
+      norms += p.name.find(".norm.") != std::string::npos;
+      Eigen::VectorXd& v = ref[p.name];
+      for (Eigen::Index i = 0; i < p.size; ++i) EXPECT_NEAR(p.grad[i], central(v[i]), 1e-4) << p.name << " " << i;
+    }
+    EXPECT_EQ(norms, 4) << "a gain and a bias per hidden layer";
+  }
+}
+
+TEST(NN, LayerNormNormalisesEachSampleOverItsFeatures) {
+  // independently of the layer: with gain 1 and bias 0, the first hidden layer's pre-activation
+  // has mean 0 and variance 1 / (1 + eps / var) over its features, for every sample
+  Rng rng(6);
+  MLP net(3, {64}, 1, Activation::Identity, Activation::Identity, rng, true);
+  const Mat x = 10.0f * Mat::Random(3, 5);
+  Tape tape;
+  net.forward(x, tape);
+  const Linear& L = net.layers()[0];
+  for (Eigen::Index j = 0; j < x.cols(); ++j) {
+    Eigen::VectorXd z = (L.W * x.col(j) + L.b).cast<double>();
+    const double mean = z.mean(), var = (z.array() - mean).square().mean();
+    const Eigen::VectorXd want = (z.array() - mean) / std::sqrt(var + 1e-5);
+    EXPECT_LT((tape.outputs[0].col(j).cast<double>() - want).cwiseAbs().maxCoeff(), 1e-5) << j;
+    EXPECT_NEAR(tape.outputs[0].col(j).cast<double>().mean(), 0.0, 1e-5);
   }
 }
 
@@ -163,46 +259,54 @@ TEST(NN, BufferedPassesMatchAPlainLoopReference) {
 // column gets the sums of the whole product, and Adam's tensors at multiples of 16 elements. The
 // gradient norm, summed in two halves, within 1e-6. And work was handed over.
 TEST(NN, TwoCorePassesMatchTheOneCorePasses) {
-  Rng rng(21);
-  MLP one(24, {256, 160}, 2, Activation::ReLU, Activation::Tanh, rng);
-  MLP two = one;
-  two.set_parallel(true);
-  Adam opt_one(one.params("n"), 1e-3f), opt_two(two.params("n"), 1e-3f);
-  opt_two.set_parallel(true);
-  auto close = [](const Mat& got, const Mat& want) {
-    return got.rows() == want.rows() && got.cols() == want.cols() && (got.array() == want.array()).all();
-  };
-  for (int batch : {100, 70, 37}) {
-    const Mat x = Mat::Random(24, batch), w = Mat::Random(2, batch);
-    const long long jobs_before = ductile::PairRunner::instance().jobs();
-    const Mat y1 = one.forward(x), y2 = two.forward(x);
-    EXPECT_TRUE(close(y2, y1)) << "forward, batch " << batch;
-    // parameter and input gradients
-    opt_one.zero_grad();
-    opt_two.zero_grad();
-    const Mat dx1 = one.backward(w), dx2 = two.backward(w);
-    EXPECT_TRUE(close(dx2, dx1)) << "input gradient, batch " << batch;
-    for (size_t k = 0; k < one.layers().size(); ++k) {
-      EXPECT_TRUE(close(two.layers()[k].dL_dW, one.layers()[k].dL_dW)) << "layer " << k << ", batch " << batch;
-      EXPECT_TRUE(close(two.layers()[k].dL_db, one.layers()[k].dL_db)) << "layer " << k << ", batch " << batch;
-    }
-    EXPECT_NEAR(opt_two.grad_squared_norm(), opt_one.grad_squared_norm(), 1e-6 * opt_one.grad_squared_norm());
-    // the input gradient alone
-    const Mat ix1 = one.backward(w, false), ix2 = two.backward(w, false);
-    EXPECT_TRUE(close(ix2, ix1)) << "input gradient only, batch " << batch;
-    // the parameter gradients alone: the same as with the input gradient
-    std::vector<Mat> keep;
-    for (const auto& L : two.layers()) keep.push_back(L.dL_dW);
-    opt_two.zero_grad();
-    two.backward(w, true, false);
-    for (size_t k = 0; k < keep.size(); ++k)
-      EXPECT_TRUE(close(two.layers()[k].dL_dW, keep[k])) << "without the input gradient, layer " << k;
-    opt_one.step();
-    opt_two.step();
-    for (size_t k = 0; k < one.layers().size(); ++k)
-      EXPECT_TRUE(close(two.layers()[k].W, one.layers()[k].W)) << "Adam, layer " << k << ", batch " << batch;
-    if (ductile::g_pairs_parallel) {
-      EXPECT_GT(ductile::PairRunner::instance().jobs(), jobs_before) << "nothing ran on the second core";
+  for (const bool layer_norm : {false, true}) {
+    SCOPED_TRACE(layer_norm ? "with layer normalisation" : "without layer normalisation");
+    Rng rng(21);
+    MLP one(24, {256, 160}, 2, Activation::ReLU, Activation::Tanh, rng, layer_norm);
+    MLP two = one;
+    two.set_parallel(true);
+    Adam opt_one(one.params("n"), 1e-3f), opt_two(two.params("n"), 1e-3f);
+    opt_two.set_parallel(true);
+    auto close = [](const Mat& got, const Mat& want) {
+      return got.rows() == want.rows() && got.cols() == want.cols() && (got.array() == want.array()).all();
+    };
+    for (int batch : {100, 70, 37}) {
+      const Mat x = Mat::Random(24, batch), w = Mat::Random(2, batch);
+      const long long jobs_before = ductile::PairRunner::instance().jobs();
+      const Mat y1 = one.forward(x), y2 = two.forward(x);
+      EXPECT_TRUE(close(y2, y1)) << "forward, batch " << batch;
+      // parameter and input gradients
+      opt_one.zero_grad();
+      opt_two.zero_grad();
+      const Mat dx1 = one.backward(w), dx2 = two.backward(w);
+      EXPECT_TRUE(close(dx2, dx1)) << "input gradient, batch " << batch;
+      for (size_t k = 0; k < one.layers().size(); ++k) {
+        EXPECT_TRUE(close(two.layers()[k].dL_dW, one.layers()[k].dL_dW)) << "layer " << k << ", batch " << batch;
+        EXPECT_TRUE(close(two.layers()[k].dL_db, one.layers()[k].dL_db)) << "layer " << k << ", batch " << batch;
+      }
+      for (size_t k = 0; k < one.params("n").size(); ++k) {
+        const ParamRef p1 = one.params("n")[k], p2 = two.params("n")[k];
+        EXPECT_TRUE(close(Eigen::Map<const Mat>(p2.grad, p2.size, 1), Eigen::Map<const Mat>(p1.grad, p1.size, 1)))
+            << p1.name << ", batch " << batch;
+      }
+      EXPECT_NEAR(opt_two.grad_squared_norm(), opt_one.grad_squared_norm(), 1e-6 * opt_one.grad_squared_norm());
+      // the input gradient alone
+      const Mat ix1 = one.backward(w, false), ix2 = two.backward(w, false);
+      EXPECT_TRUE(close(ix2, ix1)) << "input gradient only, batch " << batch;
+      // the parameter gradients alone: the same as with the input gradient
+      std::vector<Mat> keep;
+      for (const auto& L : two.layers()) keep.push_back(L.dL_dW);
+      opt_two.zero_grad();
+      two.backward(w, true, false);
+      for (size_t k = 0; k < keep.size(); ++k)
+        EXPECT_TRUE(close(two.layers()[k].dL_dW, keep[k])) << "without the input gradient, layer " << k;
+      opt_one.step();
+      opt_two.step();
+      for (size_t k = 0; k < one.layers().size(); ++k)
+        EXPECT_TRUE(close(two.layers()[k].W, one.layers()[k].W)) << "Adam, layer " << k << ", batch " << batch;
+      if (ductile::g_pairs_parallel) {
+        EXPECT_GT(ductile::PairRunner::instance().jobs(), jobs_before) << "nothing ran on the second core";
+      }
     }
   }
 }

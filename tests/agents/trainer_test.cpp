@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/checkpoint.hpp"
 #include "core/util/io.hpp"
 #include "tests/agents/seal.hpp"
 #include "core/task/pendulum.hpp"
@@ -111,6 +112,40 @@ TEST(Trainer, ResumeGivesTheSameResultAsAnUninterruptedRun) {
   // byte for byte, the saved state (its generator without padding bytes) included
   for (const char* f : {"/final.safetensors", "/latest.safetensors"})
     EXPECT_TRUE(read_text_file(whole.out_dir + f, 1ull << 30) == read_text_file(part.out_dir + f, 1ull << 30)) << f;
+}
+
+// LayerNorm critics (td3.critic_layer_norm): the run learns otherwise than without, keeps the
+// norms' gains and biases (and their Adam moments) in its checkpoints, resumes byte for byte, and
+// a resume without the option is refused
+TEST(Trainer, LayerNormCriticsResumeByteForByte) {
+  auto run = [](int steps) {
+    RunSpec r = small_pendulum_run("td3", steps);
+    r.agents.td3.critic_layer_norm = true;
+    return r;
+  };
+  TrainOptions whole, part, plain;
+  whole.out_dir = dir("ln_whole");
+  part.out_dir = dir("ln_part");
+  plain.out_dir = dir("ln_plain");
+  for (TrainOptions* o : {&whole, &part, &plain}) o->quiet = true;
+  ASSERT_EQ(train(run(1200), whole), 0);
+  ASSERT_EQ(train(small_pendulum_run("td3", 1200), plain), 0);
+  ASSERT_EQ(train(run(700), part), 0);
+  part.resume = true;
+  ASSERT_EQ(train(run(1200), part), 0);
+  for (const char* f : {"/final.safetensors", "/latest.safetensors"})
+    EXPECT_TRUE(read_text_file(whole.out_dir + f, 1ull << 30) == read_text_file(part.out_dir + f, 1ull << 30)) << f;
+  EXPECT_NE(deterministic_columns(whole.out_dir + "/progress.csv"),
+            deterministic_columns(plain.out_dir + "/progress.csv"));
+  const CheckpointData ck = load_checkpoint(whole.out_dir + "/latest.safetensors");
+  for (const char* t : {"q1.0.norm.weight", "q1.1.norm.bias", "q2_target.0.norm.weight", "adam.q1.m.q1.0.norm.weight"})
+    EXPECT_TRUE(ck.tensors.count(t)) << t;
+  EXPECT_FALSE(ck.tensors.count("actor.0.norm.weight")) << "the policy network has none";
+  // the policy loads and acts as a plain one does
+  auto policy = load_policy(whole.out_dir + "/best.safetensors", nullptr);
+  EXPECT_TRUE(policy->act_deterministic(Eigen::VectorXf::Constant(3, 0.2f)).allFinite());
+  TrainOptions again = part;
+  EXPECT_THROW(train(small_pendulum_run("td3", 1600), again), ConfigError);
 }
 
 // Rewrites one metadata field of a checkpoint; with `reseal`, the checksum too, computed as

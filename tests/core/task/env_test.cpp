@@ -20,6 +20,20 @@ TEST(Reward, EveryBranchOfEquationFive) {
   EXPECT_DOUBLE_EQ(shape_reward(0.0, 0.0, t), 1.5);  // clipped above
 }
 
+TEST(Reward, ThePrecisionTermFallsLinearlyInsideTheThresholdOnly) {
+  TaskDef t;
+  t.precision = 0.5;
+  EXPECT_DOUBLE_EQ(shape_reward(0.0, 0.0, t), 1.5);                  // on the goal: r_max
+  EXPECT_DOUBLE_EQ(shape_reward(0.03, 0.0, t), 1.5 - 0.25);          // half the threshold: half the term
+  EXPECT_DOUBLE_EQ(shape_reward(0.045, 0.2, t), 1.5 - 0.2 - 0.375);  // beside the action's term
+  EXPECT_DOUBLE_EQ(shape_reward(0.06, 0.0, t), -0.06);               // outside: eq. (5) unchanged
+  EXPECT_DOUBLE_EQ(shape_reward(0.5, 0.0, t), -0.5);
+  // it is the environment's reward, and so what relabelling and compute_reward use
+  Config c;
+  c.task.precision = 0.5;
+  EXPECT_DOUBLE_EQ(task_reward({0.01, 0.0}, {0.0, 0.0}, 0.0, false, c.task), 1.5 - 0.5 * 0.01 / 0.06);
+}
+
 TEST(Env, ObservationLayoutAndStraightWire) {
   const Config c;
   WireEnv env(c, {});
