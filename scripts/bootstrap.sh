@@ -105,27 +105,7 @@ case "$mode" in
     stage() { echo "[test +$(($(date +%s) - start)) s] $*"; }
     stage "release build"
     build build
-    # the sanitizer build (below) compiles in the background at the lowest priority from here on: it
-    # takes the CPU time the release, Python and Slurm tests leave idle (a test run waiting on its
-    # longest member, pip, Slurm's daemons) and barely slows them (nice 19 against 0); line tables
-    # only (-g1): enough for the sanitizers' stack traces, and less to compile and link
-    sanitizer_log="$root/build/sanitizer-build.log"
-    (renice -n 19 "$BASHPID" >/dev/null
-      build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG") >"$sanitizer_log" 2>&1 &
-    sanitizer_build=$!
-    # on any failure from here: stop that build and the local Slurm
-    kill_tree() {
-      local child
-      for child in $(pgrep -P "$1" 2>/dev/null); do kill_tree "$child"; done
-      kill "$1" 2>/dev/null || true
-    }
-    cleanup() {
-      kill_tree "$sanitizer_build"
-      [ -z "${DUCTILE_SLURM_DIR:-}" ] || scripts/slurm-local.sh stop >/dev/null 2>&1 || true
-    }
-    trap cleanup EXIT
-    stage "release ctest (the sanitizer build started in the background)"
+    stage "release ctest"
     (cd build && ctest --output-on-failure -j"$jobs")
     # the Python package as a user installs it (README), then the environment checks against it
     stage "python install and tests"
@@ -152,10 +132,11 @@ case "$mode" in
     # if Slurm cannot start on this machine, slurm-local.sh says why and this stage fails
     stage "slurm"
     export DUCTILE_SLURM_DIR="$root/build/slurm-local"
+    trap 'scripts/slurm-local.sh stop >/dev/null 2>&1 || true' EXIT
     scripts/slurm-local.sh start
     (eval "$(scripts/slurm-local.sh env)" && tests/slurm/slurm_test.sh build/ductile "$root")
     scripts/slurm-local.sh stop
-    unset DUCTILE_SLURM_DIR
+    trap - EXIT
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer, but for the
     # tests that repeat code others run under them too, over many goals or parameters (the release
     # run above runs them all): three baseline searches (Baseline.TheMonotonePushScriptReachesAPushGoal
@@ -166,15 +147,15 @@ case "$mode" in
     # cli test runs open_loop, oracle and mpc under the sanitizers), the
     # bootstrap of every algorithm and the training on every action mode (the Learning, Trainer,
     # Her and ObsNormalizer tests train each algorithm), the goal family's ranges (GoalFamily's other tests)
-    sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered)$'
-    # (started after the release build, above; nothing else runs now, so its priority is moot)
-    stage "sanitizer build (the rest of it)"
-    if ! wait "$sanitizer_build"; then
-      tail -40 "$sanitizer_log"
-      echo "the sanitizer build failed (its whole log: $sanitizer_log)" >&2
-      exit 1
-    fi
-    trap - EXIT
+    # and three long runs of the wire whose code the sanitizers see in shorter tests: random full-force
+    # actions (every Wire and WireEnv test steps the same solver), push-pull cycles with cyclic
+    # hardening (the Material tests' cyclic cases) and the wire winding on itself (SelfContact's
+    # derivative and barrier tests)
+    sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered|Wire\.RandomFullForceActionsNeverBlowUp|WireEnv\.PushPullCyclesHardenWithCyclicHardening|SelfContact\.TurningGripWindsTheWireOnItselfWithoutBlowUpAndTwiceTheSame)$'
+    # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
+    stage "sanitizer build"
+    build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
     stage "sanitizer ctest"
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
