@@ -168,10 +168,12 @@ const Mat& MLP::backward(const Eigen::Ref<const Mat>& dL_dy, bool param_grads, b
       }
       g = g.array().colwise() * ln.gain.array();
       const float f = static_cast<float>(g.rows());
-      const Eigen::RowVectorXf mean_g = g.colwise().sum() / f;
-      const Eigen::RowVectorXf mean_gz = g.cwiseProduct(zhat).colwise().sum() / f;
+      mean_g_.resize(g.cols());  // the same size as last time: no allocation
+      mean_gz_.resize(g.cols());
+      mean_g_.noalias() = g.colwise().sum() / f;
+      mean_gz_.noalias() = g.cwiseProduct(zhat).colwise().sum() / f;
       for (Eigen::Index j = 0; j < g.cols(); ++j)
-        g.col(j) = (g.col(j).array() - mean_g[j] - zhat.col(j).array() * mean_gz[j]) * tape_.inv_std[k][j];
+        g.col(j) = (g.col(j).array() - mean_g_[j] - zhat.col(j).array() * mean_gz_[j]) * tape_.inv_std[k][j];
     }
     const Mat& in = k == 0 ? tape_.input : tape_.outputs[k - 1];
     Linear& L = layers_[k];

@@ -106,10 +106,11 @@ private:
   Activation hidden_act_, out_act_;
   bool parallel_ = false;
   std::vector<Linear> layers_;
-  std::vector<LayerNorm> norms_;  ///< one per hidden layer, or none
-  Tape tape_;                     ///< the last forward()'s, for backward()
-  Mat grad_out_;                  ///< backward: dL/dy of the last layer, then of its pre-activation
-  std::vector<Mat> grad_in_;      ///< backward: dL/d(input) of each layer
+  std::vector<LayerNorm> norms_;         ///< one per hidden layer, or none
+  Tape tape_;                            ///< the last forward()'s, for backward()
+  Mat grad_out_;                         ///< backward: dL/dy of the last layer, then of its pre-activation
+  std::vector<Mat> grad_in_;             ///< backward: dL/d(input) of each layer
+  Eigen::RowVectorXf mean_g_, mean_gz_;  ///< backward through a LayerNorm: per-sample means
 };
 
 /// Adam with PyTorch's defaults (beta1 0.9, beta2 0.999, eps 1e-8) and bias correction.
