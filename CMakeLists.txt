@@ -130,7 +130,10 @@ add_executable(ductile
   app/cli/cmd_agents.cpp
   app/gui/cmd_gui.cpp)
 target_link_libraries(ductile PRIVATE ductile_core ductile_agents ductile_render ductile_gui Threads::Threads)
-set_source_files_properties(app/cli/main.cpp PROPERTIES COMPILE_DEFINITIONS "DUCTILE_NATIVE_BUILD=${DUCTILE_NATIVE_BUILD}")
+target_compile_definitions(ductile PRIVATE "DUCTILE_NATIVE_BUILD=${DUCTILE_NATIVE_BUILD}")
+# CLI11 2.1 is header-only: each source that includes it compiles all of it again, so the command
+# line's sources compile as three unity sources
+set_target_properties(ductile PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 if(TARGET CLI11::CLI11)
   target_link_libraries(ductile PRIVATE CLI11::CLI11)
 endif()
@@ -230,6 +233,8 @@ if(DUCTILE_BUILD_TESTS)
     tests/agents/normalizer_test.cpp
     tests/agents/pair_runner_test.cpp)
   target_link_libraries(agents_tests PRIVATE ductile_agents GTest::gtest_main)
+  # (GoogleTest and Eigen compile once per unity source, not once per test file)
+  set_target_properties(core_tests agents_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
   target_compile_definitions(agents_tests PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_executable(app_tests tests/app/gui/gui_test.cpp)
   target_link_libraries(app_tests PRIVATE ductile_gui GTest::gtest_main)

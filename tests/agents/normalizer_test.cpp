@@ -31,7 +31,7 @@ RunSpec small_run(int steps) {
   return r;
 }
 
-std::string dir(const std::string& name) {
+std::string run_dir(const std::string& name) {
   const auto d = fs::temp_directory_path() / "ductile_normalizer_test" / name;
   fs::remove_all(d);
   return d.string();
@@ -84,7 +84,7 @@ TEST(ObsNormalizer, FewerThanTwoObservationsLeaveTheScale) {
 
 TEST(ObsNormalizer, ARunsStatisticsAreInItsCheckpointAndThePolicyUsesThem) {
   TrainOptions o;
-  o.out_dir = dir("run");
+  o.out_dir = run_dir("run");
   o.quiet = true;
   ASSERT_EQ(train(small_run(800), o), 0);
   const CheckpointData ck = load_checkpoint(o.out_dir + "/final.safetensors");
@@ -114,8 +114,8 @@ TEST(ObsNormalizer, ARunsStatisticsAreInItsCheckpointAndThePolicyUsesThem) {
 
 TEST(ObsNormalizer, ARunWithNormalisationResumesByteForByte) {
   TrainOptions whole, part;
-  whole.out_dir = dir("whole");
-  part.out_dir = dir("part");
+  whole.out_dir = run_dir("whole");
+  part.out_dir = run_dir("part");
   whole.quiet = part.quiet = true;
   ASSERT_EQ(train(small_run(1200), whole), 0);
   ASSERT_EQ(train(small_run(700), part), 0);
@@ -168,11 +168,11 @@ TEST(ObsNormalizer, LearningSeesTheNormalisedBatch) {
 TEST(ObsNormalizer, LongRunsAndChangedOptionsAreRefused) {
   RunSpec r = small_run(ObsNormalizer::kMaxCount + 1);
   TrainOptions o;
-  o.out_dir = dir("long");
+  o.out_dir = run_dir("long");
   EXPECT_THROW(train(r, o), ConfigError);
   // a resumed run keeps its learning options
   TrainOptions a;
-  a.out_dir = dir("options");
+  a.out_dir = run_dir("options");
   a.quiet = true;
   ASSERT_EQ(train(small_run(400), a), 0);
   a.resume = true;

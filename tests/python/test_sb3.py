@@ -20,6 +20,13 @@ from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 import ductile.sb3  # noqa: E402
 
 
+@pytest.fixture(autouse=True)
+def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
+    # SB3's learn() makes a log folder even when it logs nothing: $SB3_LOGDIR, else a new
+    # SB3-<date> folder in the system's temporary directory, left behind by every run
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path / "sb3_logs"))
+
+
 @pytest.mark.parametrize("task", ["WireShape-v0", "WireShapeGoal-v0", "WireShapeGoalDict-v0"])
 def test_sb3_check_env_with_its_render_check(task):
     env = ductile.make(task, render_mode="rgb_array", width=64, height=48)

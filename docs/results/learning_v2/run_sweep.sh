@@ -1,18 +1,30 @@
 #!/usr/bin/env bash
-# The robust sweep: 5 seeds x {SAC, TD3, DDPG}, the option set chosen on the short runs (hindsight
+# A robust sweep: 5 seeds x {SAC, TD3, DDPG}, the option set chosen on the short runs (hindsight
 # relabelling k = 4, observation normalisation, 40 recipe demonstrations), 60,000 steps each (5,000
 # random before learning), validation every 5,000 steps; two trials at once, one per core. Then
-# every trial's best.safetensors on 40 held-out robust instances drawn with a seed (2612) no
-# earlier result used, beside the scripted baselines on the same instances.
-#   docs/results/learning_v2/run_sweep.sh build/ductile [OUT_DIR]
+# every trial's best.safetensors on 40 held-out robust instances drawn with TEST_SEED, beside the
+# scripted baselines on the same instances. Options after -- are added to every trial (--set ...).
+#   docs/results/learning_v2/run_sweep.sh build/ductile [OUT_DIR [TEST_SEED [-- OPTIONS...]]]
+# The first sweep: run_sweep.sh build/ductile (OUT_DIR docs/results/learning_v2/sweep, seed 2612,
+# a seed no earlier result used). The LayerNorm sweep:
+#   run_sweep.sh build/ductile docs/results/learning_v2/sweep_ln 2712 -- --set sac.critic_layer_norm=true \
+#     --set td3.critic_layer_norm=true --set ddpg.critic_layer_norm=true --set train.eval_episodes=30
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
 out=${2:-docs/results/learning_v2/sweep}
-test_set="$out/robust_test_2612"
+seed=${3:-2612}
+shift $(($# < 3 ? $# : 3))
+extra=()
+if [ $# -gt 0 ]; then
+  [ "$1" = -- ] || { echo "run_sweep.sh: expected -- before the trials' options, got '$1'" >&2; exit 2; }
+  shift
+  extra=("$@")
+fi
+test_set="$out/robust_test_$seed"
 mkdir -p "$out"
 [ -s "$test_set/index.json" ] ||
-  "$exe" goals --config assets/tasks/robust.toml --count 40 --seed 2612 --out "$test_set" >/dev/null
+  "$exe" goals --config assets/tasks/robust.toml --count 40 --seed "$seed" --out "$test_set" >/dev/null
 # the baselines beside the first trials (a third process on the two cores for their minutes)
 baselines=
 if [ ! -s "$out/robust/baselines/baselines.json" ]; then
@@ -26,6 +38,6 @@ for algo in sac td3 ddpg; do learn+=(--set "$algo.min_steps_learn=5000"); done
 start=$(date +%s)
 "$exe" experiment --algos sac,td3,ddpg --trials 5 --steps 60000 --presets robust --jobs 2 "${learn[@]}" \
   --set train.eval_interval=5000 --set train.her_k=4 --set train.normalize_obs=true --set train.demo_episodes=40 \
-  --test-goals "$test_set" --out "$out"
+  "${extra[@]}" --test-goals "$test_set" --out "$out"
 echo "sweep: $(($(date +%s) - start)) s" | tee -a "$out/times.txt"
 [ -z "$baselines" ] || wait "$baselines"

@@ -267,7 +267,7 @@ TEST(Contact, Box2DBroadPhaseFindsEveryObstacleNearASegment) {
         ++found;
       }
       // Box2D's narrow phase agrees with the double-precision gap (single precision, cm units)
-      if (hit && gap > 0) EXPECT_NEAR(world.box2d_gap(a, b, 0.0, static_cast<int>(k)), gap, 2e-6) << trial;
+      if (hit && gap > 0) { EXPECT_NEAR(world.box2d_gap(a, b, 0.0, static_cast<int>(k)), gap, 2e-6) << trial; }
     }
   }
   EXPECT_GT(found, 100);

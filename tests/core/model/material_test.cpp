@@ -428,7 +428,7 @@ TEST(Material, SaturatedGripSpringLimitsTheMomentAndItsDerivativesMatch) {
                            evaluate_joint(sec, grip, ep.data(), c, th - d).energy) /
                           (2 * d);
         EXPECT_NEAR(s.moment, dW, 1e-5 * Mp) << hardening << " cap " << cap / Mp << " theta " << th;
-        if (std::abs(th) >= 0.3 && cap < Mp) EXPECT_NEAR(std::abs(s.moment), cap, 1e-9 * Mp);
+        if (std::abs(th) >= 0.3 && cap < Mp) { EXPECT_NEAR(std::abs(s.moment), cap, 1e-9 * Mp); }
       }
     }
   }

@@ -471,7 +471,7 @@ TEST(Wire, RotationMotorTurnsTheGripAndSlipsAtItsTorqueLimit) {
     ASSERT_FALSE(s.blown_up);
     // the slipping spring's part of the torque (the joint's damping acts beside it)
     peak = std::max(peak, std::abs(solver.grip_load(s).torque + s.grip_viscous[1]));
-    if (k == 4) EXPECT_NEAR(s.grip_angle, 0.5 * 0.1, 1e-9);  // below the limit: exactly the command
+    if (k == 4) { EXPECT_NEAR(s.grip_angle, 0.5 * 0.1, 1e-9); }  // below the limit: exactly the command
   }
   EXPECT_LE(peak, c.gripper.max_torque * (1 + 1e-9));
   EXPECT_GT(peak, 0.99 * c.gripper.max_torque);
@@ -532,8 +532,12 @@ TEST(Wire, GripLoadIsTheWholeForceOfTheWireOnTheGripDampingIncluded) {
       const std::string what = std::string(mode == EndMode::Motor ? "motor" : "kinematic") + ", substep " +
                                std::to_string(k);
       EXPECT_NEAR(load.force.y(), -wire.y(), 1e-9 + 1e-6 * std::abs(wire.y())) << what;
-      if (mode == EndMode::Kinematic) EXPECT_NEAR(load.force.x(), -wire.x(), 1e-9 + 1e-6 * std::abs(wire.x())) << what;
-      if (k == 0) EXPECT_GT(std::abs(s.grip_viscous[1]), 0.01 * std::abs(load.torque)) << what << ": no damping to check";
+      if (mode == EndMode::Kinematic) {
+        EXPECT_NEAR(load.force.x(), -wire.x(), 1e-9 + 1e-6 * std::abs(wire.x())) << what;
+      }
+      if (k == 0) {
+        EXPECT_GT(std::abs(s.grip_viscous[1]), 0.01 * std::abs(load.torque)) << what << ": no damping to check";
+      }
     }
   }
 }

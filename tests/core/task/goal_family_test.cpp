@@ -7,6 +7,7 @@
 
 #include "core/task/env.hpp"
 #include "core/util/io.hpp"
+#include "tests/bitwise.hpp"
 
 using namespace ductile;
 namespace fs = std::filesystem;
@@ -22,9 +23,7 @@ Config coarse_goal_conditioned() {
   return c;
 }
 
-bool bitwise_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
-}
+using ductile::test::bitwise_equal;
 
 }  // namespace
 

@@ -12,6 +12,7 @@
 #include "core/task/goal.hpp"
 #include "core/task/goal_family.hpp"
 #include "core/util/io.hpp"
+#include "tests/bitwise.hpp"
 
 using namespace ductile;
 
@@ -26,9 +27,7 @@ Config coarse(const char* name, int steps = 60) {
   return c;
 }
 
-bool bitwise_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
-}
+using ductile::test::bitwise_equal;
 
 }  // namespace
 
