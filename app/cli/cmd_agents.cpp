@@ -469,19 +469,10 @@ std::string last_line(const fs::path& file) {
   return printable(nl == std::string::npos ? text : text.substr(nl + 1), 160);
 }
 
-TrialState trial_state(const fs::path& trial) {
+// How far progress.csv got: trial_state without the status file
+TrialState progress_state(const fs::path& trial) {
   TrialState st;
   std::error_code ec;
-  const fs::path status = trial.string() + ".status";
-  if (fs::is_regular_file(status, ec)) {
-    std::string code = read_text_file(status.string());
-    while (!code.empty() && std::isspace(static_cast<unsigned char>(code.back()))) code.pop_back();
-    if (code != "0") {
-      const std::string why = last_line(trial.string() + ".log");
-      st.what = "failed (exit status " + printable(code, 12) + (why.empty() ? "" : ": " + why) + ")";
-      return st;
-    }
-  }
   if (!fs::exists(trial / "progress.csv", ec)) {
     st.what = "has not started";
     return st;
@@ -497,6 +488,22 @@ TrialState trial_state(const fs::path& trial) {
   st.finished = last >= static_cast<double>(steps);
   if (!st.finished) st.what = "is not finished (evaluated at step " + num(last) + " of " + std::to_string(steps) + ")";
   return st;
+}
+
+TrialState trial_state(const fs::path& trial) {
+  TrialState st;
+  std::error_code ec;
+  const fs::path status = trial.string() + ".status";
+  if (fs::is_regular_file(status, ec)) {
+    std::string code = read_text_file(status.string());
+    while (!code.empty() && std::isspace(static_cast<unsigned char>(code.back()))) code.pop_back();
+    if (code != "0") {
+      const std::string why = last_line(trial.string() + ".log");
+      st.what = "failed (exit status " + printable(code, 12) + (why.empty() ? "" : ": " + why) + ")";
+      return st;
+    }
+  }
+  return progress_state(trial);
 }
 
 std::string join_names(const std::vector<std::string>& v) {
@@ -818,7 +825,9 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--test-goals", o->test_goals,
                   "held-out goal set: evaluate every trial's best.safetensors on it (summary.csv's test_ columns)");
   cmd->add_option("--out", o->out, "experiment directory (DIR/ALGO/seed_N/ per trial)");
-  cmd->add_flag("--force", o->force, "pass --force to every trial: start over where a trial directory holds a run");
+  cmd->add_flag("--force", o->force,
+                "pass --force to every trial: start over where a trial directory holds a run (without it, a local "
+                "run keeps the finished trials and continues the cut-off ones)");
   cmd->add_option("--launcher", o->launcher,
                   "local: the trials run here, --jobs at once (default); slurm: one Slurm array task per trial")
       ->check(CLI::IsMember({"local", "slurm"}));
@@ -883,7 +892,12 @@ void register_experiment(CLI::App& app) {
             if (!goal.empty()) c.insert(c.end(), {"--goal", goal});
             if (!g.file.empty()) c.insert(c.end(), {"--config", g.file});
             for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
-            trials.push_back({dir, c});
+            // continuing: the run's config.toml, with the same file and overrides over it
+            std::vector<std::string> r = {self, "train", "--resume", dir};
+            if (o->steps > 0) r.insert(r.end(), {"--steps", std::to_string(o->steps)});
+            if (!g.file.empty()) r.insert(r.end(), {"--config", g.file});
+            for (const auto& kv : o->overrides) r.insert(r.end(), {"--set", kv});
+            trials.push_back({dir, c, r});
           }
       if (o->print) {
         for (const auto& t : trials) {
@@ -937,6 +951,17 @@ void register_experiment(CLI::App& app) {
         while (next < trials.size() || !running.empty()) {
           while (!*stop && static_cast<int>(running.size()) < jobs && next < trials.size()) {
             const auto& t = trials[next++];
+            // run again, the experiment keeps its finished trials and continues the ones it was
+            // stopped in (without --force, which starts every trial over)
+            const std::vector<std::string>* command = &t.command;
+            if (!o->force && fs::exists(fs::path(t.dir) / "progress.csv")) {
+              if (progress_state(t.dir).finished && fs::exists(fs::path(t.dir) / "final.safetensors")) {
+                write_file_atomic(t.dir + ".status", "0\n");
+                std::fprintf(stderr, "kept %s (finished)\n", t.dir.c_str());
+                continue;
+              }
+              if (fs::exists(fs::path(t.dir) / "latest.safetensors")) command = &t.resume;
+            }
             const std::string log = t.dir + ".log";
             fs::create_directories(fs::path(t.dir).parent_path());
             fs::remove(t.dir + ".status");
@@ -945,13 +970,13 @@ void register_experiment(CLI::App& app) {
               // the child: its stderr (progress) goes to the trial's log
               if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
               std::vector<char*> argv;
-              for (const auto& w : t.command) argv.push_back(const_cast<char*>(w.c_str()));
+              for (const auto& w : *command) argv.push_back(const_cast<char*>(w.c_str()));
               argv.push_back(nullptr);
               ::execv(argv[0], argv.data());
               _exit(127);
             }
             running[pid] = t.dir;
-            std::fprintf(stderr, "started %s\n", t.dir.c_str());
+            std::fprintf(stderr, "%s %s\n", command == &t.resume ? "resumed" : "started", t.dir.c_str());
           }
           if (running.empty()) break;
           if (*stop && !forwarded) {
@@ -979,7 +1004,7 @@ void register_experiment(CLI::App& app) {
         }
         if (*stop) {
           std::fprintf(stderr, "ductile: experiment stopped by signal %d; the trials that ran saved latest.safetensors: "
-                       "continue one with ductile train --resume TRIAL_DIR\n", static_cast<int>(*stop));
+                       "the same command continues them\n", static_cast<int>(*stop));
           return kTrainStopped;
         }
       }

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# A robust sweep: 5 seeds x {SAC, TD3, DDPG}, the option set chosen on the short runs (hindsight
+# A robust sweep: 5 seeds x {SAC, TD3, DDPG} (ALGOS=sac,ddpg for fewer), the option set chosen on the short runs (hindsight
 # relabelling k = 4, observation normalisation, 40 recipe demonstrations), 60,000 steps each (5,000
 # random before learning), validation every 5,000 steps; two trials at once, one per core. Then
 # every trial's best.safetensors on 40 held-out robust instances drawn with TEST_SEED, beside the
 # scripted baselines on the same instances. Options after -- are added to every trial (--set ...).
 #   docs/results/learning_v2/run_sweep.sh build/ductile [OUT_DIR [TEST_SEED [-- OPTIONS...]]]
 # The first sweep: run_sweep.sh build/ductile (OUT_DIR docs/results/learning_v2/sweep, seed 2612,
-# a seed no earlier result used). The LayerNorm sweep:
-#   run_sweep.sh build/ductile docs/results/learning_v2/sweep_ln 2712 -- --set sac.critic_layer_norm=true \
+# a seed no earlier result used). The LayerNorm sweep (SAC and DDPG):
+#   ALGOS=sac,ddpg run_sweep.sh build/ductile docs/results/learning_v2/sweep_ln 2712 -- --set sac.critic_layer_norm=true \
 #     --set td3.critic_layer_norm=true --set ddpg.critic_layer_norm=true --set train.eval_episodes=30
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
@@ -36,7 +36,7 @@ fi
 learn=()
 for algo in sac td3 ddpg; do learn+=(--set "$algo.min_steps_learn=5000"); done
 start=$(date +%s)
-"$exe" experiment --algos sac,td3,ddpg --trials 5 --steps 60000 --presets robust --jobs 2 "${learn[@]}" \
+"$exe" experiment --algos "${ALGOS:-sac,td3,ddpg}" --trials 5 --steps 60000 --presets robust --jobs 2 "${learn[@]}" \
   --set train.eval_interval=5000 --set train.her_k=4 --set train.normalize_obs=true --set train.demo_episodes=40 \
   "${extra[@]}" --test-goals "$test_set" --out "$out"
 echo "sweep: $(($(date +%s) - start)) s" | tee -a "$out/times.txt"
