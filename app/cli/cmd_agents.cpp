@@ -506,6 +506,47 @@ TrialState trial_state(const fs::path& trial) {
   return progress_state(trial);
 }
 
+// How a local experiment run again on its directory starts a trial (without --force, which starts
+// every trial over): a finished one (progress.csv at its steps, final.safetensors written) is kept,
+// a cut-off one continues from latest.safetensors, one stopped before its first checkpoint starts
+// over. A trial started with other options (TRIAL.command, the options it was started with, differs)
+// or one that failed (TRIAL.status) is refused, with what to do.
+enum class TrialStart { Fresh, Keep, Resume, Restart };
+
+// the options of a trial's command, but for the executable and the trial's directory (either may
+// move between calls)
+std::string trial_options(const cli::Trial& t) {
+  std::string s;
+  for (size_t i = 1; i < t.command.size(); ++i)
+    if (t.command[i] == "--out")
+      ++i;
+    else
+      s += t.command[i] + "\n";
+  return s;
+}
+
+TrialStart local_start(const cli::Trial& t, int64_t steps) {
+  const fs::path dir = t.dir;
+  std::error_code ec;
+  if (!fs::exists(dir / "progress.csv", ec)) return TrialStart::Fresh;
+  const std::string where = printable(t.dir, 200);
+  const std::string record = t.dir + ".command";
+  const std::string redo = "; pass --force to start every trial over, or choose another --out";
+  if (fs::exists(record, ec) && read_text_file(record) != trial_options(t))
+    throw InputError(where + ": holds a trial started with other options (" + printable(record, 200) + ")" + redo);
+  if (steps > 0 && fs::exists(dir / "config.toml", ec)) {
+    const int64_t had = read_run_toml((dir / "config.toml").string()).train.steps;
+    if (had != steps)
+      throw InputError(where + ": holds a trial of " + std::to_string(had) + " steps, not " + std::to_string(steps) +
+                       redo);
+  }
+  if (progress_state(dir).finished && fs::exists(dir / "final.safetensors", ec)) return TrialStart::Keep;
+  const TrialState st = trial_state(dir);
+  if (st.what.rfind("failed", 0) == 0)
+    throw InputError(where + " " + st.what + ": continue it with ductile train --resume " + where + redo);
+  return fs::exists(dir / "latest.safetensors", ec) ? TrialStart::Resume : TrialStart::Restart;
+}
+
 std::string join_names(const std::vector<std::string>& v) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + v[i];
@@ -892,12 +933,7 @@ void register_experiment(CLI::App& app) {
             if (!goal.empty()) c.insert(c.end(), {"--goal", goal});
             if (!g.file.empty()) c.insert(c.end(), {"--config", g.file});
             for (const auto& kv : o->overrides) c.insert(c.end(), {"--set", kv});
-            // continuing: the run's config.toml, with the same file and overrides over it
-            std::vector<std::string> r = {self, "train", "--resume", dir};
-            if (o->steps > 0) r.insert(r.end(), {"--steps", std::to_string(o->steps)});
-            if (!g.file.empty()) r.insert(r.end(), {"--config", g.file});
-            for (const auto& kv : o->overrides) r.insert(r.end(), {"--set", kv});
-            trials.push_back({dir, c, r});
+            trials.push_back({dir, c});
           }
       if (o->print) {
         for (const auto& t : trials) {
@@ -945,38 +981,43 @@ void register_experiment(CLI::App& app) {
         }
       } else {
         const int jobs = o->jobs > 0 ? o->jobs : std::max(1u, std::thread::hardware_concurrency());
+        // every trial's start is decided before the first one runs (a refusal leaves nothing running)
+        std::vector<TrialStart> plan(trials.size(), TrialStart::Fresh);
+        if (!o->force)
+          for (size_t i = 0; i < trials.size(); ++i) plan[i] = local_start(trials[i], o->steps);
         size_t next = 0;
         std::map<pid_t, std::string> running;
         bool forwarded = false;
         while (next < trials.size() || !running.empty()) {
           while (!*stop && static_cast<int>(running.size()) < jobs && next < trials.size()) {
-            const auto& t = trials[next++];
-            // run again, the experiment keeps its finished trials and continues the ones it was
-            // stopped in (without --force, which starts every trial over)
-            const std::vector<std::string>* command = &t.command;
-            if (!o->force && fs::exists(fs::path(t.dir) / "progress.csv")) {
-              if (progress_state(t.dir).finished && fs::exists(fs::path(t.dir) / "final.safetensors")) {
-                write_file_atomic(t.dir + ".status", "0\n");
-                std::fprintf(stderr, "kept %s (finished)\n", t.dir.c_str());
-                continue;
-              }
-              if (fs::exists(fs::path(t.dir) / "latest.safetensors")) command = &t.resume;
+            const size_t index = next++;
+            const auto& t = trials[index];
+            const TrialStart start = plan[index];
+            if (start == TrialStart::Keep) {
+              write_file_atomic(t.dir + ".status", "0\n");
+              std::fprintf(stderr, "kept %s (finished)\n", t.dir.c_str());
+              continue;
             }
+            std::vector<std::string> command = t.command;
+            if (start == TrialStart::Resume) command = {t.command[0], "train", "--resume", t.dir};
+            if (start == TrialStart::Restart) command.push_back("--force");
             const std::string log = t.dir + ".log";
             fs::create_directories(fs::path(t.dir).parent_path());
             fs::remove(t.dir + ".status");
+            if (start != TrialStart::Resume) write_file_atomic(t.dir + ".command", trial_options(t));
             const pid_t pid = ::fork();
             if (pid == 0) {
               // the child: its stderr (progress) goes to the trial's log
-              if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
+              const char* mode = start == TrialStart::Resume ? "a" : "w";  // a resumed trial's log goes on
+              if (!std::freopen(log.c_str(), mode, stderr) || !std::freopen("/dev/null", "w", stdout)) _exit(126);
               std::vector<char*> argv;
-              for (const auto& w : *command) argv.push_back(const_cast<char*>(w.c_str()));
+              for (const auto& w : command) argv.push_back(const_cast<char*>(w.c_str()));
               argv.push_back(nullptr);
               ::execv(argv[0], argv.data());
               _exit(127);
             }
             running[pid] = t.dir;
-            std::fprintf(stderr, "%s %s\n", command == &t.resume ? "resumed" : "started", t.dir.c_str());
+            std::fprintf(stderr, "%s %s\n", start == TrialStart::Resume ? "resumed" : "started", t.dir.c_str());
           }
           if (running.empty()) break;
           if (*stop && !forwarded) {

@@ -11,7 +11,6 @@ namespace ductile::cli {
 struct Trial {
   std::string dir;                   ///< absolute
   std::vector<std::string> command;  ///< argv, the executable first
-  std::vector<std::string> resume;   ///< argv that continues the trial from its latest.safetensors
 };
 
 /// What the array script asks of Slurm (`sbatch` options; empty: the cluster's default).

@@ -343,19 +343,31 @@ code=$?
 [ "$code" = 2 ] && grep -q "sac/seed_0 is not finished (evaluated at step [0-9]* of $sigsteps)" "$tmp/err" &&
   grep -q "sig_exp: no finished trials of sac yet" "$tmp/err" ||
   { echo "FAIL: aggregate of stopped trials: exit $code, $(cat "$tmp/err")"; fails=$((fails + 1)); }
-# the same command again continues both trials from their latest.safetensors, to the files of an
-# uninterrupted run; once more, it keeps them as they are
+# the same command again continues both trials from their latest.safetensors (the rows before the
+# stop stay as they were), to the files of an uninterrupted run; once more, it keeps them untouched.
+# Other options, or a failed trial, are refused before any trial runs
 sigexp="--env pendulum --algos sac --trials 2 --jobs 2 --steps $sigsteps --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
+expect 2 "sig_exp/sac/seed_0: holds a trial started with other options" "$bin" experiment $sigexp --set sac.tau=0.01 --out "$tmp/sig_exp"
+expect 2 "sig_exp/sac/seed_0: holds a trial started with other options" "$bin" experiment ${sigexp/--steps $sigsteps/--steps 7} --out "$tmp/sig_exp"
+# (trials from builds before TRIAL.command: only the steps are compared)
+cp -r "$tmp/sig_exp" "$tmp/sig_old" && rm "$tmp/sig_old/sac/"*.command
+expect 2 "sig_old/sac/seed_0: holds a trial of $sigsteps steps, not 7" "$bin" experiment ${sigexp/--steps $sigsteps/--steps 7} --out "$tmp/sig_old"
+head -n 3 "$tmp/sig_exp/sac/seed_1/progress.csv" >"$tmp/sig_rows"
 expect 0 "resumed .*sig_exp/sac/seed_1" "$bin" experiment $sigexp --out "$tmp/sig_exp"
+head -n 3 "$tmp/sig_exp/sac/seed_1/progress.csv" | cmp -s - "$tmp/sig_rows" ||
+  { echo "FAIL: a continued trial rewrote the rows from before its stop"; fails=$((fails + 1)); }
 "$bin" train ${sigrun/--seed 2/--seed 1} --out "$tmp/sig_ref1" >/dev/null 2>&1
 for f in final best; do
   cmp -s "$tmp/sig_ref1/$f.safetensors" "$tmp/sig_exp/sac/seed_1/$f.safetensors" ||
     { echo "FAIL: $f.safetensors of a stopped and continued experiment's trial differs from an uninterrupted run's"; fails=$((fails + 1)); }
 done
-cp "$tmp/sig_exp/sac/seed_0/final.safetensors" "$tmp/sig_final0"
+touch -d '-1 minute' "$tmp/sig_exp/sac/seed_0/final.safetensors"
+touch "$tmp/sig_marker"
 expect 0 "kept .*sig_exp/sac/seed_0 \(finished\)" "$bin" experiment $sigexp --out "$tmp/sig_exp"
-cmp -s "$tmp/sig_final0" "$tmp/sig_exp/sac/seed_0/final.safetensors" && ! grep -q "resumed\|started" "$tmp/err" ||
+[ ! "$tmp/sig_exp/sac/seed_0/final.safetensors" -nt "$tmp/sig_marker" ] && ! grep -q "resumed\|started" "$tmp/err" ||
   { echo "FAIL: an experiment run again over finished trials ran them: $(cat "$tmp/err")"; fails=$((fails + 1)); }
+cp -r "$tmp/sig_exp" "$tmp/sig_fail" && rm "$tmp/sig_fail/sac/seed_1/final.safetensors" && echo 1 >"$tmp/sig_fail/sac/seed_1.status"
+expect 2 "sig_fail/sac/seed_1 failed \(exit status 1" "$bin" experiment $sigexp --out "$tmp/sig_fail"
 
 # the Slurm launcher's script (tests/slurm runs it on a real Slurm), and what it refuses
 expect 2 "--partition is an option of --launcher slurm" "$bin" experiment --algos sac --partition x --out "$tmp/sl"
