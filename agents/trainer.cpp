@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -497,6 +498,18 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
   return out;
 }
 
+// the wall time of the last row kept (progress_up_to's output): a resumed run's clock goes on from it
+double last_wall_time(const std::string& progress) {
+  size_t end = progress.size();
+  while (end > 0 && progress[end - 1] == '\n') --end;
+  const size_t start = progress.rfind('\n', end == 0 ? 0 : end - 1);
+  const std::string line = progress.substr(start == std::string::npos ? 0 : start + 1, end - (start + 1));
+  if (line + "\n" == kProgressHeader) return 0;  // no data row yet
+  const size_t comma = line.find(',');
+  const double wall = comma == std::string::npos ? NAN : std::strtod(line.c_str() + comma + 1, nullptr);
+  return std::isfinite(wall) && wall >= 0 ? wall : 0;
+}
+
 }  // namespace
 
 // [SECTION] training
@@ -587,11 +600,13 @@ int train(RunSpec spec, const TrainOptions& opt) {
   const uint64_t episode_seed = spec.seed * 1000003ULL;
   Eigen::VectorXd obs = env->reset(episode_seed);
   double ep_return = 0;
+  double wall_before = 0;  // s, of the rows a resumed run keeps
   if (opt.resume) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
     load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return, her_on ? &her : nullptr,
                 goal_size);
     progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval, spec.train.steps);
+    wall_before = last_wall_time(progress);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
   write_file_atomic(dir + "/progress.csv", progress);
@@ -662,7 +677,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
         break;
       }
       const EvalResult ev = evaluate(*agent, *eval_env, eval_episodes, kEvalSeedBase, opt.on_eval_step);
-      const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
+      const double wall = wall_before + std::chrono::duration<double>(clock::now() - t_start).count();
       const double ups = updates_since / std::max(1e-9, std::chrono::duration<double>(clock::now() - t_eval).count());
       double train_ret = NAN;
       if (!ls.recent_returns.empty()) {

@@ -5,10 +5,11 @@
 # writing in the sources and fails on any but the known ones:
 #   core/util/io.cpp        write_file_atomic itself, and DirLock's lock file
 #   app/cli/cmd_agents.cpp  an experiment trial's log: the child's stderr, a stream, not a result
+#                           (opened "w", or "a" when the trial is resumed)
 cd "${1:-.}" || exit 2
 found=$(grep -rnE 'std::ofstream|std::fstream|fopen[[:space:]]*[(]|freopen[[:space:]]*[(]|O_WRONLY|O_RDWR|O_CREAT|creat[[:space:]]*[(]' \
   core app agents render python/src | grep -v '^core/util/io.cpp:' |
-  grep -v '^app/cli/cmd_agents.cpp:.*freopen(log.c_str(), "w", stderr)')
+  grep -v '^app/cli/cmd_agents.cpp:.*freopen(log.c_str(), mode, stderr)')
 if [ -n "$found" ]; then
   echo "files opened for writing outside write_file_atomic:"
   echo "$found"

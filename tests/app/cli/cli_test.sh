@@ -307,7 +307,13 @@ if [ "$code" != 75 ] || ! grep -q "^ductile: train stopped by signal 15 (Termina
   ! grep -q "interrupted" "$tmp/sig.out"; then
   echo "FAIL: SIGTERM: exit $code, $(tail -n 1 "$tmp/sig.err")"; fails=$((fails + 1))
 fi
+# (the rows' wall times moved on by 1000 s, so that a clock started again at 0 shows)
+awk -F, 'BEGIN { OFS = "," } NR > 1 { $2 = $2 + 1000 } { print }' "$tmp/sig/progress.csv" >"$tmp/sig_progress" &&
+  cp "$tmp/sig_progress" "$tmp/sig/progress.csv"
 expect 0 "done" "$bin" train --resume "$tmp/sig"
+# the resumed run's clock goes on from the rows it kept (wall_time_s never falls)
+awk -F, 'NR > 2 && $2 + 0 < prev { bad = 1 } NR > 1 { prev = $2 + 0 } END { exit bad }' "$tmp/sig/progress.csv" ||
+  { echo "FAIL: wall_time_s falls across a resume: $(cut -d, -f1,2 "$tmp/sig/progress.csv" | tr '\n' ' ')"; fails=$((fails + 1)); }
 for f in final best latest; do
   cmp -s "$tmp/sig_ref/$f.safetensors" "$tmp/sig/$f.safetensors" ||
     { echo "FAIL: $f.safetensors after a SIGTERM and --resume differs from an uninterrupted run's"; fails=$((fails + 1)); }
