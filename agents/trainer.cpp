@@ -9,7 +9,6 @@
 #include <toml++/toml.h>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -474,8 +473,11 @@ const char* kProgressHeader =
     "updates_per_s\n";
 
 // keeps the scheduled rows of progress.csv up to `step` (for resume), and the extra last row of a
-// run that had already ended there (steps not a multiple of the interval)
-std::string progress_up_to(const std::string& path, int64_t step, int64_t interval, int64_t total) {
+// run that had already ended there (steps not a multiple of the interval); `last_wall` gets the
+// wall_time_s of the last row kept (0 without one), which a resumed run's clock goes on from
+std::string progress_up_to(const std::string& path, int64_t step, int64_t interval, int64_t total,
+                           double& last_wall) {
+  last_wall = 0;
   std::string out = kProgressHeader;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return out;
@@ -487,27 +489,20 @@ std::string progress_up_to(const std::string& path, int64_t step, int64_t interv
     throw InputError(printable(path, 200) + ": its header is not the one train writes (" + printable(header, 80) +
                      "); not resumed");
   const size_t steps = t.column("env_steps", printable(path, 200));
+  const size_t wall = t.column("wall_time_s", printable(path, 200));
   for (size_t i = 0; i < t.rows.size(); ++i) {
     const double s = t.rows[i][steps];
     if (!(s >= 0 && s == std::floor(s)))
       throw InputError(printable(path, 200) + ": env_steps " + num(s) + " in data row " + std::to_string(i + 1) +
                        " is not a step count");
     const bool last = step == total && s == static_cast<double>(step);
-    if (s <= static_cast<double>(step) && (static_cast<int64_t>(s) % interval == 0 || last)) out += t.lines[i] + "\n";
+    if (s <= static_cast<double>(step) && (static_cast<int64_t>(s) % interval == 0 || last)) {
+      out += t.lines[i] + "\n";
+      const double w = t.rows[i][wall];
+      last_wall = std::isfinite(w) && w >= 0 ? w : last_wall;
+    }
   }
   return out;
-}
-
-// the wall time of the last row kept (progress_up_to's output): a resumed run's clock goes on from it
-double last_wall_time(const std::string& progress) {
-  size_t end = progress.size();
-  while (end > 0 && progress[end - 1] == '\n') --end;
-  const size_t start = progress.rfind('\n', end == 0 ? 0 : end - 1);
-  const std::string line = progress.substr(start == std::string::npos ? 0 : start + 1, end - (start + 1));
-  if (line + "\n" == kProgressHeader) return 0;  // no data row yet
-  const size_t comma = line.find(',');
-  const double wall = comma == std::string::npos ? NAN : std::strtod(line.c_str() + comma + 1, nullptr);
-  return std::isfinite(wall) && wall >= 0 ? wall : 0;
 }
 
 }  // namespace
@@ -605,8 +600,7 @@ int train(RunSpec spec, const TrainOptions& opt) {
     if (!fs::exists(dir + "/latest.safetensors")) throw InputError(dir + ": no latest.safetensors to resume from");
     load_latest(dir + "/latest.safetensors", spec, *agent, rb, rng, ls, *env, obs, ep_return, her_on ? &her : nullptr,
                 goal_size);
-    progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval, spec.train.steps);
-    wall_before = last_wall_time(progress);
+    progress = progress_up_to(dir + "/progress.csv", ls.step, spec.train.eval_interval, spec.train.steps, wall_before);
   }
   write_file_atomic(dir + "/config.toml", run_toml(spec));
   write_file_atomic(dir + "/progress.csv", progress);

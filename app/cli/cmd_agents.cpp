@@ -490,20 +490,21 @@ TrialState progress_state(const fs::path& trial) {
   return st;
 }
 
-TrialState trial_state(const fs::path& trial) {
-  TrialState st;
+// "failed (exit status N: the log's last line)" when TRIAL.status holds a nonzero status, else empty
+std::string trial_failure(const fs::path& trial) {
   std::error_code ec;
   const fs::path status = trial.string() + ".status";
-  if (fs::is_regular_file(status, ec)) {
-    std::string code = read_text_file(status.string());
-    while (!code.empty() && std::isspace(static_cast<unsigned char>(code.back()))) code.pop_back();
-    if (code != "0") {
-      const std::string why = last_line(trial.string() + ".log");
-      st.what = "failed (exit status " + printable(code, 12) + (why.empty() ? "" : ": " + why) + ")";
-      return st;
-    }
-  }
-  return progress_state(trial);
+  if (!fs::is_regular_file(status, ec)) return "";
+  std::string code = read_text_file(status.string());
+  while (!code.empty() && std::isspace(static_cast<unsigned char>(code.back()))) code.pop_back();
+  if (code == "0") return "";
+  const std::string why = last_line(trial.string() + ".log");
+  return "failed (exit status " + printable(code, 12) + (why.empty() ? "" : ": " + why) + ")";
+}
+
+TrialState trial_state(const fs::path& trial) {
+  const std::string failure = trial_failure(trial);
+  return failure.empty() ? progress_state(trial) : TrialState{false, failure};
 }
 
 // How a local experiment run again on its directory starts a trial (without --force, which starts
@@ -541,9 +542,9 @@ TrialStart local_start(const cli::Trial& t, int64_t steps) {
                        redo);
   }
   if (progress_state(dir).finished && fs::exists(dir / "final.safetensors", ec)) return TrialStart::Keep;
-  const TrialState st = trial_state(dir);
-  if (st.what.rfind("failed", 0) == 0)
-    throw InputError(where + " " + st.what + ": continue it with ductile train --resume " + where + redo);
+  const std::string failure = trial_failure(dir);
+  if (!failure.empty())
+    throw InputError(where + " " + failure + ": continue it with ductile train --resume " + where + redo);
   return fs::exists(dir / "latest.safetensors", ec) ? TrialStart::Resume : TrialStart::Restart;
 }
 
