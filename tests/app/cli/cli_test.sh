@@ -334,8 +334,8 @@ expect 0 "done" "$bin" train --resume "$tmp/lk" --steps 1
 [ ! -e "$tmp/lk/progress.csv.tmp.0123456789abcdef" ] && [ -e "$tmp/lk/best.safetensors.tmp.fedcba9876543210" ] ||
   { echo "FAIL: stray temporaries: $(ls -a "$tmp/lk")"; fails=$((fails + 1)); }
 # the local launcher passes a signal on to its trials, which save; it exits 75 too
-"$bin" experiment --env pendulum --algos sac --trials 2 --jobs 2 --steps "$sigsteps" --set sac.min_steps_learn=200 \
-  --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100 --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
+sigexp="--env pendulum --algos sac --trials 2 --jobs 2 --steps $sigsteps --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
+"$bin" experiment $sigexp --out "$tmp/sig_exp" >/dev/null 2>"$tmp/sig_exp.err" &
 pid=$!
 for _ in $(seq 1 300); do [ -f "$tmp/sig_exp/sac/seed_1/progress.csv" ] && [ "$(wc -l <"$tmp/sig_exp/sac/seed_1/progress.csv")" -ge 3 ] && break; sleep 0.05; done
 kill -TERM "$pid"
@@ -352,7 +352,6 @@ code=$?
 # the same command again continues both trials from their latest.safetensors (the rows before the
 # stop stay as they were), to the files of an uninterrupted run; once more, it keeps them untouched.
 # Other options, or a failed trial, are refused before any trial runs
-sigexp="--env pendulum --algos sac --trials 2 --jobs 2 --steps $sigsteps --set sac.min_steps_learn=200 --set sac.hidden1=32 --set sac.hidden2=32 --set train.eval_interval=100"
 expect 2 "sig_exp/sac/seed_0: holds a trial started with other options" "$bin" experiment $sigexp --set sac.tau=0.01 --out "$tmp/sig_exp"
 expect 2 "sig_exp/sac/seed_0: holds a trial started with other options" "$bin" experiment ${sigexp/--steps $sigsteps/--steps 7} --out "$tmp/sig_exp"
 # (trials from builds before TRIAL.command: only the steps are compared)
