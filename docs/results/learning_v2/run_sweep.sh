@@ -9,6 +9,13 @@
 # a seed no earlier result used). The LayerNorm sweep (SAC and DDPG):
 #   ALGOS=sac,ddpg run_sweep.sh build/ductile docs/results/learning_v2/sweep_ln 2712 -- --set sac.critic_layer_norm=true \
 #     --set td3.critic_layer_norm=true --set ddpg.critic_layer_norm=true --set train.eval_episodes=30
+# PRESET (default robust) names the task of assets/tasks/ the trials train on and the held-out set
+# is drawn from; JOBS (default 2) trials run at once; BASELINES (default
+# open_loop,nearest_neighbour,mpc,oracle) the scripted baselines, `all` for all six. The
+# goal-conditioned and pins sweeps of SAC with LayerNorm critics, one trial at a time each, both at once:
+#   o="--set sac.critic_layer_norm=true --set train.eval_episodes=30"
+#   PRESET=goal_conditioned JOBS=1 ALGOS=sac BASELINES=all run_sweep.sh build/ductile docs/results/learning_v2/sweep_gc 2812 -- $o &
+#   PRESET=pins JOBS=1 ALGOS=sac BASELINES=all run_sweep.sh build/ductile docs/results/learning_v2/sweep_pins 2912 -- $o
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
@@ -21,22 +28,26 @@ if [ $# -gt 0 ]; then
   shift
   extra=("$@")
 fi
-test_set="$out/robust_test_$seed"
+preset=${PRESET:-robust}
+[ -f "assets/tasks/$preset.toml" ] || { echo "run_sweep.sh: no preset '$preset' in assets/tasks/" >&2; exit 2; }
+test_set="$out/${preset}_test_$seed"
 mkdir -p "$out"
 [ -s "$test_set/index.json" ] ||
-  "$exe" goals --config assets/tasks/robust.toml --count 40 --seed "$seed" --out "$test_set" >/dev/null
+  "$exe" goals --config "assets/tasks/$preset.toml" --count 40 --seed "$seed" --out "$test_set" >/dev/null
+only=(--only "${BASELINES:-open_loop,nearest_neighbour,mpc,oracle}")
+[ "${BASELINES:-}" != all ] || only=()
 # the baselines beside the first trials (a third process on the two cores for their minutes)
 baselines=
-if [ ! -s "$out/robust/baselines/baselines.json" ]; then
+if [ ! -s "$out/$preset/baselines/baselines.json" ]; then
   (start=$(date +%s)
-    "$exe" baseline --goals "$test_set" --only open_loop,nearest_neighbour,mpc,oracle --out "$out/robust/baselines" >/dev/null
+    "$exe" baseline --goals "$test_set" "${only[@]}" --out "$out/$preset/baselines" >/dev/null
     echo "baselines on $test_set: $(($(date +%s) - start)) s" | tee -a "$out/times.txt") &
   baselines=$!
 fi
 learn=()
 for algo in sac td3 ddpg; do learn+=(--set "$algo.min_steps_learn=5000"); done
 start=$(date +%s)
-"$exe" experiment --algos "${ALGOS:-sac,td3,ddpg}" --trials 5 --steps 60000 --presets robust --jobs 2 "${learn[@]}" \
+"$exe" experiment --algos "${ALGOS:-sac,td3,ddpg}" --trials 5 --steps 60000 --presets "$preset" --jobs "${JOBS:-2}" "${learn[@]}" \
   --set train.eval_interval=5000 --set train.her_k=4 --set train.normalize_obs=true --set train.demo_episodes=40 \
   "${extra[@]}" --test-goals "$test_set" --out "$out"
 echo "sweep: $(($(date +%s) - start)) s" | tee -a "$out/times.txt"
