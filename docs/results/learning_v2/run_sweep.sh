@@ -16,6 +16,9 @@
 #   o="--set sac.critic_layer_norm=true --set train.eval_episodes=30"
 #   PRESET=goal_conditioned JOBS=1 ALGOS=sac BASELINES=all run_sweep.sh build/ductile docs/results/learning_v2/sweep_gc 2812 -- $o &
 #   PRESET=pins JOBS=1 ALGOS=sac BASELINES=all run_sweep.sh build/ductile docs/results/learning_v2/sweep_pins 2912 -- $o
+# STEPS (default 60000) sets each trial's env steps; BASELINES=none leaves the baselines out (to be
+# run by hand later, e.g. once a core is free). The longer pins sweep (80,000 steps, two trials at once):
+#   STEPS=80000 PRESET=pins ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/sweep_pins80k 3112 -- $o
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
@@ -38,7 +41,7 @@ only=(--only "${BASELINES:-open_loop,nearest_neighbour,mpc,oracle}")
 [ "${BASELINES:-}" != all ] || only=()
 # the baselines beside the first trials (a third process on the two cores for their minutes)
 baselines=
-if [ ! -s "$out/$preset/baselines/baselines.json" ]; then
+if [ "${BASELINES:-}" != none ] && [ ! -s "$out/$preset/baselines/baselines.json" ]; then
   (start=$(date +%s)
     "$exe" baseline --goals "$test_set" "${only[@]}" --out "$out/$preset/baselines" >/dev/null
     echo "baselines on $test_set: $(($(date +%s) - start)) s" | tee -a "$out/times.txt") &
@@ -47,7 +50,7 @@ fi
 learn=()
 for algo in sac td3 ddpg; do learn+=(--set "$algo.min_steps_learn=5000"); done
 start=$(date +%s)
-"$exe" experiment --algos "${ALGOS:-sac,td3,ddpg}" --trials 5 --steps 60000 --presets "$preset" --jobs "${JOBS:-2}" "${learn[@]}" \
+"$exe" experiment --algos "${ALGOS:-sac,td3,ddpg}" --trials 5 --steps "${STEPS:-60000}" --presets "$preset" --jobs "${JOBS:-2}" "${learn[@]}" \
   --set train.eval_interval=5000 --set train.her_k=4 --set train.normalize_obs=true --set train.demo_episodes=40 \
   "${extra[@]}" --test-goals "$test_set" --out "$out"
 echo "sweep: $(($(date +%s) - start)) s" | tee -a "$out/times.txt"
