@@ -70,6 +70,16 @@ def docs_of(source):
                                   if f.endswith(".md"))
 
 
+def results_docs_of(source):
+    """The write-ups of the results: docs/results/*.md and docs/results/*/README.md (their command
+    blocks are long runs, not run here; their figures are checked)."""
+    results = os.path.join(source, "docs", "results")
+    out = [os.path.join("docs", "results", f) for f in os.listdir(results) if f.endswith(".md")]
+    out += [os.path.join("docs", "results", d, "README.md") for d in os.listdir(results)
+            if os.path.isfile(os.path.join(results, d, "README.md"))]
+    return sorted(out)
+
+
 class Block:
     def __init__(self, path, line, kind, lines, options):
         self.path, self.line, self.kind, self.lines, self.options = path, line, kind, lines, options
@@ -443,9 +453,10 @@ def unsourced_figures(path, text, source):
             continue
         body = " ".join(para)
         para = []
-        # a target is a figure to reach, not a measurement; the doc test's own options are not prose
+        # a target or a budget is a figure to reach, not a measurement; the doc test's own options
+        # are not prose
         body = " ".join(x for x in re.split(r"(?<=\.) ", re.sub(r"<sub>doc test:.*?</sub>", "", body))
-                        if "target" not in x.lower())
+                        if "target" not in x.lower() and "budget" not in x.lower())
         figures = SPEED.findall(body)
         if not figures:
             continue
@@ -516,7 +527,7 @@ def main():
         return self_test(source, build)
     if a.figures:
         bad = []
-        for rel in a.files or docs_of(source):
+        for rel in a.files or docs_of(source) + results_docs_of(source):
             bad += unsourced_figures(rel, open(os.path.join(source, rel), encoding="utf-8").read(), source)
         for b in bad:
             print(b)
