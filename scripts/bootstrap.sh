@@ -105,25 +105,6 @@ case "$mode" in
     stage() { echo "[test +$(($(date +%s) - start)) s] $*"; }
     stage "release build"
     build build
-    # the sanitizer build (the tests' second run, below) starts now, at the lowest priority: it
-    # takes the cycles the release tests, the Python stage and the Slurm stage leave (pip's
-    # downloads, single-threaded tests, processes waiting on each other) and gives way to them
-    # elsewhere; its output goes to build-asan/build.log, shown if it fails
-    # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
-    mkdir -p build-asan
-    export -f build
-    export jobs
-    setsid nice -n 19 bash -c "set -euo pipefail; build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF \
-      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO='-O2 -g1 -DNDEBUG'" \
-      >build-asan/build.log 2>&1 &
-    asan_build=$!
-    slurm_up=0
-    # on any exit: the background build stopped (its process group), Slurm stopped if it was started
-    cleanup() {
-      [ -z "$asan_build" ] || kill -- -"$asan_build" 2>/dev/null || true
-      [ "$slurm_up" = 0 ] || scripts/slurm-local.sh stop >/dev/null 2>&1 || true
-    }
-    trap cleanup EXIT
     stage "release ctest"
     (cd build && ctest --output-on-failure -j"$jobs")
     # the Python package as a user installs it (README), then the environment checks against it
@@ -151,11 +132,11 @@ case "$mode" in
     # if Slurm cannot start on this machine, slurm-local.sh says why and this stage fails
     stage "slurm"
     export DUCTILE_SLURM_DIR="$root/build/slurm-local"
-    slurm_up=1
+    trap 'scripts/slurm-local.sh stop >/dev/null 2>&1 || true' EXIT
     scripts/slurm-local.sh start
     (eval "$(scripts/slurm-local.sh env)" && tests/slurm/slurm_test.sh build/ductile "$root")
     scripts/slurm-local.sh stop
-    slurm_up=0
+    trap - EXIT
     # the same suite once more under AddressSanitizer and UndefinedBehaviorSanitizer, but for the
     # tests that repeat code others run under them too, over many goals or parameters (the release
     # run above runs them all): three baseline searches (Baseline.TheMonotonePushScriptReachesAPushGoal
@@ -171,14 +152,10 @@ case "$mode" in
     # hardening (the Material tests' cyclic cases) and the wire winding on itself (SelfContact's
     # derivative and barrier tests)
     sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered|Wire\.RandomFullForceActionsNeverBlowUp|WireEnv\.PushPullCyclesHardenWithCyclicHardening|SelfContact\.TurningGripWindsTheWireOnItselfWithoutBlowUpAndTwiceTheSame)$'
-    stage "sanitizer build (started after the release build)"
-    if ! wait "$asan_build"; then
-      tail -60 build-asan/build.log
-      echo "the sanitizer build failed (build-asan/build.log)" >&2
-      exit 1
-    fi
-    asan_build=
-    echo "the sanitizer build: $(grep -c "Building CXX object" build-asan/build.log) objects compiled, $(grep -c "Linking" build-asan/build.log) linked"
+    # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
+    stage "sanitizer build"
+    build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
     stage "sanitizer ctest"
     (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
