@@ -19,6 +19,10 @@
 # STEPS (default 60000) sets each trial's env steps; BASELINES=none leaves the baselines out (to be
 # run by hand later, e.g. once a core is free). The longer pins sweep (80,000 steps, two trials at once):
 #   STEPS=80000 PRESET=pins ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/sweep_pins80k 3112 -- $o
+# The robust sweeps with more demonstrations (the precision term too, one trial per core):
+#   ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/demos200_robust 3212 -- $o \
+#     --set task.precision=0.5 --set train.demo_episodes=200
+# (and demos1000_robust 3312 with train.demo_episodes=1000; a later --set of a key wins over the 40 above)
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
