@@ -127,15 +127,19 @@ fi
 [ ! -e "$tmp/rb" ] || [ -z "$(ls -A "$tmp/rb")" ] || { echo "FAIL: a refused rollout left files"; fails=$((fails + 1)); }
 
 # verify
-expect 0 "PASS" "$bin" verify
+# (the sanitizer run, DUCTILE_STRESS_STEPS set, runs the checks once: the text report and the other
+# wires repeat the same check code, which Verify.AllChecksPassAtTheDefaults and
+# Verify.ChecksHoldForAnotherMaterialAndRadius run under the sanitizers too; about 60 s of CPU there)
+sanitizers=${DUCTILE_STRESS_STEPS:+1}
+[ -n "$sanitizers" ] || expect 0 "PASS" "$bin" verify
 expect 0 '"checks"' "$bin" verify --json
 python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass'] for c in d['checks']) and len(d['checks'])==22" ||
   { echo "FAIL: verify --json"; fails=$((fails + 1)); }
-expect 0 "PASS" "$bin" verify --set wire.radius=1e-3
+[ -n "$sanitizers" ] || expect 0 "PASS" "$bin" verify --set wire.radius=1e-3
 expect 2 "out of range" "$bin" verify --set wire.radius=0
 expect 2 "material.hardening_modulus" "$bin" verify --set material.hardening_modulus=1e12
 expect 2 "material.curve_stress_ratio" "$bin" verify --set "material.curve_stress_ratio=[1, 1.2, 1.1, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8]"
-expect 0 "PASS" "$bin" verify --set wire.length=0.3
+[ -n "$sanitizers" ] || expect 0 "PASS" "$bin" verify --set wire.length=0.3
 
 # outputs: a FIFO (or device) is never replaced, a symlink is replaced itself and its target left alone
 mkfifo "$tmp/fifo"
@@ -578,7 +582,8 @@ assert min(float(r[f"contact{k}_gap"]) for r in rows for k in range(3)) > 0
 s = json.load(open(sys.argv[1] + "/summary.json"))
 assert s["min_contact_gap"] > 0 and s["peak_contact_force"] > 0
 PY
-expect 0 "3 pins" "$bin" bench sim --seconds 0.05
+# (not in the sanitizer run: a benchmark of the contact code the Contact tests run there)
+[ -n "$sanitizers" ] || expect 0 "3 pins" "$bin" bench sim --seconds 0.05
 
 # a full disk: one line with the path and the errno text, exit 1, no temporary left (root only:
 # a 16 KiB tmpfs; skipped where it cannot be mounted)
