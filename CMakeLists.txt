@@ -108,6 +108,13 @@ add_library(ductile_render STATIC
   render/offscreen.cpp)
 target_link_libraries(ductile_render PUBLIC ductile_core PkgConfig::OSMESA PkgConfig::STB Threads::Threads)
 target_compile_definitions(ductile_render PRIVATE DUCTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# sanitizer builds compile the libraries as unity sources (Eigen's templates once per four sources,
+# not once per source); the one scripts/bootstrap.sh makes is portable, without FMA, so that joining
+# sources cannot change a result there, where it could in a -march=native build (contraction after
+# inlining across sources)
+if(DUCTILE_SANITIZE)
+  set_target_properties(ductile_core ductile_agents ductile_render PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+endif()
 
 # [SECTION] the GUI: Dear ImGui and GLFW, drawn through the render backend
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)

@@ -31,8 +31,6 @@ inline double signed_angle(const Vector2d& a, const Vector2d& b) {
   return std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
 }
 
-inline Vector2d node(const Eigen::VectorXd& x, int i) { return Vector2d(x[2 * i], x[2 * i + 1]); }
-
 // adds t g g^T + m Htheta for a term whose angle depends on `k` consecutive nodes
 template <int K>
 void add_angle_term(BandMatrix& H, int start_dof, double t, double m, const Eigen::Matrix<double, 2 * K, 1>& g,

@@ -31,6 +31,9 @@
 
 namespace ductile {
 
+/// Node i of positions laid out as WireState::x (x0, y0, x1, y1, ...), m.
+inline Eigen::Vector2d node(const Eigen::VectorXd& x, int i) { return {x[2 * i], x[2 * i + 1]}; }
+
 /// How the moving end of the wire is held.
 enum class EndMode {
   Motor,      ///< gripped; the grip slides on the x axis, driven by the velocity motor

@@ -11,8 +11,6 @@ using Eigen::Vector2d;
 
 namespace {
 
-inline Vector2d node(const Eigen::VectorXd& x, int i) { return Vector2d(x[2 * i], x[2 * i + 1]); }
-
 // the pair's contact point on the wire at positions x, as the weights of its nodes (nodes()): the
 // slip of the contact is sum_k w_k (x_k - x0_k), relative to the obstacle or, for self-contact,
 // of the node relative to the segment it faces; and the unit normal from the obstacle (or the

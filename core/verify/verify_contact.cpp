@@ -45,7 +45,7 @@ void track_gaps(const WireSolver& solver, const WireState& s, double& box2d, dou
 }
 
 // a quasi-static substep: 1 s makes the wire's inertia negligible
-bool settle(WireSolver& solver, WireState& s, double command) {
+bool quasi_static_substep(WireSolver& solver, WireState& s, double command) {
   solver.substep(s, 1.0, command);
   return !s.blown_up;
 }
@@ -79,7 +79,7 @@ Check check_three_point_bending(const Config& base) {
   double box2d = 1e300, exact = 1e300;
   for (int k = 1; k <= steps && !s.blown_up; ++k) {
     solver.set_obstacle_offset(2, {0.0, -(2.0 * g0 + delta) * k / steps});
-    settle(solver, s, 0.0);
+    quasi_static_substep(solver, s, 0.0);
     track_gaps(solver, s, box2d, exact);
   }
   const double force = s.blown_up || s.contacts.size() < 3 ? kNaN : s.contacts[2].total().y();
@@ -115,7 +115,7 @@ std::vector<Check> check_pin_reaction(const Config& base) {
     sc.tip_load = {0.0, -P * k / levels};
     WireSolver solver(WireModel::build(cfg, sc));
     if (k == 1) s = solver.state_at(straight(solver.model()));
-    for (int i = 0; i < 3 && settle(solver, s, 0.0); ++i) track_gaps(solver, s, box2d, exact);
+    for (int i = 0; i < 3 && quasi_static_substep(solver, s, 0.0); ++i) track_gaps(solver, s, box2d, exact);
     if (s.blown_up) break;
   }
   const double w_a = -height_at(s, a);  // deflection at the pin, down positive
@@ -185,7 +185,7 @@ Check check_capstan(const Config& base) {
   double sum = 0;
   int count = 0;
   for (int k = 0; k < settle_steps + pull_steps && !s.blown_up; ++k) {
-    settle(solver, s, x_grip + pull * std::max(0, k - settle_steps + 1));
+    quasi_static_substep(solver, s, x_grip + pull * std::max(0, k - settle_steps + 1));
     if (k >= settle_steps + pull_steps / 2) {
       sum += solver.grip_load(s).force.norm();
       ++count;
@@ -287,7 +287,7 @@ Check check_self_contact(const Config& base) {
       sc.tip_load = {0.0, -P * k / levels};
       WireSolver solver(WireModel::build(cfg, sc));
       if (k == 0) s = solver.initial_state();
-      for (int i = 0; i < 4 && settle(solver, s, 0.0); ++i) {
+      for (int i = 0; i < 4 && quasi_static_substep(solver, s, 0.0); ++i) {
       }
       if (s.blown_up) break;
       if (k == 0) y0 = s.x[s.x.size() - 1];
