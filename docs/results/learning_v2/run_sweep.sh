@@ -23,6 +23,10 @@
 #   ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/demos200_robust 3212 -- $o \
 #     --set task.precision=0.5 --set train.demo_episodes=200
 # (and demos1000_robust 3312 with train.demo_episodes=1000; a later --set of a key wins over the 40 above)
+# and the same with 1,000 at 120,000 steps (seeds 2-4 there continued from demos1000_robust's trials,
+# see docs/results/learning_v2/README.md):
+#   STEPS=120000 ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/steps120k_robust 3412 -- $o \
+#     --set task.precision=0.5 --set train.demo_episodes=1000
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
