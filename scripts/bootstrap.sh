@@ -151,7 +151,7 @@ case "$mode" in
     # actions (every Wire and WireEnv test steps the same solver), push-pull cycles with cyclic
     # hardening (the Material tests' cyclic cases) and the wire winding on itself (SelfContact's
     # derivative and barrier tests); with DUCTILE_STRESS_STEPS set, the command-line test runs the
-    # verification once and no benchmark (tests/app/cli/cli_test.sh)
+    # verification once and no `bench sim` (tests/app/cli/cli_test.sh)
     sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered|Wire\.RandomFullForceActionsNeverBlowUp|WireEnv\.PushPullCyclesHardenWithCyclicHardening|SelfContact\.TurningGripWindsTheWireOnItselfWithoutBlowUpAndTwiceTheSame)$'
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
     stage "sanitizer build"
