@@ -82,6 +82,7 @@ WireEnv::WireEnv(const Config& cfg, std::vector<double> goal)
       action_dims_(cfg.task.action == "linear"           ? 1
                    : cfg.task.action == "linear_angular" ? 2
                                                          : 3),
+      history_(cfg.task.history),
       solver_(WireModel::build(cfg)),
       n_kappa_(cfg.task.tracked_points - 2) {
   if (cfg.task.tracked_points > solver_.model().n + 1)
@@ -147,11 +148,27 @@ Eigen::VectorXd WireEnv::observe(std::vector<double>* kappa_out, GripLoad* load_
   if (action_dims_ >= 2) o[k++] = state_.grip_angle;
   if (action_dims_ >= 3)
     o[k++] = stiffness_action(std::isfinite(state_.grip_stiffness) ? state_.grip_stiffness : config().grip.stiffness);
-  if (goal_conditioned_)
-    for (int i = 0; i < n_kappa_; ++i) o[k + i] = goal_[i];
+  if (goal_conditioned_) o.tail(n_kappa_) = Eigen::Map<const Eigen::VectorXd>(goal_.data(), n_kappa_);
   if (kappa_out) *kappa_out = kappa;
   if (load_out) *load_out = load;
   return o;
+}
+
+void WireEnv::fill_history(Eigen::VectorXd& o, const Eigen::VectorXd* previous,
+                           const Eigen::Ref<const Eigen::VectorXd>& action) const {
+  if (history_ == 0) return;
+  const int p = present_size(), b = history_block();
+  if (!previous) {  // the episode's start: every slot holds the present, and no action
+    for (int j = 0; j < history_; ++j) {
+      o.segment(p + j * b, p) = o.head(p);
+      o.segment(p + j * b + p, action_dims_).setZero();
+    }
+    return;
+  }
+  // newest first: the older slots move one along, the last observation and its action come first
+  if (history_ > 1) o.segment(p + b, (history_ - 1) * b) = previous->segment(p, (history_ - 1) * b);
+  o.segment(p, p) = previous->head(p);
+  o.segment(2 * p, action_dims_) = action.cwiseMax(-1.0).cwiseMin(1.0);
 }
 
 double WireEnv::commanded_stiffness(double a2) const {
@@ -184,6 +201,7 @@ Eigen::VectorXd WireEnv::start_episode() {
   chain_->sync(state_, 0.0);
   std::vector<double> kappa;
   obs_ = observe(&kappa);
+  fill_history(obs_, nullptr, Eigen::VectorXd());
   distance_ = curvature_distance(kappa, goal_);
   return obs_;
 }
@@ -387,7 +405,9 @@ StepResult WireEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action) {
     r.reward = task_reward({}, goal_, motion, true, c.task);
   } else {
     GripLoad load;
-    obs_ = observe(&r.info.achieved, &load);
+    Eigen::VectorXd o = observe(&r.info.achieved, &load);
+    fill_history(o, &obs_, action);
+    obs_ = std::move(o);
     r.info.grip_force = load.force;
     r.info.grip_torque = load.torque;
     distance_ = curvature_distance(r.info.achieved, goal_);

@@ -5,7 +5,9 @@
 //                tau_z / torque_scale, grip depth (L)]   (n_kappa + 4); kappa from the tracked
 //                points plus task.tracker_noise; the angular action modes append the grip's angle (rad), the compliance mode then
 //                its stiffness as the action that commands it; task.mode = goal_conditioned then
-//                appends the goal [kappa_goal * curvature_scale] (offset goal_offset())
+//                appends the goal [kappa_goal * curvature_scale] (offset goal_offset()); with
+//                task.history = k, k blocks [observation without the goal, action commanded] of
+//                the last k control steps, newest first, come before the goal
 //   action       a in [-1, 1]^d: the grip's target speed a0 * gripper.max_speed (the command plus
 //                N(0, task.action_noise), clipped, times the instance's actuator gain); with
 //                task.action = linear_angular also its angular speed a1 * max_angular_speed;
@@ -110,10 +112,14 @@ public:
   WireEnv(const Config& cfg, std::vector<double> goal_curvature);
 
   int observation_size() const override {
-    return n_kappa_ * (goal_conditioned_ ? 2 : 1) + loads_size() + action_dims_ - 1;
+    return present_size() + history_ * history_block() + (goal_conditioned_ ? n_kappa_ : 0);
   }
   /// Entries after the curvature before the action-mode extras: 6 (paper) or 4 (planar).
   int loads_size() const { return planar_ ? 4 : 6; }
+  /// Entries of the present step: curvature, loads, the action-mode extras (the observation's start).
+  int present_size() const { return n_kappa_ + loads_size() + action_dims_ - 1; }
+  /// Entries of one step of history (task.history): a present_size() block and its action.
+  int history_block() const { return present_size() + action_dims_; }
   int action_size() const override { return action_dims_; }
   /// The paper's mode: the one start and goal (the seed is not used). Goal-conditioned: the
   /// episode GoalFamily::draw(seed) gives.
@@ -132,7 +138,7 @@ public:
   /// What the last reset drew (goal-conditioned mode; default values otherwise).
   const EpisodeDraw& episode() const { return episode_; }
   /// Offset of the goal in the observation (-1 in the paper's mode).
-  int goal_offset() const { return goal_conditioned_ ? n_kappa_ + loads_size() + action_dims_ - 1 : -1; }
+  int goal_offset() const { return goal_conditioned_ ? present_size() + history_ * history_block() : -1; }
   /// The instance the episode runs on (model factors, start, noise) since the last reset.
   const Instance& instance() const { return instance_; }
   /// The grip stiffness action a2 commands (N m/rad), and back.
@@ -197,6 +203,10 @@ public:
 private:
   /// The observation; `kappa_out` and `load_out`, if given, receive the true curvature and the grip load.
   Eigen::VectorXd observe(std::vector<double>* kappa_out, GripLoad* load_out = nullptr) const;
+  /// Fills the history blocks of `o` (task.history): from `previous` (the last observation) and the
+  /// action commanded after it, or at an episode's start (`previous` null) with `o`'s own present.
+  void fill_history(Eigen::VectorXd& o, const Eigen::VectorXd* previous,
+                    const Eigen::Ref<const Eigen::VectorXd>& action) const;
   Eigen::VectorXd start_episode();
   void apply_scales(double yield, double modulus, double grip);
   void apply_instance(const Instance& in, bool noise);
@@ -205,6 +215,7 @@ private:
   bool goal_conditioned_ = false;
   bool planar_ = false;
   int action_dims_ = 1;
+  int history_ = 0;  ///< task.history
   Instance instance_;  ///< noise stds as they act (0 when played without noise)
   std::unique_ptr<GoalFamily> family_;
   EpisodeDraw episode_;

@@ -362,6 +362,8 @@ void bind(Settings& s, Config& c) {
         "std of the Gaussian noise added to each commanded action before its clip");
   s.add("task.tracker_noise", c.task.tracker_noise, 0.0, 0.01, "m",
         "std of the Gaussian noise on the tracked points' coordinates (observation only)");
+  s.add("task.history", c.task.history, 0, 64, "-",
+        "earlier control steps whose observation and commanded action are observed too (0: none)");
   s.add("goals.amplitude", c.goals.amplitude, 0.0, 10.0, 2, 2, "m", "range [min, max] of the goal sine's amplitude");
   s.add("goals.period", c.goals.period, 1e-3, 1e4, 2, 2, "s", "range [min, max] of the goal sine's period");
   s.add("goals.duration", c.goals.duration, 0.0, 1e3, 2, 2, "s", "range [min, max] of the goal sine's duration");

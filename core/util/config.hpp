@@ -124,6 +124,11 @@ struct TaskDef {
   /// m, std of the Gaussian noise on each coordinate of the tracked points the observed curvature
   /// is computed from (the reward and success use the true curvature)
   double tracker_noise = 0.0;
+  /// control steps of history in the observation: it also holds, newest first, each of the last
+  /// `history` steps' observation (curvature, loads and action-mode extras; not the goal) and the
+  /// action commanded after it (clipped to [-1, 1], before noise and gain). At an episode's start
+  /// every slot holds the first observation and a zero action. 0: the present only
+  int history = 0;
 };
 
 /// Where the goal-conditioned task draws its goals and start states from (one family).

@@ -242,6 +242,7 @@ TEST(Demonstrations, ARunWithDemonstrationsResumesByteForByte) {
   r.env = "wire";
   r.seed = 5;
   r.wire = small_goal_task();
+  r.wire.task.history = 2;  // with two steps of history in the observation (it is in the saved state)
   r.train.eval_interval = 40;
   r.train.checkpoint_interval = 40;
   r.train.eval_episodes = 1;

@@ -206,6 +206,67 @@ TEST(Env, ActionModesSizeTheActionAndTheObservation) {
   EXPECT_EQ(other.step(a).observation, env.step(a).observation);
 }
 
+// task.history: the observation is the present one of a run without history, then the last k
+// steps' present observations and commanded (clipped) actions, newest first (at the start: the
+// first observation and zero actions), then the goal; the dynamics, noise and rewards are untouched
+// and a saved state carries the history
+TEST(Env, HistoryHoldsTheLastStepsObservationsAndActionsNewestFirst) {
+  Config c;
+  c.wire.segments_per_metre = 300;
+  c.task.mode = "goal_conditioned";
+  c.task.observation = "planar";
+  c.task.episode_steps = 30;
+  c.task.action_noise = 0.3;
+  c.task.tracker_noise = 2e-4;
+  c.domain.randomize = true;
+  for (const auto& [mode, d] : {std::pair{"linear", 1}, {"linear_angular_compliance", 3}}) {
+    c.task.action = mode;
+    c.task.history = 0;
+    WireEnv plain(c, {});
+    const int k = 3, n = c.task.tracked_points - 2, p = n + 4 + d - 1, b = p + d;
+    c.task.history = k;
+    WireEnv env(c, {});
+    ASSERT_EQ(env.present_size(), p) << mode;
+    ASSERT_EQ(env.observation_size(), p + k * b + n) << mode;
+    ASSERT_EQ(env.goal_offset(), p + k * b) << mode;
+    std::vector<Eigen::VectorXd> seen{plain.reset(11)}, acts;
+    Eigen::VectorXd o = env.reset(11);
+    const auto expect_layout = [&](const Eigen::VectorXd& obs, int t) {
+      ASSERT_EQ(obs.size(), env.observation_size());
+      EXPECT_EQ(obs.head(p), seen[t].head(p)) << mode << " step " << t;
+      for (int j = 0; j < k; ++j) {
+        const int s = std::max(t - 1 - j, 0);
+        EXPECT_EQ(obs.segment(p + j * b, p), seen[s].head(p)) << mode << " step " << t << " slot " << j;
+        const Eigen::VectorXd a = t - 1 - j >= 0 ? acts[t - 1 - j] : Eigen::VectorXd::Zero(d);
+        EXPECT_EQ(obs.segment(p + j * b + p, d), a) << mode << " step " << t << " slot " << j;
+      }
+      EXPECT_EQ(obs.tail(n), seen[t].tail(n)) << mode << " step " << t;  // the goal
+    };
+    expect_layout(o, 0);
+    WireEnv::Snapshot mid;
+    std::vector<double> saved;
+    for (int t = 1; t <= 8; ++t) {
+      Eigen::VectorXd a = Eigen::VectorXd::Constant(d, t < 5 ? -1.7 : 0.4 - 0.1 * t);  // -1.7: clipped
+      const StepResult r0 = plain.step(a), r = env.step(a);
+      seen.push_back(r0.observation);
+      acts.push_back(a.cwiseMax(-1.0).cwiseMin(1.0));
+      expect_layout(r.observation, t);
+      EXPECT_EQ(r.reward, r0.reward) << mode;
+      EXPECT_EQ(r.info.achieved, r0.info.achieved) << mode;
+      if (t == 4) saved = env.save_state();
+    }
+    // a fresh environment loaded with the state at step 4 goes on as this one went on
+    WireEnv again(c, {});
+    again.reset(99);
+    again.load_state(saved);
+    env.load_state(saved);
+    for (int t = 5; t <= 8; ++t) {
+      const Eigen::VectorXd a = Eigen::VectorXd::Constant(d, 0.4 - 0.1 * t);
+      EXPECT_EQ(again.step(a).observation, env.step(a).observation) << mode << " step " << t;
+    }
+  }
+}
+
 TEST(WireEnv, StrainPastTheLimitIsFlaggedFromThatStepOn) {
   // the paper's push reaches a few percent; a limit below that flags the steps after it is passed
   Config c;
