@@ -150,7 +150,7 @@ case "$mode" in
     # and three long runs of the wire whose code the sanitizers see in shorter tests: random full-force
     # actions (every Wire and WireEnv test steps the same solver), push-pull cycles with cyclic
     # hardening (the Material tests' cyclic cases) and the wire winding on itself (SelfContact's
-    # derivative and barrier tests); with DUCTILE_STRESS_STEPS set, the command-line test runs the
+    # derivative and barrier tests); with DUCTILE_SANITIZED=1, the command-line test runs the
     # verification once and no `bench sim` (tests/app/cli/cli_test.sh)
     sanitizer_skip='^(Baseline\.(SineGoalsAreMoreThanOnePushDepth|TwoPhaseSearchFindsAKnownScript|NoMonotonePushReachesTheDefaultGoal)|Verify\.ChecksHoldOverTheRangesOfLengthAndYieldStress|ood_family|Instance\.BaselinesOnKnownCases|Learning\.NonTerminalTransitionsBootstrapInEveryAlgorithm|Trainer\.EveryAlgorithmTrainsOnEveryActionMode|GoalFamily\.SameSeedSameGoalAndTheRangesAreCovered|Wire\.RandomFullForceActionsNeverBlowUp|WireEnv\.PushPullCyclesHardenWithCyclicHardening|SelfContact\.TurningGripWindsTheWireOnItselfWithoutBlowUpAndTwiceTheSame)$'
     # (line tables only, -g1: enough for the sanitizers' stack traces, and less to compile and link)
@@ -158,7 +158,7 @@ case "$mode" in
     build build-asan -DDUCTILE_SANITIZE=ON -DDUCTILE_NATIVE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
     stage "sanitizer ctest"
-    (cd build-asan && DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    (cd build-asan && DUCTILE_SANITIZED=1 DUCTILE_STRESS_STEPS=5000 DUCTILE_CONTACT_STEPS=400 DUCTILE_SIGNAL_STEPS=1000 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
       ctest --output-on-failure -j"$jobs" -E "$sanitizer_skip")
     # the readers' fuzzers (tests/fuzz), each for a bounded time from the committed corpus, under

@@ -205,6 +205,7 @@ const std::vector<std::pair<std::string, std::string>> kLaterKeys = {
     {"material.cyclic_rate", "5"},
     {"material.axial_coupling", "false"},  // bending alone before axial coupling
     {"task.precision", "0"},  // eq. (5) before the precision term (a reward term: no goal depends on it)
+    {"task.history", "0"},    // the present observation only (what the policy sees: no goal depends on it)
 };
 
 // the configuration a goal records, every key of `ductile config`, each of its type and range;

@@ -127,10 +127,10 @@ fi
 [ ! -e "$tmp/rb" ] || [ -z "$(ls -A "$tmp/rb")" ] || { echo "FAIL: a refused rollout left files"; fails=$((fails + 1)); }
 
 # verify
-# (the sanitizer run, DUCTILE_STRESS_STEPS set, runs the checks once: the text report and the other
+# (the sanitizer run, DUCTILE_SANITIZED=1, runs the checks once: the text report and the other
 # wires repeat the same check code, which Verify.AllChecksPassAtTheDefaults and
 # Verify.ChecksHoldForAnotherMaterialAndRadius run under the sanitizers too; about 60 s of CPU there)
-sanitizers=${DUCTILE_STRESS_STEPS:+1}
+sanitizers=${DUCTILE_SANITIZED:-}
 [ -n "$sanitizers" ] || expect 0 "PASS" "$bin" verify
 expect 0 '"checks"' "$bin" verify --json
 python3 -c "import json,sys; d=json.load(open('$tmp/out')); assert all(c['pass'] for c in d['checks']) and len(d['checks'])==22" ||

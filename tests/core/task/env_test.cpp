@@ -243,7 +243,6 @@ TEST(Env, HistoryHoldsTheLastStepsObservationsAndActionsNewestFirst) {
       EXPECT_EQ(obs.tail(n), seen[t].tail(n)) << mode << " step " << t;  // the goal
     };
     expect_layout(o, 0);
-    WireEnv::Snapshot mid;
     std::vector<double> saved;
     for (int t = 1; t <= 8; ++t) {
       Eigen::VectorXd a = Eigen::VectorXd::Constant(d, t < 5 ? -1.7 : 0.4 - 0.1 * t);  // -1.7: clipped
@@ -255,14 +254,15 @@ TEST(Env, HistoryHoldsTheLastStepsObservationsAndActionsNewestFirst) {
       EXPECT_EQ(r.info.achieved, r0.info.achieved) << mode;
       if (t == 4) saved = env.save_state();
     }
-    // a fresh environment loaded with the state at step 4 goes on as this one went on
+    // a fresh environment loaded with the state at step 4 has its history and goes on as this
+    // one went on (the noise is counted by step: the same draws)
     WireEnv again(c, {});
     again.reset(99);
     again.load_state(saved);
-    env.load_state(saved);
+    expect_layout(again.observation(), 4);
     for (int t = 5; t <= 8; ++t) {
       const Eigen::VectorXd a = Eigen::VectorXd::Constant(d, 0.4 - 0.1 * t);
-      EXPECT_EQ(again.step(a).observation, env.step(a).observation) << mode << " step " << t;
+      expect_layout(again.step(a).observation, t);
     }
   }
 }

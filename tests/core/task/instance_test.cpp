@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <string>
 
 #include "core/task/baseline.hpp"
 #include "core/util/config.hpp"
@@ -281,10 +282,15 @@ TEST(Instance, BaselinesOnKnownCases) {
 }
 
 // the out-of-distribution family: every goal farther than the threshold from every one of 1,000
-// training-family goals (20 in the sanitizer builds, DUCTILE_STRESS_STEPS set: there the code's
+// training-family goals (20 in the sanitizer builds, DUCTILE_SANITIZED=1: there the code's
 // memory is checked, the figure by the Release build)
+static bool sanitized() {
+  const char* v = std::getenv("DUCTILE_SANITIZED");
+  return v && std::string(v) == "1";
+}
+
 TEST(Instance, TheOodFamilyIsOutOfTheTrainingDistribution) {
-  const int library_size = std::getenv("DUCTILE_STRESS_STEPS") ? 20 : 1000;
+  const int library_size = sanitized() ? 20 : 1000;
   Config train = resolve_config(std::string(DUCTILE_SOURCE_DIR) + "/assets/tasks/goal_conditioned.toml", {});
   const std::vector<Goal> library = training_library(train, library_size);
   Config ood = train;
