@@ -107,6 +107,30 @@ def test_goal_option():
     assert np.array_equal(paper.reset()[1]["goal"], configured)
 
 
+def test_history_in_the_observation():
+    """task.history = 2: the last two steps' observations (without the goal) and commanded
+    actions, newest first, then the goal; the present part is the observation without history."""
+    plain = ductile.make("WireShapeRobust-v0")
+    env = ductile.make("WireShapeRobust-v0", config={"task.history": 2})
+    p = plain.goal_offset  # the present entries
+    b = p + 1  # one step of history: its observation and its (one) action
+    assert env.observation_space.shape == (plain.observation_space.shape[0] + 2 * b,)
+    assert env.goal_offset == p + 2 * b
+    seen, acts = [plain.reset(seed=4)[0]], []
+    obs = env.reset(seed=4)[0]
+    for t, a in enumerate([None, -1.0, 0.5, -0.25]):
+        if a is not None:
+            seen.append(plain.step(np.array([a]))[0])
+            obs = env.step(np.array([a]))[0]
+            acts.append(a)
+        assert np.array_equal(obs[:p], seen[t][:p]), t
+        for j in range(2):
+            s = max(t - 1 - j, 0)
+            assert np.array_equal(obs[p + j * b : p + j * b + p], seen[s][:p]), (t, j)
+            assert obs[p + j * b + p] == (acts[t - 1 - j] if t - 1 - j >= 0 else 0.0), (t, j)
+        assert np.array_equal(obs[env.goal_offset :], seen[t][p:]), t  # the goal
+
+
 def write_actions(path, actions):
     with open(path, "w") as f:
         f.write(",".join(f"a{i}" for i in range(actions.shape[1])) + "\n")
