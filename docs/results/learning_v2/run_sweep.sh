@@ -27,6 +27,13 @@
 # see docs/results/learning_v2/README.md):
 #   STEPS=120000 ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/steps120k_robust 3412 -- $o \
 #     --set task.precision=0.5 --set train.demo_episodes=1000
+# The same with the last four control steps in the observation, at 60,000 steps, then continued to 120,000 one trial at
+# a time (the trials copied to history120k_robust with `steps = 120000` in their config.toml; its set, 100 instances
+# of seed 3612, drawn by hand beforehand):
+#   ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/history_robust 3512 -- $o \
+#     --set task.precision=0.5 --set train.demo_episodes=1000 --set task.history=4
+#   STEPS=120000 JOBS=1 ALGOS=sac BASELINES=none run_sweep.sh build/ductile docs/results/learning_v2/history120k_robust 3612 -- \
+#     $o --set task.precision=0.5 --set train.demo_episodes=1000 --set task.history=4
 # A sweep that was cut off continues where it stopped when run again (each trial resumes exactly).
 set -euo pipefail
 exe=$1
